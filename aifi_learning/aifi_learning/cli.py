@@ -1,0 +1,84 @@
+"""The ``aifi`` command: the Aifi launcher, experiments and benchmarks.
+
+Subcommands:
+
+* ``aifi demo`` — bring up ``sim_node`` with a scripted tail beat (composed,
+  lockstep) for ``--duration`` simulated seconds and write a trajectory plot
+  (PNG) and a summary (JSON; distance, speed in body lengths per second,
+  heading change) under ``--out``.
+* ``aifi bench`` — the benchmark; prints a table and, on its last line, a
+  JSON object (``sim_rtf``, ``node_rtf``, ...).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from aifi_msgs_py.env import confine_dds
+
+
+def _demo(args):
+    from aifi_learning import swim_report
+    from aifi_learning.launch_composed import run_tail_beat
+    from aifi_sim.tank import load_tank
+
+    tank = load_tank(args.tank or None)
+    beat = {'frequency': args.frequency, 'bias': args.bias}
+    print(f'aifi demo: {args.duration:g} s of simulated swimming (seed {args.seed}, '
+          f'{args.frequency:g} Hz tail beat, bias {args.bias:g} rad) in {tank.source}', flush=True)
+    odometry, wall = run_tail_beat(args.duration, seed=args.seed, beat=beat,
+                                   tank_file=args.tank or '', start_pose=args.start)
+    summary = swim_report.summarise(odometry)
+    summary.update({'wall_s': wall, 'real_time_factor': args.duration / wall, 'seed': args.seed,
+                    'tail_beat': beat, 'tank': tank.source})
+    out = Path(args.out)
+    png = swim_report.plot_trajectory(odometry, out / 'trajectory.png', tank=tank,
+                                      title=f'Aifi, {args.frequency:g} Hz tail beat, '
+                                            f'{args.duration:g} s')
+    swim_report.write_summary(summary, out / 'summary.json')
+    print(f'distance {summary["distance_m"]:.2f} m, speed {summary["speed_bl_s"]:.2f} BL/s, '
+          f'heading change {summary["heading_change_deg"]:+.1f} deg, '
+          f'{summary["real_time_factor"]:.0f}x real time')
+    print(f'wrote {png} and {out / "summary.json"}')
+    return 0
+
+
+def _bench(args):
+    from aifi_learning import bench
+    bench.run(sim_seconds=args.sim_seconds, node_seconds=args.node_seconds)
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
+    sub = parser.add_subparsers(dest='command', required=True)
+    demo = sub.add_parser('demo', help='swim with a scripted tail beat; write plot + summary')
+    demo.add_argument('--duration', type=float, default=20.0, help='simulated seconds (default 20)')
+    demo.add_argument('--out', default='runs/demo', help='output folder (default runs/demo)')
+    demo.add_argument('--seed', type=int, default=0)
+    demo.add_argument('--frequency', type=float, default=1.5, help='tail-beat Hz (default 1.5)')
+    demo.add_argument('--bias', type=float, default=0.2,
+                      help='tail bias, rad (+ turns right; default 0.2: a circle about 1.4 m across)')
+    demo.add_argument('--start', type=float, nargs=4, default=[1.5, 1.7, 0.0, 0.5],
+                      metavar=('X', 'Y', 'YAW', 'DEPTH'),
+                      help='start pose (default 1.5 1.7 0 0.5: the circle is centred in the tank)')
+    demo.add_argument('--tank', default='', help='tank YAML file (default: built-in tank)')
+    demo.set_defaults(func=_demo)
+    bench = sub.add_parser('bench', help='measure simulator speed (JSON on the last line)')
+    bench.add_argument('--sim-seconds', type=float, default=60.0)
+    bench.add_argument('--node-seconds', type=float, default=20.0)
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv=None):
+    confine_dds()
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    if getattr(args, 'duration', 1.0) <= 0:
+        print('aifi: --duration must be positive', file=sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

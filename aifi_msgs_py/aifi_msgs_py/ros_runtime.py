@@ -1,0 +1,70 @@
+"""What every Aifi executable does around its node(s) (nodes only; imports rclpy).
+
+``run_nodes`` is the ``main()`` shape of ros2/demos (jazzy): default DDS to
+loopback, ``rclpy.init`` with the command line, build the node(s), spin,
+and leave quietly on Ctrl-C or an external shutdown, destroying the nodes
+first. Several nodes passed together are *composed*: they share one
+executor in one process.
+"""
+
+import argparse
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from aifi_msgs_py.env import confine_dds
+
+EXECUTORS = ('events', 'single')
+
+
+def make_executor(kind='events', context=None):
+    """An executor of ``kind``: ``events`` (rclpy.experimental.EventsExecutor,
+    ~10x cheaper per message here) or ``single`` (SingleThreadedExecutor).
+
+    MultiThreadedExecutor is not offered: with a ``/clock`` subscription it
+    starves timers on Jazzy.
+    """
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == 'single':
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f'unknown executor {kind!r}; choose one of {EXECUTORS}')
+
+
+def split_ros_args(argv, description):
+    """Parse our own ``--help``/``--executor`` and hand the rest (``--ros-args`` ...) to rclpy."""
+    argv = list(sys.argv if argv is None else argv)
+    ours = argv[1:]
+    if '--ros-args' in ours:
+        ours = ours[:ours.index('--ros-args')]
+    parser = argparse.ArgumentParser(
+        prog=argv[0].rsplit('/', 1)[-1], description=description,
+        epilog='ROS arguments follow --ros-args, e.g. --ros-args -r __ns:=/aifi '
+               '-p use_sim_time:=true --params-file FILE')
+    parser.add_argument('--executor', choices=EXECUTORS, default='events',
+                        help='executor to spin on (default: events)')
+    options = parser.parse_args(ours)
+    return options, argv
+
+
+def run_nodes(factories, argv=None, description=''):
+    """Build each node with its zero-argument factory, spin them on one executor, clean up."""
+    options, argv = split_ros_args(argv, description)
+    confine_dds()
+    rclpy.init(args=argv)
+    nodes = []
+    try:
+        nodes = [factory() for factory in factories]
+        executor = make_executor(options.executor)
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

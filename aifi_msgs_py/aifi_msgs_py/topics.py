@@ -1,0 +1,80 @@
+"""Topic and service names of DESIGN.md section 2, and the QoS each uses.
+
+Names are relative, so they resolve under the fish's namespace (default
+``/aifi``); ``CLOCK`` is absolute because simulated time is shared by every
+fish in a tank. QoS is given as plain :class:`QosSpec` records so that cores
+and documentation can read it without ``rclpy``; nodes turn a spec into an
+``rclpy`` profile with :func:`aifi_msgs_py.ros_qos.profile`.
+
+Why these QoS choices: sensor and command topics are RELIABLE with a short
+KEEP_LAST history, because lockstep runs must be reproducible and one dropped
+sample would make two runs with the same seed differ. A driver for the real
+fish must therefore publish RELIABLE too (a BEST_EFFORT publisher does not
+match a RELIABLE subscriber). ``markers`` is TRANSIENT_LOCAL so that an RViz
+or Foxglove started late still receives the tank.
+"""
+
+import dataclasses
+
+DEFAULT_NAMESPACE = '/aifi'
+
+# Driver (sim_node, or a real-fish driver) -> controllers.
+IR_FRONT = 'ir/front'
+IR_LEFT = 'ir/left'
+IR_RIGHT = 'ir/right'
+IR_DOWN = 'ir/down'
+IR_TOPICS = {'front': IR_FRONT, 'left': IR_LEFT, 'right': IR_RIGHT, 'down': IR_DOWN}
+IMU = 'imu'
+PRESSURE = 'pressure'
+JOINT_STATES = 'joint_states'
+BATTERY = 'battery'
+GROUND_TRUTH_ODOM = 'ground_truth/odom'  # the overhead camera: evaluation only
+MARKERS = 'markers'
+CLOCK = '/clock'
+
+# Controllers -> driver.
+TAIL_COMMANDS = 'tail_controller/commands'
+BUOYANCY_COMMAND = 'buoyancy/command'
+COG_COMMAND = 'cog/command'
+RESET_SERVICE = 'reset'
+
+# Between layers.
+SWIM_PATTERN_COMMAND = 'swim_pattern/command'
+SWIM_PATTERN_ACTIVE = 'swim_pattern/active'
+SWIM_PATTERN_DONE = 'swim_pattern/done'
+BEHAVIOUR_COMMAND = 'behaviour/command'
+BEHAVIOUR_ACTIVE = 'behaviour/active'
+COGNITIVE_STATE = 'cognitive/state'
+COGNITIVE_REWARD = 'cognitive/reward'
+
+TAIL_JOINT_NAMES = ('tail_joint_1', 'tail_joint_2', 'tail_joint_3')
+
+
+@dataclasses.dataclass(frozen=True)
+class QosSpec:
+    """A QoS profile described without rclpy."""
+
+    depth: int
+    reliable: bool = True
+    transient_local: bool = False
+
+
+SENSOR_QOS = QosSpec(depth=10)
+COMMAND_QOS = QosSpec(depth=10)
+STATUS_QOS = QosSpec(depth=10)
+CLOCK_QOS = QosSpec(depth=10)
+MARKER_QOS = QosSpec(depth=1, transient_local=True)
+
+# Which spec each topic uses: the one table nodes consult.
+TOPIC_QOS = {
+    IR_FRONT: SENSOR_QOS, IR_LEFT: SENSOR_QOS, IR_RIGHT: SENSOR_QOS, IR_DOWN: SENSOR_QOS,
+    IMU: SENSOR_QOS, PRESSURE: SENSOR_QOS, JOINT_STATES: SENSOR_QOS, BATTERY: SENSOR_QOS,
+    GROUND_TRUTH_ODOM: SENSOR_QOS, MARKERS: MARKER_QOS, CLOCK: CLOCK_QOS,
+    TAIL_COMMANDS: COMMAND_QOS, BUOYANCY_COMMAND: COMMAND_QOS, COG_COMMAND: COMMAND_QOS,
+    SWIM_PATTERN_COMMAND: COMMAND_QOS, SWIM_PATTERN_ACTIVE: STATUS_QOS,
+    SWIM_PATTERN_DONE: STATUS_QOS, BEHAVIOUR_COMMAND: COMMAND_QOS,
+    BEHAVIOUR_ACTIVE: STATUS_QOS, COGNITIVE_STATE: STATUS_QOS, COGNITIVE_REWARD: STATUS_QOS,
+}
+
+# Topics a controller (swim-pattern, behaviour, cognitive code) may subscribe to.
+CONTROLLER_FORBIDDEN_TOPICS = (GROUND_TRUTH_ODOM,)

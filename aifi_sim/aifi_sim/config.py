@@ -1,0 +1,131 @@
+"""Every setting of the simulated fish and its sensors, with its range.
+
+Each field carries ``metadata`` with a description and the closed range of
+values that is physically meaningful; ``sim_node`` declares one ROS parameter
+per field from that metadata, and :func:`validate` refuses anything else, so
+the ranges live here and only here.
+
+Where a number comes from: the chapter gives Aifi's size (0.50 x 0.20 x
+0.12 m), three tail joints on servos, a CoG motor, a pump, four IR sensors
+with 40 cm range, an inclinometer, a gyro, a compass, a pressure sensor and
+servo current sensors (section 6.2). Masses, drag coefficients and servo
+limits are our choices for a fish of that size (see README, "The simulated
+fish"), tuned so that the swimming tests of issue 2 hold.
+"""
+
+import dataclasses
+import math
+
+
+def setting(default, lo, hi, description):
+    """A dataclass field with its range and description in ``metadata``."""
+    return dataclasses.field(
+        default=default, metadata={'range': (lo, hi), 'description': description})
+
+
+@dataclasses.dataclass
+class FishConfig:
+    """Geometry, inertia, drag and actuators of one fish (SI units)."""
+
+    # Link lengths, head first; they sum to the fish's 0.50 m.
+    head_length: float = setting(0.28, 0.1, 0.5, 'length of the rigid head+trunk (m)')
+    link_lengths: tuple = (0.08, 0.07, 0.07)
+    # Lateral (side-on) height of each link: the area the water pushes on.
+    head_height: float = setting(0.20, 0.05, 0.4, 'height of the head seen from the side (m)')
+    link_heights: tuple = (0.14, 0.10, 0.22)  # the last is the caudal fin
+    head_width: float = setting(0.12, 0.05, 0.3, 'width of the head seen from above (m)')
+    link_widths: tuple = (0.08, 0.05, 0.02)
+    head_mass: float = setting(3.6, 0.5, 20.0, 'dry mass of the head+trunk (kg)')
+    link_masses: tuple = (0.5, 0.3, 0.15)
+    added_mass_ratio: float = setting(
+        0.5, 0.0, 3.0, 'water moved with each link, as a fraction of its mass, '
+        'folded into mass and inertia (explicit added-mass forces are unstable)')
+    water_density: float = setting(1000.0, 900.0, 1100.0, 'water density (kg/m^3)')
+    normal_drag_coefficient: float = setting(
+        1.5, 0.1, 5.0, 'drag coefficient across a link (a flat plate of aspect ratio 2-5 is 1.2-1.5)')
+    tangential_drag_coefficient: float = setting(
+        0.15, 0.001, 2.0, 'drag coefficient along a link (streamlined body)')
+    # Servos: the three tail joints.
+    joint_limit: float = setting(math.radians(60), 0.1, 1.5, 'joint angle limit (rad, +-)')
+    servo_rate_limit: float = setting(8.0, 0.5, 30.0, 'servo no-load speed (rad/s)')
+    servo_torque_limit: float = setting(2.5, 0.05, 10.0, 'servo stall torque (N m)')
+    servo_gain: float = setting(40.0, 1.0, 200.0, 'servo position loop gain (1/s)')
+    servo_torque_constant: float = setting(0.6, 0.05, 5.0, 'servo torque per amp (N m/A)')
+    servo_idle_current: float = setting(0.08, 0.0, 1.0, 'servo current at rest (A)')
+    # Vertical plane: pump, centre of gravity, depth.
+    buoyancy_force_max: float = setting(
+        1.0, 0.01, 20.0, 'net weight with the pump full (N); empty gives -this')
+    pump_rate: float = setting(0.25, 0.01, 5.0, 'pump fill speed (fraction of full per s)')
+    vertical_drag_coefficient: float = setting(1.0, 0.1, 5.0, 'drag coefficient seen from above')
+    cog_rate: float = setting(0.5, 0.01, 5.0, 'CoG slider speed (fraction of travel per s)')
+    cog_pitch_max: float = setting(math.radians(25), 0.0, 1.2, 'pitch at full CoG travel (rad)')
+    pitch_time_constant: float = setting(1.0, 0.05, 10.0, 'pitch response time constant (s)')
+    # Power.
+    battery_voltage_full: float = setting(8.4, 1.0, 30.0, 'battery voltage when full (V)')
+    battery_voltage_empty: float = setting(6.6, 0.5, 29.0, 'battery voltage when empty (V)')
+    battery_capacity_ah: float = setting(2.2, 0.1, 50.0, 'battery capacity (A h)')
+    battery_resistance: float = setting(0.05, 0.0, 2.0, 'battery internal resistance (ohm)')
+    electronics_current: float = setting(0.4, 0.0, 5.0, 'Gumstix and sensors current (A)')
+    pump_current: float = setting(0.3, 0.0, 5.0, 'pump current while running (A)')
+
+    @property
+    def length(self):
+        return self.head_length + sum(self.link_lengths)
+
+
+@dataclasses.dataclass
+class SensorConfig:
+    """Noise (standard deviation), bias and rate of every sensor."""
+
+    ir_max_range: float = 0.40  # the chapter's 40 cm (fixed by DESIGN.md)
+    ir_min_range: float = 0.02
+    ir_field_of_view: float = setting(
+        math.radians(20), 0.0, 1.0, 'IR cone full angle (rad); 0 casts one ray')
+    ir_noise: float = setting(0.005, 0.0, 0.1, 'IR range noise (m)')
+    ir_bias: float = setting(0.0, -0.1, 0.1, 'IR range bias (m)')
+    compass_noise: float = setting(math.radians(1.0), 0.0, 0.5, 'head compass noise (rad)')
+    compass_bias: float = setting(0.0, -math.pi, math.pi, 'head compass bias (rad)')
+    gyro_noise: float = setting(0.01, 0.0, 1.0, 'yaw-rate gyro noise (rad/s)')
+    gyro_bias: float = setting(0.0, -1.0, 1.0, 'yaw-rate gyro bias (rad/s)')
+    inclinometer_noise: float = setting(math.radians(0.5), 0.0, 0.5, 'roll/pitch noise (rad)')
+    accelerometer_noise: float = setting(0.05, 0.0, 5.0, 'accelerometer noise (m/s^2)')
+    pressure_noise: float = setting(30.0, 0.0, 2000.0, 'pressure noise (Pa; 1 cm of water ~ 98 Pa)')
+    pressure_bias: float = setting(0.0, -5000.0, 5000.0, 'pressure bias (Pa)')
+    joint_angle_noise: float = setting(math.radians(0.5), 0.0, 0.2, 'servo angle sensor noise (rad)')
+    current_noise: float = setting(0.01, 0.0, 1.0, 'servo current sensor noise (A)')
+    # Rates (Hz). Each sensor publishes at its own rate, as a real driver does.
+    ir_rate: float = setting(20.0, 1.0, 200.0, 'IR sampling rate (Hz)')
+    imu_rate: float = setting(50.0, 1.0, 200.0, 'IMU sampling rate (Hz)')
+    pressure_rate: float = setting(10.0, 1.0, 200.0, 'pressure sampling rate (Hz)')
+    joint_states_rate: float = setting(50.0, 1.0, 200.0, 'servo sensor sampling rate (Hz)')
+    battery_rate: float = setting(1.0, 0.1, 200.0, 'battery sampling rate (Hz)')
+    ground_truth_rate: float = setting(25.0, 1.0, 200.0, 'overhead camera rate (Hz)')
+
+
+@dataclasses.dataclass
+class PhysicsConfig:
+    physics_rate: float = setting(200.0, 50.0, 2000.0, 'physics steps per simulated second (Hz)')
+    solver_iterations: int = setting(10, 1, 100, 'pymunk solver iterations per step')
+
+
+def ranged_fields(config_cls):
+    """The fields of ``config_cls`` that carry a range: (name, default, (lo, hi), description)."""
+    for f in dataclasses.fields(config_cls):
+        if 'range' in f.metadata:
+            yield f.name, f.default, f.metadata['range'], f.metadata['description']
+
+
+def validate(config):
+    """Raise ``ValueError`` naming the first field that is out of its range or not finite."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        values = value if isinstance(value, tuple) else (value,)
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f'{type(config).__name__}.{f.name} = {value!r} is not a finite number')
+        if 'range' in f.metadata:
+            lo, hi = f.metadata['range']
+            if not lo <= value <= hi:
+                raise ValueError(
+                    f'{type(config).__name__}.{f.name} = {value!r} is outside [{lo}, {hi}]')
+    return config

@@ -1,0 +1,184 @@
+"""One simulated Aifi: a head and three tail links on servo joints, plus depth.
+
+Level plane (pymunk, top view): the head+trunk and the three tail links are
+rigid bodies joined by pivot joints at their ends. Each joint has a
+rotary limit (the mechanical stop) and a servo: a ``SimpleMotor`` whose
+speed is set every physics step by a saturated proportional position loop,
+
+    rate_i = clip(K (target_i - angle_i), -rate_max, +rate_max),
+
+with the motor's torque capped at the servo's stall torque. So the servo
+model has the three limits of a real hobby servo: angle, speed and torque.
+Hydrodynamic drag is :mod:`aifi_sim.hydro`.
+
+Vertical plane (a separate 1-D model, DESIGN.md section 5): the pump fill
+``p`` in [-1, 1] moves toward its command at ``pump_rate``; the net weight
+is ``p * buoyancy_force_max`` (positive sinks). The centre-of-gravity slider
+``c`` in [-1, 1] moves toward its command at ``cog_rate``; pitch relaxes to
+``c * cog_pitch_max`` with time constant ``pitch_time_constant`` (positive
+pitch is nose down, as in ROS's FLU body frame). Depth rate is the sum of
+the buoyancy-driven sinking speed ``w_b`` and the glide of the forward speed
+along the pitched axis::
+
+    (m + m_a) dw_b/dt = p B_max - 1/2 rho C_v A_top |w_b| w_b
+    d depth / dt       = w_b + u sin(pitch)
+
+Depth stays between the surface and the bottom (half the body height from
+each); hitting either stops the vertical motion.
+"""
+
+import math
+
+import pymunk
+from pymunk._chipmunk import lib as _cp
+
+from aifi_sim import hydro
+
+_set_motor_rate = _cp.cpSimpleMotorSetRate
+
+FISH_COLLISION_TYPE = 1
+
+
+def _clip(value, lo, hi):
+    return lo if value < lo else hi if value > hi else value
+
+
+class SimulatedFish:
+    """The bodies, servos and vertical state of one fish in a pymunk space."""
+
+    def __init__(self, space, name, config, group, x, y, yaw, depth, tank_depth):
+        self.name = name
+        self.config = config
+        self.group = group
+        self.tank_depth = tank_depth
+        self.bodies = []
+        self.shapes = []
+        self.motors = []
+        lengths = (config.head_length,) + tuple(config.link_lengths)
+        heights = (config.head_height,) + tuple(config.link_heights)
+        widths = (config.head_width,) + tuple(config.link_widths)
+        masses = (config.head_mass,) + tuple(config.link_masses)
+        self.lengths = lengths
+        self.widths = widths
+        c, s = math.cos(yaw), math.sin(yaw)
+        shape_filter = pymunk.ShapeFilter(group=group)
+        along = 0.0  # distance of the current link's front end behind the nose
+        nose_offset = config.head_length / 2
+        for i, (length, height, width, mass) in enumerate(zip(lengths, heights, widths, masses)):
+            centre = nose_offset - along - length / 2  # along the fish axis, head centre = 0
+            eff_mass = mass * (1.0 + config.added_mass_ratio)
+            body = pymunk.Body(eff_mass, pymunk.moment_for_box(eff_mass, (length, width)))
+            body.position = (x + c * centre, y + s * centre)
+            body.angle = yaw
+            if i == 0:
+                vertices = [(length / 2, 0.0), (length / 2 - 0.07, width / 2),
+                            (-length / 2, 0.35 * width), (-length / 2, -0.35 * width),
+                            (length / 2 - 0.07, -width / 2)]
+            else:
+                vertices = [(length / 2, width / 2), (-length / 2, width / 2),
+                            (-length / 2, -width / 2), (length / 2, -width / 2)]
+            shape = pymunk.Poly(body, vertices)
+            shape.filter = shape_filter
+            shape.collision_type = FISH_COLLISION_TYPE
+            shape.friction = 0.3
+            shape.elasticity = 0.1
+            space.add(body, shape)
+            self.bodies.append(body)
+            self.shapes.append(shape)
+            if i > 0:
+                front = self.bodies[i - 1]
+                joint_at = nose_offset - along
+                anchor = (x + c * joint_at, y + s * joint_at)
+                pivot = pymunk.PivotJoint(front, body, anchor)
+                limit = pymunk.RotaryLimitJoint(front, body, -config.joint_limit, config.joint_limit)
+                motor = pymunk.SimpleMotor(front, body, 0.0)
+                motor.max_force = config.servo_torque_limit
+                space.add(pivot, limit, motor)
+                self.motors.append(motor)
+            along += length
+        self.head = self.bodies[0]
+        rho = config.water_density
+        self.drag = [(body._body, hydro.link_drag(l, h, w, rho, config.normal_drag_coefficient,
+                                            config.tangential_drag_coefficient))
+                     for body, l, h, w in zip(self.bodies, lengths, heights, widths)]
+        self._joint_bodies = [(self.bodies[i], self.bodies[i + 1], self.motors[i])
+                              for i in range(len(self.motors))]
+        # Raw chipmunk handles for the per-step servo loop (see hydro.apply_drag).
+        self._motor_handles = [motor._constraint for motor in self.motors]
+        self._angles = [0.0] * len(self.bodies)
+        self._head_forward = 0.0
+        self.joint_targets = [0.0] * len(self.motors)
+        # Vertical plane.
+        total_mass = sum(masses) * (1.0 + config.added_mass_ratio)
+        self._vertical_mass = total_mass
+        top_area = math.pi / 4 * config.length * config.head_width
+        self._k_vertical = 0.5 * rho * config.vertical_drag_coefficient * top_area
+        self._depth_margin = config.head_height / 2
+        self.depth = _clip(depth, self._depth_margin, tank_depth - self._depth_margin)
+        self.sink_speed = 0.0
+        self.pitch = 0.0
+        self.pump_fill = 0.0
+        self.pump_command = 0.0
+        self.cog = 0.0
+        self.cog_command = 0.0
+        self.pump_running = False
+
+    # -- commands -------------------------------------------------------------
+
+    def set_joint_targets(self, angles):
+        """Set the servo targets, clamped to the joint limit; return the clamped list."""
+        lim = self.config.joint_limit
+        self.joint_targets = [_clip(float(a), -lim, lim) for a in angles]
+        return list(self.joint_targets)
+
+    # -- physics ----------------------------------------------------------------
+
+    def apply_forces(self, current_x, current_y):
+        """Drag, then the servo loops, before each pymunk step."""
+        angles = self._angles
+        self._head_forward = hydro.apply_drag(self.drag, current_x, current_y, angles)
+        cfg = self.config
+        gain, rate_max = cfg.servo_gain, cfg.servo_rate_limit
+        for i, motor in enumerate(self._motor_handles):
+            rate = gain * (self.joint_targets[i] - (angles[i + 1] - angles[i]))
+            # SimpleMotor holds front.w - back.w = rate, hence the sign.
+            _set_motor_rate(motor, -_clip(rate, -rate_max, rate_max))
+
+    def step_vertical(self, dt):
+        """Pump, centre of gravity, pitch and depth (the module docstring's equations)."""
+        cfg = self.config
+        pump_step = cfg.pump_rate * dt
+        gap = self.pump_command - self.pump_fill
+        self.pump_running = abs(gap) > 1e-9
+        self.pump_fill += _clip(gap, -pump_step, pump_step)
+        cog_step = cfg.cog_rate * dt
+        self.cog += _clip(self.cog_command - self.cog, -cog_step, cog_step)
+        self.pitch += (self.cog * cfg.cog_pitch_max - self.pitch) * dt / cfg.pitch_time_constant
+        force = self.pump_fill * cfg.buoyancy_force_max + hydro.quadratic_drag(
+            self._k_vertical, self.sink_speed)
+        self.sink_speed += force / self._vertical_mass * dt
+        # The head's forward speed as measured by the drag pass just before the step.
+        depth = self.depth + (self.sink_speed + self._head_forward * math.sin(self.pitch)) * dt
+        lo, hi = self._depth_margin, self.tank_depth - self._depth_margin
+        if depth < lo or depth > hi:
+            depth = _clip(depth, lo, hi)
+            self.sink_speed = 0.0
+        self.depth = depth
+
+    # -- state --------------------------------------------------------------------
+
+    def joint_angles(self):
+        return [back.angle - front.angle for front, back, _ in self._joint_bodies]
+
+    def joint_rates(self):
+        return [back.angular_velocity - front.angular_velocity
+                for front, back, _ in self._joint_bodies]
+
+    def servo_torques(self, dt):
+        """Torque each servo applied over the last step (N m), from the motor impulse."""
+        return [motor.impulse / dt for motor in self.motors]
+
+    def link_poses(self):
+        """(x, y, angle, length, width) of each link, head first."""
+        return [(b.position.x, b.position.y, b.angle, l, w)
+                for b, l, w in zip(self.bodies, self.lengths, self.widths)]

@@ -1,0 +1,363 @@
+"""sim_node: the sensor/servo driver of the simulated Aifi (DESIGN.md sections 2-4).
+
+A thin adapter over :class:`aifi_sim.world.Simulator`: it owns the
+parameters, the clock, the publishers and the subscriptions, and nothing of
+the physics. For every fish in the tank (parameter ``fish_namespaces``) it
+publishes, under that fish's namespace, ``ir/front|left|right|down``,
+``imu``, ``pressure``, ``joint_states``, ``battery``, ``ground_truth/odom``
+and ``markers``, each at its sensor's rate, and subscribes to
+``tail_controller/commands``, ``buoyancy/command`` and ``cog/command``. It
+publishes ``/clock`` and serves ``reset`` (std_srvs/Trigger).
+
+Time. The simulator owns time: ``/clock`` advances one control tick
+(``1/control_rate``) at a time. *Free-running*: ticks follow the wall clock
+scaled by ``real_time_factor``. *Lockstep*: after publishing tick k >= 1 the
+node waits until every fish's ``tail_controller/commands`` has answered (a
+controller on a sim-time timer of the control period answers each tick), so
+a run with a seed is reproducible and as fast as the graph. Tick 0 (start
+or reset) needs no answer, since sim-time timers first fire one period
+after they start; but the first tick is taken only once every fish's
+command topic has a matched publisher and ``/clock`` a matched subscriber,
+so that no controller misses the start. If no answer comes within
+``lockstep_timeout`` wall seconds it advances anyway and warns, so that a
+lone sim_node still runs (one tick per timeout). ``reset`` rebuilds the tank and fish
+from the current parameters; simulated time keeps counting (it never jumps
+back, which would confuse every sim-time timer in the graph).
+
+Bad input never reaches the physics: a command that is malformed (wrong
+length, NaN, inf) is refused with a warning; one beyond the servo, pump or
+CoG limits is clamped with a warning. A parameter set that is out of range,
+not finite, or names an unreadable tank file is refused with the reason.
+Physical settings (tank, fish, sensors, seed, start poses) take effect at
+the next ``reset``; timing settings at once.
+"""
+
+import math
+import time
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
+from nav_msgs.msg import Odometry
+from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_sim import config as sim_config
+from aifi_sim.markers import tank_markers
+from aifi_sim.tank import TankFileError, load_tank
+from aifi_sim.world import FishSetup, Simulator
+
+_SENSOR_TOPIC = {
+    'ir_front': (topics.IR_FRONT, Range), 'ir_left': (topics.IR_LEFT, Range),
+    'ir_right': (topics.IR_RIGHT, Range), 'ir_down': (topics.IR_DOWN, Range),
+    'imu': (topics.IMU, Imu), 'pressure': (topics.PRESSURE, FluidPressure),
+    'joint_states': (topics.JOINT_STATES, JointState), 'battery': (topics.BATTERY, BatteryState),
+    'ground_truth': (topics.GROUND_TRUTH_ODOM, Odometry),
+}
+_CONFIG_GROUPS = (('fish', sim_config.FishConfig), ('sensors', sim_config.SensorConfig),
+                  ('physics', sim_config.PhysicsConfig))
+# Parameters that take effect at once; every other one at the next reset.
+_TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate'}
+_MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
+
+
+def _float_range(lo, hi):
+    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+
+
+class _FishPort:
+    """Publishers, subscriptions and frame names of one fish."""
+
+    def __init__(self, node, name, prefix):
+        self.name = name
+        self.frame_prefix = prefix.strip('/') or 'aifi'
+        self.publishers = {
+            kind: node.create_publisher(msg_type, prefix + topic, ros_qos.for_topic(topic))
+            for kind, (topic, msg_type) in _SENSOR_TOPIC.items()}
+        self.markers = node.create_publisher(
+            MarkerArray, prefix + topics.MARKERS, ros_qos.for_topic(topics.MARKERS))
+        self.answered = False
+        qos = ros_qos.for_topic(topics.TAIL_COMMANDS)
+        self.tail_subscription = node.create_subscription(
+            Float64MultiArray, prefix + topics.TAIL_COMMANDS,
+            lambda msg: node.on_tail_command(self, msg), qos)
+        node.create_subscription(Float64, prefix + topics.BUOYANCY_COMMAND,
+                                 lambda msg: node.on_scalar_command(self, msg, 'buoyancy'), qos)
+        node.create_subscription(Float64, prefix + topics.COG_COMMAND,
+                                 lambda msg: node.on_scalar_command(self, msg, 'cog'), qos)
+
+    def frame(self, kind):
+        return f'{self.frame_prefix}/{kind}_link'
+
+
+class SimNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('sim_node', **kwargs)
+        self._declare_parameters()
+        self.sim = self._build_simulator()
+        self.ports = []
+        for i, setup in enumerate(self.sim.setups):
+            ns = self._namespaces()[i]
+            prefix = (ns.rstrip('/') + '/') if ns else ''
+            self.ports.append(_FishPort(self, setup.name, prefix))
+        self.clock_pub = self.create_publisher(
+            Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
+        self.create_service(Trigger, topics.RESET_SERVICE, self._on_reset)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+        self._apply_timing()
+        self._last_marker_tick = None
+        self._timer = None
+        self._publish_tick()  # tick 0: the world as it starts
+        self._restart_timer()
+        self.get_logger().info(
+            f'sim_node ready: {len(self.ports)} fish {[p.name for p in self.ports]} in '
+            f'{self.sim.tank.source}, {"lockstep" if self.lockstep else "free-running"} at '
+            f'{self.control_rate:g} Hz control, physics {self.sim.physics.physics_rate:g} Hz')
+
+    # -- parameters -----------------------------------------------------------
+
+    def _declare_parameters(self):
+        d = self.declare_parameter
+        d('tank_file', '', ParameterDescriptor(
+            description='tank YAML file; empty for the built-in 3.0 x 2.0 x 1.0 m tank'))
+        d('seed', 0, ParameterDescriptor(description='seed of every noise sample',
+                                         integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)]))
+        d('control_rate', 50.0, ParameterDescriptor(
+            description='control ticks per simulated second: /clock step and lockstep unit (Hz)',
+            floating_point_range=_float_range(5.0, 500.0)))
+        d('real_time_factor', 1.0, ParameterDescriptor(
+            description='free-running speed: simulated seconds per wall second',
+            floating_point_range=_float_range(0.01, 1000.0)))
+        d('lockstep', False, ParameterDescriptor(
+            description='advance a tick only after every fish answered with a tail command'))
+        d('lockstep_timeout', 2.0, ParameterDescriptor(
+            description='wall seconds to wait for a lockstep answer before advancing anyway',
+            floating_point_range=_float_range(0.001, 3600.0)))
+        d('marker_rate', 5.0, ParameterDescriptor(
+            description='markers per simulated second (Hz)', floating_point_range=_float_range(0.1, 50.0)))
+        d('fish_namespaces', [''], ParameterDescriptor(
+            description="namespace of each fish in the tank; '' is the node's own namespace",
+            type=ParameterType.PARAMETER_STRING_ARRAY))
+        d('start_poses', [1.5, 1.0, 0.0, 0.5], ParameterDescriptor(
+            description='x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish',
+            type=ParameterType.PARAMETER_DOUBLE_ARRAY))
+        for group, cls in _CONFIG_GROUPS:
+            for name, default, (lo, hi), description in sim_config.ranged_fields(cls):
+                if isinstance(default, int) and not isinstance(default, bool):
+                    descriptor = ParameterDescriptor(description=description, integer_range=[
+                        IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
+                else:
+                    default = float(default)
+                    descriptor = ParameterDescriptor(
+                        description=description, floating_point_range=_float_range(lo, hi))
+                d(f'{group}.{name}', default, descriptor)
+
+    def _namespaces(self, overrides=None):
+        return list(self._value('fish_namespaces', overrides))
+
+    def _value(self, name, overrides=None):
+        if overrides and name in overrides:
+            return overrides[name]
+        return self.get_parameter(name).value
+
+    def _build_simulator(self, overrides=None, start_time=0.0):
+        """A Simulator from the parameters (``overrides``: values about to be set)."""
+        tank = load_tank(self._value('tank_file', overrides) or None)
+        configs = {}
+        for group, cls in _CONFIG_GROUPS:
+            values = {name: self._value(f'{group}.{name}', overrides)
+                      for name, *_ in sim_config.ranged_fields(cls)}
+            configs[group] = sim_config.validate(cls(**values))
+        namespaces = self._namespaces(overrides)
+        poses = list(self._value('start_poses', overrides))
+        if not namespaces or len(set(namespaces)) != len(namespaces):
+            raise ValueError(f'fish_namespaces must be distinct and non-empty: {namespaces}')
+        if len(poses) != 4 * len(namespaces):
+            raise ValueError(f'start_poses needs 4 numbers per fish ({4 * len(namespaces)}), '
+                             f'got {len(poses)}')
+        if not all(math.isfinite(v) for v in poses):
+            raise ValueError(f'start_poses must be finite: {poses}')
+        own = self.get_namespace().strip('/') or 'aifi'
+        setups = [FishSetup(name=(ns.strip('/') or own), x=poses[4 * i], y=poses[4 * i + 1],
+                            yaw=poses[4 * i + 2], depth=poses[4 * i + 3])
+                  for i, ns in enumerate(namespaces)]
+        return Simulator(tank=tank, fish=setups, fish_config=configs['fish'],
+                         sensor_config=configs['sensors'], physics=configs['physics'],
+                         seed=self._value('seed', overrides), start_time=start_time)
+
+    def _on_set_parameters(self, params):
+        overrides = {}
+        for p in params:
+            value = p.value
+            if isinstance(value, float) and not math.isfinite(value):
+                return SetParametersResult(successful=False, reason=f'{p.name} must be finite, got {value}')
+            overrides[p.name] = value
+        if 'fish_namespaces' in overrides and list(overrides['fish_namespaces']) != self._namespaces():
+            return SetParametersResult(
+                successful=False, reason='fish_namespaces is fixed at start-up (it names topics)')
+        if set(overrides) - _TIMING:
+            try:
+                self._build_simulator(overrides)  # a dry run: refuse what would not build
+            except (TankFileError, ValueError, TypeError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_timing(self):
+        self.control_rate = self.get_parameter('control_rate').value
+        self.lockstep = self.get_parameter('lockstep').value
+        self.real_time_factor = self.get_parameter('real_time_factor').value
+        self.lockstep_timeout = self.get_parameter('lockstep_timeout').value
+        self.steps_per_tick = max(1, round(self.sim.physics.physics_rate / self.control_rate))
+        marker_rate = self.get_parameter('marker_rate').value
+        self.marker_every = max(1, round(self.control_rate / marker_rate))
+
+    def _on_parameters_set(self, params):
+        if {p.name for p in params} & _TIMING:
+            self._apply_timing()
+            self._restart_timer()
+
+    def _restart_timer(self):
+        if getattr(self, '_timer', None) is not None:
+            self.destroy_timer(self._timer)
+        if self.lockstep:
+            # Only the timeout needs a timer: answers advance the world themselves.
+            period = min(self.lockstep_timeout, 0.05)
+        else:
+            # At most 200 Hz of wall timer; each firing runs the ticks that are due.
+            period = max(1.0 / 200.0, 1.0 / (self.control_rate * self.real_time_factor))
+        self._wall_start = None
+        self._timer = self.create_timer(period, self._on_timer)
+
+    # -- time ----------------------------------------------------------------------
+
+    def _on_timer(self):
+        now = time.monotonic()
+        if self.lockstep:
+            if all(p.answered for p in self.ports) and self._controllers_matched():
+                self._advance()
+            elif now - self._waiting_since >= self.lockstep_timeout:
+                missing = [p.name for p in self.ports if not p.answered]
+                self.get_logger().warn(
+                    f'lockstep: no tail command from {missing} within {self.lockstep_timeout:g} s; '
+                    'advancing anyway', throttle_duration_sec=10.0)
+                self._advance()
+            return
+        if self._wall_start is None:
+            self._wall_start, self._ticks_run = now, 0
+        due = int((now - self._wall_start) * self.real_time_factor * self.control_rate)
+        behind = due - self._ticks_run
+        if behind > _MAX_CATCH_UP:
+            self.get_logger().warn(
+                f'cannot keep real_time_factor {self.real_time_factor:g}: dropping '
+                f'{behind - _MAX_CATCH_UP} ticks of catch-up', throttle_duration_sec=10.0)
+            self._ticks_run = due - _MAX_CATCH_UP
+        while self._ticks_run < due:
+            self._advance()
+            self._ticks_run += 1
+
+    def _controllers_matched(self):
+        return (self.clock_pub.get_subscription_count() > 0 and
+                all(p.tail_subscription.get_publisher_count() > 0 for p in self.ports))
+
+    def _advance(self):
+        """Run one control tick of physics and publish what it produced."""
+        self.sim.step(self.steps_per_tick)
+        self._publish_tick()
+
+    def _publish_tick(self):
+        """Publish the readings of the tick just run, markers when due, then ``/clock``.
+
+        In lockstep the world then waits for every fish's answer; tick 0
+        (start, reset) counts as answered by the initial zero targets, since
+        sim-time timers first fire one period after they start.
+        """
+        for port in self.ports:
+            for kind, reading in self.sim.drain(port.name):
+                port.publishers[kind].publish(self._to_msg(port, kind, reading))
+        tick = self.sim.tick // self.steps_per_tick
+        if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
+            self._last_marker_tick = tick
+            for port in self.ports:
+                port.markers.publish(tank_markers(
+                    self.sim, port.name, convert.stamp_to_time(self.sim.time)))
+        at_start = self.sim.tick == 0
+        for port in self.ports:
+            port.answered = at_start
+        self._waiting_since = time.monotonic()
+        self.clock_pub.publish(Clock(clock=convert.stamp_to_time(self.sim.time)))
+
+    @staticmethod
+    def _to_msg(port, kind, reading):
+        if kind.startswith('ir_'):
+            return convert.range_to_msg(reading, port.frame(kind))
+        if kind == 'imu':
+            return convert.imu_to_msg(reading, port.frame('imu'))
+        if kind == 'pressure':
+            return convert.pressure_to_msg(reading, port.frame('pressure'))
+        if kind == 'joint_states':
+            return convert.joints_to_msg(reading)
+        if kind == 'battery':
+            return convert.battery_to_msg(reading)
+        return convert.ground_truth_to_odom(reading, f'{port.frame_prefix}/base_link')
+
+    # -- commands ----------------------------------------------------------------------
+
+    def on_tail_command(self, port, msg):
+        try:
+            command = convert.tail_command_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warn(f'{port.name}: refused: {exc}', throttle_duration_sec=2.0)
+            return
+        applied = self.sim.set_tail_targets(port.name, command.angles)
+        if any(abs(a - b) > 1e-12 for a, b in zip(applied, command.angles)):
+            self.get_logger().warn(
+                f'{port.name}: tail targets {list(command.angles)} clamped to the joint limit '
+                f'+-{self.sim.fish_config.joint_limit:.3f} rad', throttle_duration_sec=2.0)
+        port.answered = True
+        if self.lockstep and all(p.answered for p in self.ports):
+            self._advance()
+
+    def on_scalar_command(self, port, msg, which):
+        topic = topics.BUOYANCY_COMMAND if which == 'buoyancy' else topics.COG_COMMAND
+        try:
+            value = convert.scalar_command_from_msg(msg, topic)
+        except ValueError as exc:
+            self.get_logger().warn(f'{port.name}: refused: {exc}', throttle_duration_sec=2.0)
+            return
+        setter = self.sim.set_buoyancy if which == 'buoyancy' else self.sim.set_cog
+        applied = setter(port.name, value)
+        if applied != value:
+            self.get_logger().warn(f'{port.name}: {topic} {value} clamped to {applied}',
+                                   throttle_duration_sec=2.0)
+
+    def _on_reset(self, request, response):
+        try:
+            sim = self._build_simulator(start_time=self.sim.time)
+        except (TankFileError, ValueError) as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        self.sim = sim
+        self._apply_timing()
+        self._last_marker_tick = None
+        self._publish_tick()
+        if self.lockstep and self._controllers_matched():
+            self._advance()  # tick 0 needs no answer; don't wait a timer period for it
+        response.success = True
+        response.message = f'reset at t = {self.sim.time:.3f} s (seed {sim.seed})'
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(argv=None):
+    from aifi_msgs_py.ros_runtime import run_nodes
+    return run_nodes([SimNode], argv, description=__doc__.split('\n')[0])
+
+
+if __name__ == '__main__':
+    main()

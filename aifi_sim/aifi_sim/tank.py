@@ -1,0 +1,161 @@
+"""The tank: walls, static obstacles, moving obstacles and a uniform current.
+
+A tank file is YAML::
+
+    tank: {length: 3.0, width: 2.0, depth: 1.0}     # metres; x along length
+    current: [0.0, 0.0]                              # uniform water velocity (m/s)
+    static_obstacles:                                # full-depth posts and blocks
+      - {shape: circle, x: 1.5, y: 0.2, radius: 0.05}
+      - {shape: box, x: 2.0, y: 1.0, length: 0.3, width: 0.1, yaw: 0.0}
+    moving_obstacles:                                # "other fishes", looped paths
+      - {radius: 0.08, speed: 0.1, waypoints: [[0.5, 0.5], [2.5, 0.5]]}
+
+Every key is optional; what is missing takes the default tank's value (3.0 x
+2.0 x 1.0 m, still water, no obstacles). The frame is the one of
+:mod:`aifi_msgs_py.readings`: the tank spans x in [0, length], y in [0, width].
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Tuple
+
+import yaml
+
+DEFAULT_TANK_FILE = Path(__file__).with_name('tanks') / 'default.yaml'
+
+
+class TankFileError(ValueError):
+    """A tank file that cannot be used; the message names the file and the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CircleObstacle:
+    x: float
+    y: float
+    radius: float
+
+
+@dataclasses.dataclass(frozen=True)
+class BoxObstacle:
+    x: float
+    y: float
+    length: float
+    width: float
+    yaw: float = 0.0
+
+    def corners(self):
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        hl, hw = self.length / 2, self.width / 2
+        return [(self.x + c * dx - s * dy, self.y + s * dx + c * dy)
+                for dx, dy in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+
+
+@dataclasses.dataclass(frozen=True)
+class MovingObstacle:
+    radius: float
+    speed: float
+    waypoints: Tuple[Tuple[float, float], ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class Tank:
+    length: float = 3.0
+    width: float = 2.0
+    depth: float = 1.0
+    current: Tuple[float, float] = (0.0, 0.0)
+    static_obstacles: tuple = ()
+    moving_obstacles: tuple = ()
+    source: str = '<default tank>'
+
+    def contains(self, x, y, margin=0.0):
+        return margin <= x <= self.length - margin and margin <= y <= self.width - margin
+
+
+def load_tank(path=None):
+    """Read a tank file (``None``: the built-in default tank)."""
+    if path is None or str(path) == '':
+        path = DEFAULT_TANK_FILE
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise TankFileError(f'tank file {path}: cannot read ({exc.strerror})') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TankFileError(f'tank file {path}: not valid YAML ({exc})') from None
+    return tank_from_dict(data or {}, source=str(path))
+
+
+def tank_from_dict(data, source='<dict>'):
+    """Build and check a :class:`Tank`; ``TankFileError`` names ``source`` and the key."""
+
+    def fail(key, why):
+        raise TankFileError(f'tank file {source}: {key}: {why}')
+
+    def number(value, key, positive=False):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            fail(key, f'{value!r} is not a finite number')
+        if positive and value <= 0:
+            fail(key, f'{value!r} must be positive')
+        return float(value)
+
+    def point(value, key):
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            fail(key, f'{value!r} is not a pair [x, y]')
+        return (number(value[0], f'{key}[0]'), number(value[1], f'{key}[1]'))
+
+    if not isinstance(data, dict):
+        fail('<top>', 'the file must hold a mapping')
+    unknown = set(data) - {'tank', 'current', 'static_obstacles', 'moving_obstacles'}
+    if unknown:
+        fail(', '.join(sorted(unknown)), 'unknown key')
+    box = data.get('tank', {}) or {}
+    if not isinstance(box, dict):
+        fail('tank', 'must be a mapping with length, width, depth')
+    length = number(box.get('length', 3.0), 'tank.length', positive=True)
+    width = number(box.get('width', 2.0), 'tank.width', positive=True)
+    depth = number(box.get('depth', 1.0), 'tank.depth', positive=True)
+    current = point(data.get('current', [0.0, 0.0]), 'current')
+
+    def inside(x, y, key):
+        if not (0 <= x <= length and 0 <= y <= width):
+            fail(key, f'({x}, {y}) is outside the {length} x {width} m tank')
+
+    static = []
+    for i, item in enumerate(data.get('static_obstacles', []) or []):
+        key = f'static_obstacles[{i}]'
+        if not isinstance(item, dict):
+            fail(key, 'must be a mapping')
+        shape = item.get('shape', 'circle')
+        x, y = number(item.get('x'), f'{key}.x'), number(item.get('y'), f'{key}.y')
+        inside(x, y, key)
+        if shape == 'circle':
+            static.append(CircleObstacle(x, y, number(item.get('radius'), f'{key}.radius', True)))
+        elif shape == 'box':
+            static.append(BoxObstacle(
+                x, y, number(item.get('length'), f'{key}.length', True),
+                number(item.get('width'), f'{key}.width', True),
+                number(item.get('yaw', 0.0), f'{key}.yaw')))
+        else:
+            fail(f'{key}.shape', f'{shape!r} is neither circle nor box')
+
+    moving = []
+    for i, item in enumerate(data.get('moving_obstacles', []) or []):
+        key = f'moving_obstacles[{i}]'
+        if not isinstance(item, dict):
+            fail(key, 'must be a mapping')
+        waypoints = item.get('waypoints')
+        if not isinstance(waypoints, (list, tuple)) or len(waypoints) < 2:
+            fail(f'{key}.waypoints', 'needs at least two [x, y] points')
+        points = tuple(point(p, f'{key}.waypoints[{j}]') for j, p in enumerate(waypoints))
+        for j, (x, y) in enumerate(points):
+            inside(x, y, f'{key}.waypoints[{j}]')
+        moving.append(MovingObstacle(
+            radius=number(item.get('radius', 0.08), f'{key}.radius', True),
+            speed=number(item.get('speed', 0.1), f'{key}.speed', True),
+            waypoints=points))
+
+    return Tank(length=length, width=width, depth=depth, current=current,
+                static_obstacles=tuple(static), moving_obstacles=tuple(moving), source=source)

@@ -1,0 +1,315 @@
+"""The simulator core: a tank with one or more fish, stepped at a fixed rate.
+
+:class:`Simulator` owns the pymunk space, the fish, the moving obstacles and
+the sensor schedule. Time is an integer count of physics steps (``tick``),
+so simulated time never drifts and a seed fixes the whole run: every source
+of randomness is a ``random.Random`` seeded from ``(seed, fish name)``, and
+pymunk is deterministic for a given sequence of calls.
+
+Each sensor samples on the physics steps that are multiples of its period
+(``physics_rate / rate``, rounded); its readings go to the fish's
+``latest`` dict and, when a consumer asked for them (``queue_readings``),
+to ``outbox`` in time order, which is what ``sim_node`` publishes.
+
+Minimal use::
+
+    sim = Simulator(seed=1)
+    sim.set_tail_targets('aifi', [0.2, 0.3, 0.4])
+    sim.advance(2.0)
+    truth = sim.ground_truth('aifi')
+"""
+
+import dataclasses
+import math
+import random
+
+import pymunk
+
+from aifi_msgs_py import readings
+from aifi_msgs_py.angles import wrap
+from aifi_sim import config as sim_config
+from aifi_sim.fish import FISH_COLLISION_TYPE, SimulatedFish
+from aifi_sim.sensors import FishSensors
+from aifi_sim.tank import BoxObstacle, CircleObstacle, Tank
+
+WALL_COLLISION_TYPE = 2
+OBSTACLE_COLLISION_TYPE = 3
+
+SENSOR_KINDS = ('ir_front', 'ir_left', 'ir_right', 'ir_down', 'imu', 'pressure',
+                'joint_states', 'battery', 'ground_truth')
+_KIND_RATE = {'ir_front': 'ir_rate', 'ir_left': 'ir_rate', 'ir_right': 'ir_rate',
+              'ir_down': 'ir_rate', 'imu': 'imu_rate', 'pressure': 'pressure_rate',
+              'joint_states': 'joint_states_rate', 'battery': 'battery_rate',
+              'ground_truth': 'ground_truth_rate'}
+
+
+@dataclasses.dataclass
+class FishSetup:
+    """A fish to put in the tank, and where (the head's centre; depth below the surface)."""
+
+    name: str = 'aifi'
+    x: float = 1.5
+    y: float = 1.0
+    yaw: float = 0.0
+    depth: float = 0.5
+
+
+class _Entry:
+    """A fish with its sensors, schedule, outbox and bump record."""
+
+    def __init__(self, fish, sensors):
+        self.fish = fish
+        self.sensors = sensors
+        self.latest = {}
+        self.outbox = []
+        self.queue_readings = False
+        self.bumps = 0
+        self.last_bump_time = None
+
+
+class Simulator:
+    """A tank, its fish and its obstacles; see the module docstring.
+
+    Arguments:
+        tank: a :class:`~aifi_sim.tank.Tank` (default: 3.0 x 2.0 x 1.0 m, empty).
+        fish: the :class:`FishSetup` of each fish (default: one fish ``aifi``
+            in the middle of the tank, facing +x).
+        fish_config, sensor_config, physics: the settings of
+            :mod:`aifi_sim.config`; validated here.
+        seed: fixes every noise sample.
+        start_time: simulated time at tick 0 (s); a driver that rebuilds the
+            world keeps its clock running by passing the time it had reached.
+    """
+
+    def __init__(self, tank=None, fish=None, fish_config=None, sensor_config=None,
+                 physics=None, seed=0, start_time=0.0):
+        self.tank = tank or Tank()
+        self.setups = [dataclasses.replace(f) for f in (fish or [FishSetup()])]
+        names = [f.name for f in self.setups]
+        if len(set(names)) != len(names):
+            raise ValueError(f'fish names must be unique, got {names}')
+        self.fish_config = sim_config.validate(fish_config or sim_config.FishConfig())
+        self.sensor_config = sim_config.validate(sensor_config or sim_config.SensorConfig())
+        self.physics = sim_config.validate(physics or sim_config.PhysicsConfig())
+        self.dt = 1.0 / self.physics.physics_rate
+        self.seed = seed
+        self.start_time = float(start_time)
+        self.reset()
+
+    # -- building -------------------------------------------------------------
+
+    def reset(self, seed=None, setups=None):
+        """Rebuild the tank and every fish from scratch (same seed: same run)."""
+        if seed is not None:
+            self.seed = seed
+        if setups is not None:
+            self.setups = [dataclasses.replace(f) for f in setups]
+        for setup in self.setups:
+            if not self.tank.contains(setup.x, setup.y):
+                raise ValueError(f'start of fish {setup.name!r} ({setup.x}, {setup.y}) '
+                                 f'is outside the tank')
+        self.tick = 0
+        space = pymunk.Space()
+        space.iterations = self.physics.solver_iterations
+        self.space = space
+        self._build_tank()
+        self.entries = {}
+        self._shape_owner = {}
+        for group, setup in enumerate(self.setups, start=1):
+            fish = SimulatedFish(space, setup.name, self.fish_config, group, setup.x,
+                                 setup.y, setup.yaw, setup.depth, self.tank.depth)
+            rng = random.Random(f'{self.seed}:{setup.name}')
+            entry = _Entry(fish, FishSensors(space, fish, self.sensor_config, rng))
+            self.entries[setup.name] = entry
+            for shape in fish.shapes:
+                self._shape_owner[shape] = entry
+        for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, FISH_COLLISION_TYPE):
+            space.on_collision(FISH_COLLISION_TYPE, kind, begin=self._on_bump)
+        rate = self.physics.physics_rate
+        self._periods = {kind: max(1, round(rate / getattr(self.sensor_config, attr)))
+                         for kind, attr in _KIND_RATE.items()}
+        self._sample_all()
+
+    def _build_tank(self):
+        t = self.tank
+        static = self.space.static_body
+        # Wall segments are rounded: set them back by their radius so that the
+        # water side of each wall lies exactly on the tank's boundary.
+        r = 0.01
+        corners = [(-r, -r), (t.length + r, -r), (t.length + r, t.width + r), (-r, t.width + r)]
+        for a, b in zip(corners, corners[1:] + corners[:1]):
+            wall = pymunk.Segment(static, a, b, r)
+            wall.collision_type = WALL_COLLISION_TYPE
+            wall.friction = 0.3
+            self.space.add(wall)
+        for obstacle in t.static_obstacles:
+            if isinstance(obstacle, CircleObstacle):
+                shape = pymunk.Circle(static, obstacle.radius, (obstacle.x, obstacle.y))
+            elif isinstance(obstacle, BoxObstacle):
+                shape = pymunk.Poly(static, obstacle.corners())
+            else:  # pragma: no cover - tank_from_dict only builds the two
+                raise TypeError(obstacle)
+            shape.collision_type = OBSTACLE_COLLISION_TYPE
+            self.space.add(shape)
+        self.movers = []
+        for mover in t.moving_obstacles:
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            body.position = mover.waypoints[0]
+            shape = pymunk.Circle(body, mover.radius)
+            shape.collision_type = OBSTACLE_COLLISION_TYPE
+            self.space.add(body, shape)
+            self.movers.append([body, mover, 1])
+
+    def _on_bump(self, arbiter, space, data):
+        for shape in arbiter.shapes:
+            entry = self._shape_owner.get(shape)
+            if entry is not None:
+                entry.bumps += 1
+                entry.last_bump_time = self.time
+
+    # -- commands ---------------------------------------------------------------
+
+    def entry(self, name):
+        try:
+            return self.entries[name]
+        except KeyError:
+            raise KeyError(f'no fish {name!r} in the tank; fish: {sorted(self.entries)}') from None
+
+    def fish(self, name='aifi'):
+        return self.entry(name).fish
+
+    def set_tail_targets(self, name, angles):
+        """Servo targets (rad) for the three tail joints; returns them clamped to the limits.
+
+        Raises ``ValueError`` for a wrong count or a non-finite angle and then
+        changes nothing.
+        """
+        angles = list(angles)
+        fish = self.fish(name)
+        if len(angles) != len(fish.motors) or not all(math.isfinite(a) for a in angles):
+            raise ValueError(f'tail targets must be {len(fish.motors)} finite angles, got {angles}')
+        return fish.set_joint_targets(angles)
+
+    def set_buoyancy(self, name, value):
+        """Pump command in [-1, 1] (+1 full: sinks); returns it clamped."""
+        return self._set_vertical(name, 'pump_command', value)
+
+    def set_cog(self, name, value):
+        """Centre-of-gravity command in [-1, 1] (+1 forward: nose down); returns it clamped."""
+        return self._set_vertical(name, 'cog_command', value)
+
+    def _set_vertical(self, name, attribute, value):
+        if not math.isfinite(value):
+            raise ValueError(f'{attribute} must be finite, got {value!r}')
+        fish = self.fish(name)
+        value = min(1.0, max(-1.0, float(value)))
+        setattr(fish, attribute, value)
+        return value
+
+    # -- stepping -----------------------------------------------------------------
+
+    @property
+    def time(self):
+        return self.start_time + self.tick * self.dt
+
+    def step(self, n=1):
+        """Advance ``n`` physics steps."""
+        dt = self.dt
+        cx, cy = self.tank.current
+        fishes = [e.fish for e in self.entries.values()]
+        for _ in range(n):
+            for record in self.movers:
+                self._move_obstacle(record)
+            for fish in fishes:
+                fish.apply_forces(cx, cy)
+            self.space.step(dt)
+            for fish in fishes:
+                fish.step_vertical(dt)
+            self.tick += 1
+            if self.tick >= self._next_sample_tick:
+                self._sample_due()
+
+    def advance(self, seconds):
+        """Advance by ``seconds`` of simulated time (rounded to whole steps)."""
+        self.step(max(0, int(round(seconds / self.dt))))
+
+    def _move_obstacle(self, record):
+        """Steer a kinematic obstacle along its looped waypoints at its speed."""
+        body, mover, index = record
+        target = mover.waypoints[index]
+        px, py = body.position
+        dx, dy = target[0] - px, target[1] - py
+        dist = math.hypot(dx, dy)
+        if dist <= mover.speed * self.dt:
+            record[2] = (index + 1) % len(mover.waypoints)
+        if dist > 1e-9:
+            body.velocity = (mover.speed * dx / dist, mover.speed * dy / dist)
+
+    def _sample_due(self):
+        tick = self.tick
+        self._sample([kind for kind, period in self._periods.items() if tick % period == 0])
+        self._schedule_next()
+
+    def _schedule_next(self):
+        tick = self.tick
+        self._next_sample_tick = min((tick // p + 1) * p for p in self._periods.values())
+
+    def _sample_all(self):
+        self._sample(SENSOR_KINDS)
+        self._schedule_next()
+
+    def _sample(self, kinds):
+        stamp = self.time
+        for name, entry in self.entries.items():
+            s = entry.sensors
+            for kind in kinds:
+                if kind.startswith('ir_'):
+                    reading = s.ir(kind[3:], stamp)
+                elif kind == 'imu':
+                    reading = s.imu(stamp)
+                elif kind == 'pressure':
+                    reading = s.pressure(stamp)
+                elif kind == 'joint_states':
+                    reading = s.joint_states(stamp, self.dt,
+                                             self._periods['joint_states'] * self.dt)
+                elif kind == 'battery':
+                    reading = s.battery(stamp)
+                else:
+                    reading = self._truth(entry, stamp)
+                entry.latest[kind] = reading
+                if entry.queue_readings:
+                    entry.outbox.append((kind, reading))
+
+    # -- reading out ------------------------------------------------------------------
+
+    def drain(self, name):
+        """Readings queued since the last call, in time order (``queue_readings`` on)."""
+        entry = self.entry(name)
+        entry.queue_readings = True
+        out, entry.outbox = entry.outbox, []
+        return out
+
+    def latest(self, name, kind):
+        return self.entry(name).latest[kind]
+
+    def ground_truth(self, name='aifi'):
+        """Where the fish is now (the overhead camera; evaluation only)."""
+        return self._truth(self.entry(name), self.time)
+
+    def _truth(self, entry, stamp):
+        fish = entry.fish
+        head = fish.head
+        (x, y), (vx, vy) = head.position, head.velocity
+        forward = vx * math.cos(head.angle) + vy * math.sin(head.angle)
+        return readings.GroundTruth(
+            stamp=stamp, x=x, y=y, depth=fish.depth,
+            yaw=wrap(head.angle),
+            pitch=fish.pitch, vx=vx, vy=vy,
+            vz=fish.sink_speed + forward * math.sin(fish.pitch),
+            yaw_rate=head.angular_velocity)
+
+    def bumps(self, name='aifi'):
+        return self.entry(name).bumps
+
+    def link_poses(self, name='aifi'):
+        return self.fish(name).link_poses()

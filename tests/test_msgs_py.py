@@ -1,0 +1,119 @@
+"""aifi_msgs_py: names, enums and the dataclass <-> message converters."""
+
+import math
+
+import pytest
+
+from aifi_msgs_py import angles, convert, enums, readings, topics
+from aifi_msgs_py.env import confine_dds
+
+
+def test_confine_dds_defaults_to_localhost_and_a_user_setting_wins():
+    env = {}
+    assert confine_dds(env) == 'LOCALHOST'
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
+    assert confine_dds(env) == 'SUBNET'
+
+
+def test_topic_names_are_relative_except_clock_and_every_topic_has_a_qos():
+    names = [v for k, v in vars(topics).items() if k.isupper() and isinstance(v, str)
+             and k not in ('DEFAULT_NAMESPACE', 'RESET_SERVICE')]
+    for name in names:
+        assert name.startswith('/') == (name == topics.CLOCK), name
+        assert name in topics.TOPIC_QOS, name
+    assert topics.TOPIC_QOS[topics.MARKERS].transient_local
+
+
+def test_enums_parse_and_refuse_unknown_names():
+    assert enums.SwimPattern.parse('sharp_turn_left') is enums.SwimPattern.SHARP_TURN_LEFT
+    with pytest.raises(ValueError, match="unknown SwimPattern 'moonwalk'"):
+        enums.SwimPattern.parse('moonwalk')
+    assert enums.LevelAction.FLW.behaviour is enums.Behaviour.FOLLOW_WALL
+    assert [a.value for a in enums.LevelAction] == [0, 1, 2, 3]
+
+
+def test_stamp_round_trip_is_exact_to_the_nanosecond():
+    for stamp in (0.0, 0.005, 12.34, 3600.000000001):
+        t = convert.stamp_to_time(stamp)
+        assert 0 <= t.nanosec < 1_000_000_000
+        assert convert.time_to_stamp(t) == pytest.approx(stamp, abs=1e-9)
+    assert convert.stamp_to_time(0.02 * 7).nanosec == 140_000_000
+
+
+@pytest.mark.parametrize('rpy', [(0.0, 0.0, 0.0), (0.1, -0.2, 3.0), (0.0, 0.3, -2.5)])
+def test_quaternion_round_trip(rpy):
+    back = convert.rpy_from_quaternion(convert.quaternion_from_rpy(*rpy))
+    assert back == pytest.approx(rpy, abs=1e-9)
+
+
+def test_sensor_readings_survive_the_round_trip_through_messages():
+    r = readings.RangeReading(stamp=1.25, range=0.31)
+    msg = convert.range_to_msg(r, 'aifi/ir_front_link')
+    assert msg.radiation_type == msg.INFRARED and msg.max_range == pytest.approx(0.40)
+    assert convert.range_from_msg(msg).range == pytest.approx(0.31)
+
+    imu = readings.ImuReading(stamp=2.0, roll=0.01, pitch=-0.1, yaw=1.2,
+                              angular_velocity=(0.0, 0.0, 0.5),
+                              linear_acceleration=(0.1, 0.0, 9.8))
+    back = convert.imu_from_msg(convert.imu_to_msg(imu, 'imu_link'))
+    assert (back.roll, back.pitch, back.yaw) == pytest.approx((0.01, -0.1, 1.2))
+    assert back.angular_velocity == pytest.approx((0.0, 0.0, 0.5))
+
+    p = readings.PressureReading(stamp=0.5, pressure=106230.0, variance=900.0)
+    assert convert.pressure_from_msg(convert.pressure_to_msg(p, 'p')) == p
+
+    j = readings.JointReading(stamp=0.1, positions=(0.1, -0.2, 0.3),
+                              velocities=(1.0, 2.0, 3.0), currents=(0.2, 0.3, 0.4))
+    msg = convert.joints_to_msg(j)
+    assert list(msg.name) == list(topics.TAIL_JOINT_NAMES)
+    assert convert.joints_from_msg(msg) == j
+
+    b = readings.BatteryReading(stamp=3.0, voltage=8.1, current=1.2, percentage=0.9)
+    msg = convert.battery_to_msg(b)
+    assert msg.current < 0  # discharging, per sensor_msgs/BatteryState
+    assert convert.battery_from_msg(msg) == b
+
+
+def test_joint_states_are_read_by_name_whatever_the_order():
+    j = readings.JointReading(stamp=0.1, positions=(0.1, -0.2, 0.3),
+                              velocities=(1.0, 2.0, 3.0), currents=(0.2, 0.3, 0.4))
+    msg = convert.joints_to_msg(j)
+    msg.name = list(reversed(msg.name))
+    msg.position = list(reversed(msg.position))
+    msg.velocity = list(reversed(msg.velocity))
+    msg.effort = list(reversed(msg.effort))
+    assert convert.joints_from_msg(msg) == j
+    msg.name = ['tail_joint_1', 'tail_joint_2']
+    with pytest.raises(ValueError, match='tail_joint_3'):
+        convert.joints_from_msg(msg)
+
+
+def test_ground_truth_odometry_round_trip_uses_body_frame_twist():
+    g = readings.GroundTruth(stamp=4.0, x=1.0, y=0.5, depth=0.3, yaw=math.pi / 2,
+                             pitch=0.05, vx=0.0, vy=0.2, vz=0.01, yaw_rate=0.1)
+    msg = convert.ground_truth_to_odom(g, 'aifi/base_link')
+    assert msg.header.frame_id == 'tank' and msg.pose.pose.position.z == pytest.approx(-0.3)
+    assert msg.twist.twist.linear.x == pytest.approx(0.2)  # forward, in the body frame
+    back = convert.ground_truth_from_odom(msg)
+    for field in ('x', 'y', 'depth', 'yaw', 'pitch', 'vx', 'vy', 'vz', 'yaw_rate'):
+        assert getattr(back, field) == pytest.approx(getattr(g, field), abs=1e-9), field
+
+
+def test_malformed_commands_are_refused_with_the_reason():
+    ok = convert.tail_command_from_msg(convert.tail_command_to_msg([0.1, 0.2, 0.3]))
+    assert ok.angles == (0.1, 0.2, 0.3)
+    with pytest.raises(ValueError, match='needs 3 joint targets, got 2'):
+        convert.tail_command_from_msg(convert.tail_command_to_msg([0.1, 0.2]))
+    with pytest.raises(ValueError, match=r'non-finite target for tail_joint \[2\]'):
+        convert.tail_command_from_msg(convert.tail_command_to_msg([0.1, math.nan, 0.3]))
+    with pytest.raises(ValueError, match='buoyancy/command'):
+        convert.scalar_command_from_msg(convert.scalar_command_to_msg(math.inf),
+                                        topics.BUOYANCY_COMMAND)
+
+
+def test_heading_change_unwraps_across_pi():
+    yaws = [3.0, 3.1, -3.1, -3.0]  # turning left through +-pi
+    assert angles.heading_change(yaws) == pytest.approx(0.2 + (2 * math.pi - 6.2), abs=1e-9)
+    assert angles.heading_change([]) == 0.0
+    assert angles.wrap(3 * math.pi) == pytest.approx(math.pi)

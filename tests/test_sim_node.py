@@ -1,0 +1,230 @@
+"""sim_node through ROS: topics, lockstep determinism, commands, parameters, reset.
+
+Every test runs its graph in-process in its own context (rclpy's own test
+style) on the session's ROS domain.
+"""
+
+import math
+
+import pytest
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
+from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from aifi_learning.launch_composed import ComposedGraph
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_sim.sim_node import SimNode
+from aifi_sim.tail_beat_node import TailBeatNode
+
+pytestmark = pytest.mark.ros
+
+SENSOR_TYPES = {
+    topics.IR_FRONT: Range, topics.IR_LEFT: Range, topics.IR_RIGHT: Range, topics.IR_DOWN: Range,
+    topics.IMU: Imu, topics.PRESSURE: FluidPressure, topics.JOINT_STATES: JointState,
+    topics.BATTERY: BatteryState, topics.GROUND_TRUTH_ODOM: Odometry, topics.MARKERS: MarkerArray,
+}
+
+
+@pytest.fixture
+def graph(ros_domain_id):
+    with ComposedGraph(domain_id=ros_domain_id) as g:
+        yield g
+
+
+def swim_graph(graph, parameters=None, beat=None):
+    params = {'lockstep': True, 'start_poses': [0.5, 1.0, 0.0, 0.5], 'seed': 7}
+    params.update(parameters or {})
+    sim = graph.add(SimNode, namespace='aifi', parameters=params)
+    graph.add(TailBeatNode, namespace='aifi', sim_time=True, parameters=beat or {})
+    return sim
+
+
+def odom_trace(graph, seconds):
+    probe = graph.node('odom_probe')
+    trace = []
+    probe.create_subscription(
+        Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
+        lambda m: trace.append((convert.time_to_stamp(m.header.stamp), m.pose.pose.position.x,
+                                m.pose.pose.position.y, m.pose.pose.orientation.z)),
+        ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
+    graph.spin_until_sim_time(seconds)
+    return trace
+
+
+def test_every_sensor_topic_is_published_at_its_rate_with_the_right_type(graph):
+    swim_graph(graph)
+    probe = graph.node('probe')
+    received = {topic: [] for topic in SENSOR_TYPES}
+    for topic, msg_type in SENSOR_TYPES.items():
+        probe.create_subscription(msg_type, '/aifi/' + topic, received[topic].append,
+                                  ros_qos.for_topic(topic))
+    graph.spin_until_sim_time(2.0)
+    counts = {topic: len(msgs) for topic, msgs in received.items()}
+    # Two simulated seconds at the default rates (IR 20 Hz, IMU/joints 50, pressure 10,
+    # battery 1, camera 25), allowing for the first tick before the probe matched.
+    expected = {topics.IR_FRONT: 40, topics.IMU: 100, topics.JOINT_STATES: 100,
+                topics.PRESSURE: 20, topics.BATTERY: 2, topics.GROUND_TRUTH_ODOM: 50}
+    for topic, n in expected.items():
+        assert n - 2 <= counts[topic] <= n + 1, (topic, counts)
+    assert counts[topics.MARKERS] >= 5
+    assert received[topics.IR_FRONT][-1].radiation_type == Range.INFRARED
+    assert list(received[topics.JOINT_STATES][-1].name) == list(topics.TAIL_JOINT_NAMES)
+    assert received[topics.GROUND_TRUTH_ODOM][-1].header.frame_id == 'tank'
+    assert received[topics.GROUND_TRUTH_ODOM][-1].pose.pose.position.x > 0.5  # it swims
+
+
+def test_two_lockstep_runs_with_the_same_seed_give_identical_odometry(ros_domain_id):
+    traces = []
+    for _ in range(2):
+        with ComposedGraph(domain_id=ros_domain_id) as graph:
+            swim_graph(graph, beat={'bias': 0.1})
+            traces.append(odom_trace(graph, 4.0))
+    assert len(traces[0]) >= 95
+    n = min(len(traces[0]), len(traces[1]))
+    assert traces[0][:n] == traces[1][:n]
+    assert traces[0][-1][1] > traces[0][0][1]
+
+
+def test_lockstep_waits_for_the_controller(graph):
+    sim = graph.add(SimNode, namespace='aifi', parameters={'lockstep': True,
+                                                           'lockstep_timeout': 3600.0})
+    pub_node = graph.node('slow_controller')
+    pub = pub_node.create_publisher(Float64MultiArray, '/aifi/' + topics.TAIL_COMMANDS,
+                                    ros_qos.for_topic(topics.TAIL_COMMANDS))
+    graph.spin_until(lambda: sim.sim.tick > 0, 5.0)  # tick 0 needs no answer
+    start = sim.sim.tick
+    graph.spin_until(lambda: False, 0.3)
+    assert sim.sim.tick == start  # no answer, no time
+    for i in range(5):
+        pub.publish(convert.tail_command_to_msg([0.0, 0.0, 0.0]))
+        assert graph.spin_until(lambda: sim.sim.tick == start + 4 * (i + 1), 5.0)
+
+
+def test_lone_lockstep_sim_advances_on_its_timeout(graph):
+    sim = graph.add(SimNode, namespace='aifi', parameters={'lockstep': True,
+                                                           'lockstep_timeout': 0.02})
+    assert graph.spin_until(lambda: sim.sim.time >= 0.1, 10.0)
+
+
+def test_bad_commands_are_refused_or_clamped_and_never_corrupt_the_state(graph):
+    sim = graph.add(SimNode, namespace='aifi', parameters={'real_time_factor': 20.0})
+    node = graph.node('bad_commander')
+    qos = ros_qos.for_topic(topics.TAIL_COMMANDS)
+    tail = node.create_publisher(Float64MultiArray, '/aifi/' + topics.TAIL_COMMANDS, qos)
+    pump = node.create_publisher(Float64, '/aifi/' + topics.BUOYANCY_COMMAND, qos)
+    cog = node.create_publisher(Float64, '/aifi/' + topics.COG_COMMAND, qos)
+    graph.spin_until(lambda: tail.get_subscription_count() > 0 and
+                     pump.get_subscription_count() > 0, 5.0)
+    tail.publish(convert.tail_command_to_msg([0.1, 0.2, 0.3]))
+    fish = sim.sim.fish('aifi')
+    assert graph.spin_until(lambda: fish.joint_targets == [0.1, 0.2, 0.3], 5.0)
+    for bad in ([math.nan, 0.0, 0.0], [0.0, math.inf, 0.0], [0.1], [], [0.0] * 4):
+        tail.publish(Float64MultiArray(data=bad))
+    pump.publish(Float64(data=math.nan))
+    cog.publish(Float64(data=-math.inf))
+    graph.spin_until(lambda: False, 0.3)
+    assert fish.joint_targets == [0.1, 0.2, 0.3]
+    assert (fish.pump_command, fish.cog_command) == (0.0, 0.0)
+    limit = sim.sim.fish_config.joint_limit
+    tail.publish(convert.tail_command_to_msg([9.0, -9.0, 0.0]))
+    pump.publish(Float64(data=5.0))
+    assert graph.spin_until(lambda: fish.joint_targets == [limit, -limit, 0.0], 5.0)
+    assert graph.spin_until(lambda: fish.pump_command == 1.0, 5.0)
+    graph.spin_until(lambda: False, 0.3)
+    truth = sim.sim.ground_truth('aifi')
+    assert all(math.isfinite(v) for v in (truth.x, truth.y, truth.yaw, truth.depth))
+
+
+def _set_atomically(graph, client_node, params):
+    client = client_node.create_client(SetParametersAtomically,
+                                       '/aifi/sim_node/set_parameters_atomically')
+    assert client.wait_for_service(timeout_sec=5.0)
+    request = SetParametersAtomically.Request(parameters=params)
+    return graph.spin_future(client.call_async(request)).result
+
+
+def _double(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                        double_value=value))
+
+
+def _string(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                                        string_value=value))
+
+
+@pytest.mark.parametrize('bad', [
+    [_double('sensors.ir_noise', -1.0)],
+    [_double('sensors.ir_noise', math.nan)],
+    [_double('fish.joint_limit', math.inf)],
+    [_string('sensors.ir_noise', 'loud')],
+    [_string('tank_file', '/nonexistent/tank.yaml')],
+    [_double('real_time_factor', 0.0)],
+    [_double('control_rate', 10.0), _double('sensors.ir_noise', 5.0)],  # atomic: neither
+], ids=['negative', 'nan', 'inf', 'wrong-type', 'missing-tank', 'zero-rtf', 'atomic'])
+def test_invalid_parameters_are_refused_with_a_reason_and_change_nothing(graph, bad):
+    sim = graph.add(SimNode, namespace='aifi')
+    before = {p.name: p.value for p in sim._parameters.values()}
+    result = _set_atomically(graph, graph.node('param_client'), bad)
+    assert not result.successful
+    assert result.reason
+    assert {p.name: p.value for p in sim._parameters.values()} == before
+    assert graph.spin_until(lambda: sim.sim.time > 0.05, 5.0)  # still running
+
+
+def test_reset_puts_the_fish_back_and_time_keeps_going(graph):
+    sim = swim_graph(graph)
+    graph.spin_until_sim_time(3.0)
+    moved = sim.sim.ground_truth('aifi')
+    assert moved.x > 0.6
+    client_node = graph.node('reset_client')
+    client = client_node.create_client(Trigger, '/aifi/' + topics.RESET_SERVICE)
+    assert client.wait_for_service(timeout_sec=5.0)
+    response = graph.spin_future(client.call_async(Trigger.Request()))
+    assert response.success, response.message
+    after = sim.sim.ground_truth('aifi')
+    # (lockstep takes the answer-free tick 0 at once, so allow one tick of motion)
+    assert after.x == pytest.approx(0.5, abs=0.01) and after.y == pytest.approx(1.0, abs=0.01)
+    assert after.stamp >= 3.0
+    graph.spin_until_sim_time(after.stamp + 1.0)  # the graph carries on after a reset
+
+
+def test_physical_parameters_take_effect_at_the_next_reset(graph, tmp_path):
+    tank = tmp_path / 'long.yaml'
+    tank.write_text('tank: {length: 5.0, width: 2.0, depth: 1.0}\n')
+    sim = graph.add(SimNode, namespace='aifi', parameters={'real_time_factor': 20.0})
+    node = graph.node('client')
+    assert _set_atomically(graph, node, [_string('tank_file', str(tank))]).successful
+    assert sim.sim.tank.length == 3.0
+    client = node.create_client(Trigger, '/aifi/' + topics.RESET_SERVICE)
+    assert client.wait_for_service(timeout_sec=5.0)
+    assert graph.spin_future(client.call_async(Trigger.Request())).success
+    assert sim.sim.tank.length == 5.0
+
+
+def test_two_fish_in_one_tank_each_under_its_namespace(graph):
+    sim = graph.add(SimNode, parameters={
+        'fish_namespaces': ['/aifi', '/bifi'], 'lockstep': True,
+        'start_poses': [1.5, 1.0, 0.0, 0.5, 1.5, 1.0 + 0.12 + 0.15, 0.0, 0.5]})
+    graph.add(TailBeatNode, namespace='aifi', sim_time=True)
+    graph.add(TailBeatNode, namespace='bifi', sim_time=True, parameters={'frequency': 1.0})
+    probe = graph.node('probe')
+    odoms = {'aifi': [], 'bifi': []}
+    left = []
+    for name in odoms:
+        probe.create_subscription(Odometry, f'/{name}/{topics.GROUND_TRUTH_ODOM}',
+                                  odoms[name].append, ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
+    probe.create_subscription(Range, '/aifi/' + topics.IR_LEFT, left.append,
+                              ros_qos.for_topic(topics.IR_LEFT))
+    graph.spin_until_sim_time(0.5)
+    assert odoms['aifi'] and odoms['bifi']
+    assert {o.child_frame_id for o in odoms['aifi']} == {'aifi/base_link'}
+    assert {o.child_frame_id for o in odoms['bifi']} == {'bifi/base_link'}
+    assert left[-1].range < 0.25  # aifi's left IR sees the other fish
+    assert sim.sim.entry('aifi').fish.joint_targets != sim.sim.entry('bifi').fish.joint_targets

@@ -1,0 +1,248 @@
+"""The hydrodynamic stand-in is plausible (issue 2), each with a fixed seed.
+
+These run the simulator core alone (no rclpy). Speeds are in body lengths
+(BL = 0.50 m) per second; headings in degrees, positive = left (CCW).
+"""
+
+import math
+
+import pytest
+
+from aifi_msgs_py.angles import heading_change
+from aifi_sim.config import FishConfig, SensorConfig
+from aifi_sim.sensors import ATMOSPHERE_PA, GRAVITY
+from aifi_sim.tail_beat import TailBeat
+from aifi_sim.tank import Tank, tank_from_dict
+from aifi_sim.world import FishSetup, Simulator
+
+BL = FishConfig().length
+CONTROL_STEPS = 4  # 50 Hz control at 200 Hz physics
+
+
+def swim(sim, beat, seconds, name='aifi'):
+    """Drive ``beat`` for ``seconds``; return the ground truth at every control tick."""
+    trace = []
+    t0 = sim.time
+    for _ in range(int(round(seconds * 50))):
+        sim.set_tail_targets(name, beat.angles(sim.time - t0))
+        sim.step(CONTROL_STEPS)
+        trace.append(sim.ground_truth(name))
+    return trace
+
+
+def path_speed(trace):
+    """Mean speed along the path over the trace, sampled once per second (m/s)."""
+    points = trace[::50]
+    length = sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(points, points[1:]))
+    return length / (points[-1].stamp - points[0].stamp)
+
+
+def test_symmetric_wave_swims_forward_straight():
+    assert BL == pytest.approx(0.50)
+    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0)])
+    trace = swim(sim, TailBeat(frequency=1.5), 10.0)
+    cruise = trace[len(trace) // 2:]  # after the start-up transient
+    speed_bl = path_speed(cruise) / BL
+    assert 0.3 <= speed_bl <= 1.0, speed_bl
+    assert trace[-1].x - trace[0].x > 1.0  # it went forward (+x), a metre or more
+    drift = math.degrees(heading_change([g.yaw for g in trace]))
+    assert abs(drift) < 10.0, drift
+    assert sim.bumps() == 0
+
+
+@pytest.mark.parametrize('bias, sign', [(0.2, -1), (-0.2, +1)])
+def test_biased_wave_turns_steadily_in_the_sign_of_the_bias(bias, sign):
+    # Positive joint angles swing the tail to the right, so a positive bias turns right.
+    # Start off-centre so that the circle (about 1.4 m across) is centred in the tank.
+    sim = Simulator(seed=3, fish=[FishSetup(x=1.5, y=1.0 - 0.7 * sign, yaw=0.0)])
+    trace = swim(sim, TailBeat(frequency=1.5, bias=bias), 16.0)
+    steady = trace[len(trace) // 4:]
+    per_beat = [math.degrees(heading_change([g.yaw for g in steady[i:i + 33]]))
+                for i in range(0, len(steady) - 33, 33)]  # 1.5 Hz: 33 ticks a beat
+    assert all(sign * turn > 0 for turn in per_beat), per_beat
+    mean_turn = sum(per_beat) / len(per_beat)
+    assert max(abs(turn - mean_turn) for turn in per_beat) < 0.35 * abs(mean_turn), per_beat
+    yaw_rate = abs(heading_change([g.yaw for g in steady])) / (
+        steady[-1].stamp - steady[0].stamp)
+    radius_bl = path_speed(steady) / yaw_rate / BL
+    assert 0.5 <= radius_bl <= 3.0, radius_bl
+    assert sim.bumps() == 0
+
+
+@pytest.mark.parametrize('cruise', [0.0, 3.0])
+@pytest.mark.parametrize('side', [+1, -1])
+def test_fast_one_sided_bend_and_return_turns_the_head_tens_of_degrees(side, cruise):
+    """A C-shaped bend (tail to one side, growing toward the tip) held 0.4 s, a
+    0.3 s return stroke past straight, then glide: the head turns toward the
+    bend (positive angles bend the tail right: a right turn), from rest or
+    from cruising."""
+    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0)])
+    if cruise:
+        swim(sim, TailBeat(frequency=1.5), cruise)
+    sim.set_tail_targets('aifi', [0.0, 0.0, 0.0])
+    sim.advance(0.5)  # tail straight: the same start whatever the beat's phase was
+    yaws = [sim.ground_truth().yaw]
+    for tick in range(150):
+        shape = (0.5, 0.8, 1.0) if tick < 20 else (-0.3, -0.3, -0.3) if tick < 35 else (0, 0, 0)
+        sim.set_tail_targets('aifi', [side * a for a in shape])
+        sim.step(CONTROL_STEPS)
+        yaws.append(sim.ground_truth().yaw)
+    turn = math.degrees(heading_change(yaws))
+    assert -side * turn >= 30.0, turn
+    assert abs(turn) < 180.0
+
+
+def test_filling_the_pump_sinks_and_emptying_it_rises():
+    sim = Simulator(seed=3)
+    start = sim.ground_truth().depth
+    sim.set_buoyancy('aifi', 1.0)
+    sim.advance(5.0)
+    sunk = sim.ground_truth().depth
+    assert sunk >= start + 0.1, (start, sunk)
+    sim.set_buoyancy('aifi', -1.0)
+    sim.advance(8.0)
+    risen = sim.ground_truth().depth
+    assert risen <= sunk - 0.1, (sunk, risen)
+    # Neutral: the depth holds still once the sinking speed has died out.
+    sim.set_buoyancy('aifi', 0.0)
+    sim.advance(6.0)
+    before = sim.ground_truth().depth
+    sim.advance(2.0)
+    assert abs(sim.ground_truth().depth - before) < 0.01
+
+
+def test_centre_of_gravity_pitches_the_fish_and_swimming_nose_down_dives():
+    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0, depth=0.3)])
+    sim.set_cog('aifi', 1.0)
+    trace = swim(sim, TailBeat(frequency=1.5), 8.0)
+    assert trace[-1].pitch > math.radians(15)
+    assert trace[-1].depth > 0.3 + 0.1
+
+
+def test_ir_reads_the_wall_distance_and_max_range_when_nothing_is_near():
+    noise = SensorConfig().ir_noise
+    head = FishConfig()
+    shoulder = head.head_width / 2
+    # Facing +x along the y = 0 wall, right shoulder 0.25 m from it.
+    sim = Simulator(seed=3, fish=[FishSetup(x=1.5, y=0.25 + shoulder, yaw=0.0)])
+    samples = []
+    for _ in range(20):
+        sim.step(10)  # one IR period
+        samples.append(sim.latest('aifi', 'ir_right').range)
+    assert all(abs(r - 0.25) < 4 * noise for r in samples), samples
+    assert sum(samples) / len(samples) == pytest.approx(0.25, abs=2 * noise)
+    # Nothing within 0.40 m ahead or to the left, the bottom 0.4 m below the belly: max range.
+    for kind in ('ir_front', 'ir_left', 'ir_down'):
+        assert sim.latest('aifi', kind).range == SensorConfig().ir_max_range, kind
+
+
+def test_ir_sees_an_obstacle_and_another_fish():
+    tank = tank_from_dict({'static_obstacles': [{'shape': 'circle', 'x': 1.9, 'y': 1.0,
+                                                 'radius': 0.05}]})
+    nose = FishConfig().head_length / 2
+    sim = Simulator(tank=tank, seed=3, fish=[
+        FishSetup('aifi', x=1.9 - 0.05 - 0.2 - nose, y=1.0, yaw=0.0),   # post 0.2 m ahead
+        FishSetup('other', x=1.6, y=1.0 + 0.06 + 0.15 + 0.06, yaw=0.0)])  # 0.15 m to the left
+    sim.step(10)
+    assert sim.latest('aifi', 'ir_front').range == pytest.approx(0.2, abs=0.03)
+    assert sim.latest('aifi', 'ir_left').range < 0.25
+    assert sim.latest('other', 'ir_right').range < 0.25
+
+
+def test_pressure_follows_depth():
+    sim = Simulator(seed=3)
+    sim.set_buoyancy('aifi', 1.0)
+    noise = SensorConfig().pressure_noise
+    for _ in range(30):
+        sim.step(20)  # one pressure period
+        reading = sim.latest('aifi', 'pressure').pressure
+        expected = ATMOSPHERE_PA + 1000.0 * GRAVITY * sim.ground_truth().depth
+        assert abs(reading - expected) < 5 * noise
+    assert sim.ground_truth().depth > 0.6
+
+
+def test_same_seed_same_run_and_seed_changes_the_noise():
+    def run(seed):
+        sim = Simulator(seed=seed)
+        trace = swim(sim, TailBeat(frequency=1.5, bias=0.1), 3.0)
+        return [(g.x, g.y, g.yaw) for g in trace], sim.latest('aifi', 'imu').yaw
+
+    first, second, other = run(5), run(5), run(6)
+    assert first == second
+    assert first[0] == other[0]  # noise does not move the fish ...
+    assert first[1] != other[1]  # ... it changes what the sensors say
+
+
+def test_reset_restores_the_start_exactly():
+    sim = Simulator(seed=2)
+    start = sim.ground_truth()
+    trace = swim(sim, TailBeat(), 2.0)
+    sim.reset()
+    assert sim.ground_truth() == start
+    assert swim(sim, TailBeat(), 2.0) == trace
+
+
+def test_bad_commands_change_nothing_and_limits_clamp():
+    sim = Simulator(seed=1)
+    fish = sim.fish()
+    sim.set_tail_targets('aifi', [0.1, 0.2, 0.3])
+    for bad in ([math.nan, 0, 0], [0.0, math.inf, 0.0], [0.1, 0.2], [0, 0, 0, 0]):
+        with pytest.raises(ValueError):
+            sim.set_tail_targets('aifi', bad)
+        assert fish.joint_targets == [0.1, 0.2, 0.3]
+    limit = sim.fish_config.joint_limit
+    assert sim.set_tail_targets('aifi', [5.0, -5.0, 0.0]) == [limit, -limit, 0.0]
+    with pytest.raises(ValueError):
+        sim.set_buoyancy('aifi', math.nan)
+    assert sim.set_buoyancy('aifi', 7.0) == 1.0
+    assert sim.set_cog('aifi', -3.0) == -1.0
+    sim.advance(1.0)
+    assert max(abs(a) for a in fish.joint_angles()) <= limit + 0.02
+
+
+def test_bumping_a_wall_is_counted():
+    sim = Simulator(seed=1, fish=[FishSetup(x=2.6, y=1.0, yaw=0.0)])
+    swim(sim, TailBeat(frequency=2.0), 5.0)
+    assert sim.bumps() >= 1
+    assert sim.ground_truth().x < 3.0
+
+
+def test_moving_obstacle_follows_its_waypoints_and_current_drifts_the_fish():
+    tank = tank_from_dict({'current': [0.05, 0.0], 'moving_obstacles': [
+        {'radius': 0.08, 'speed': 0.2, 'waypoints': [[0.5, 0.5], [2.5, 0.5]]}]})
+    sim = Simulator(tank=tank, seed=1)
+    start = sim.ground_truth()
+    sim.advance(5.0)
+    body = sim.movers[0][0]
+    assert body.position.x == pytest.approx(1.5, abs=0.05)
+    # A passive fish drifts downstream (slowly: quadratic drag is weak at low speed).
+    sim.advance(15.0)
+    end = sim.ground_truth()
+    assert end.x - start.x > 0.1
+    assert abs(end.y - start.y) < 0.02
+    assert 0.0 < end.vx < 0.05
+
+
+def test_config_validation_names_the_field():
+    with pytest.raises(ValueError, match='joint_limit'):
+        Simulator(fish_config=FishConfig(joint_limit=3.0))
+    with pytest.raises(ValueError, match='ir_noise'):
+        Simulator(sensor_config=SensorConfig(ir_noise=math.nan))
+    with pytest.raises(ValueError, match='outside the tank'):
+        Simulator(tank=Tank(), fish=[FishSetup(x=5.0)])
+
+
+def test_each_sensor_samples_at_its_own_rate():
+    sim = Simulator(seed=1)
+    sim.drain('aifi')
+    sim.advance(2.0)
+    counts = {}
+    for kind, reading in sim.drain('aifi'):
+        counts[kind] = counts.get(kind, 0) + 1
+    rates = SensorConfig()
+    assert counts == {'ir_front': 2 * rates.ir_rate, 'ir_left': 2 * rates.ir_rate,
+                      'ir_right': 2 * rates.ir_rate, 'ir_down': 2 * rates.ir_rate,
+                      'imu': 2 * rates.imu_rate, 'pressure': 2 * rates.pressure_rate,
+                      'joint_states': 2 * rates.joint_states_rate,
+                      'battery': 2 * rates.battery_rate,
+                      'ground_truth': 2 * rates.ground_truth_rate}
