@@ -31,6 +31,9 @@ COLCON = Path(sys.executable).parent / 'colcon'
 SIM_NODE = Path('install', 'aifi_sim', 'lib', 'aifi_sim', 'sim_node')
 
 READY_TIMEOUT_S = 20.0
+# Let the node spin a little before Ctrl-C: a SIGINT that lands before the
+# executor spins is an easier case than the one a user hits.
+SETTLE_S = 1.0
 SHUTDOWN_TIMEOUT_S = 10.0
 
 
@@ -132,6 +135,7 @@ def test_built_sim_node_starts_and_stops_on_sigint(built_workspace, ros_domain_i
         ready = reader.wait_for(lambda line: 'ready' in line, READY_TIMEOUT_S)
         assert ready is not None, (
             f'no "ready" line within {READY_TIMEOUT_S} s; output:\n' + reader.drain())
+        reader.wait_for(lambda line: False, SETTLE_S)  # keep collecting output
         assert process.poll() is None, 'sim_node exited after ready:\n' + reader.drain()
         process.send_signal(signal.SIGINT)
         try:

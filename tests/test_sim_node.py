@@ -73,6 +73,12 @@ def test_every_sensor_topic_is_published_at_its_rate_with_the_right_type(graph):
     for topic, n in expected.items():
         assert n - 2 <= counts[topic] <= n + 1, (topic, counts)
     assert counts[topics.MARKERS] >= 5
+    markers = received[topics.MARKERS][-1].markers
+    assert {m.ns for m in markers} == {'tank', 'fish'}
+    fish = [m for m in markers if m.ns == 'fish']
+    assert len(fish) == 4 and all(m.header.frame_id == 'tank' for m in markers)
+    odom = received[topics.GROUND_TRUTH_ODOM][-1].pose.pose.position
+    assert abs(fish[0].pose.position.x - odom.x) < 0.1  # the head marker is where the fish is
     assert received[topics.IR_FRONT][-1].radiation_type == Range.INFRARED
     assert list(received[topics.JOINT_STATES][-1].name) == list(topics.TAIL_JOINT_NAMES)
     assert received[topics.GROUND_TRUTH_ODOM][-1].header.frame_id == 'tank'

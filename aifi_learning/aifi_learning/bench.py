@@ -11,7 +11,9 @@ Numbers are measured, never asserted by tests; the README carries a table.
 """
 
 import json
+import os
 import platform
+import statistics
 import time
 
 from aifi_sim.tail_beat import TailBeat
@@ -37,15 +39,19 @@ def measure_node_rtf(seconds=20.0, seed=0, executor='events'):
     return seconds / wall
 
 
-def run(sim_seconds=60.0, node_seconds=20.0, out=print):
+def run(sim_seconds=60.0, node_seconds=20.0, repeats=3, out=print):
+    """Measure each figure ``repeats`` times and report the median (this VM's speed wanders)."""
+    def median(measure, *args, **kwargs):
+        return round(statistics.median(measure(*args, **kwargs) for _ in range(repeats)), 1)
+
     results = {
-        'sim_rtf': round(measure_sim_rtf(sim_seconds), 1),
-        'node_rtf': round(measure_node_rtf(node_seconds), 1),
-        'node_rtf_single_threaded': round(measure_node_rtf(node_seconds, executor='single'), 1),
+        'sim_rtf': median(measure_sim_rtf, sim_seconds),
+        'node_rtf': median(measure_node_rtf, node_seconds),
+        'node_rtf_single_threaded': median(measure_node_rtf, node_seconds, executor='single'),
     }
     meta = {'date': time.strftime('%Y-%m-%d'), 'python': platform.python_version(),
-            'machine': platform.machine(), 'cpus': _cpu_count(),
-            'sim_seconds': sim_seconds, 'node_seconds': node_seconds}
+            'machine': platform.machine(), 'cpus': os.cpu_count(),
+            'sim_seconds': sim_seconds, 'node_seconds': node_seconds, 'repeats': repeats}
     out(f'{"measure":<28}{"value":>10}  meaning')
     out(f'{"sim_rtf":<28}{results["sim_rtf"]:>10}  core alone, 200 Hz physics, all sensors')
     out(f'{"node_rtf":<28}{results["node_rtf"]:>10}  sim_node + tail_beat, lockstep, EventsExecutor')
@@ -54,7 +60,3 @@ def run(sim_seconds=60.0, node_seconds=20.0, out=print):
     out(json.dumps({**results, **meta}))
     return results
 
-
-def _cpu_count():
-    import os
-    return os.cpu_count()

@@ -45,7 +45,8 @@ def _demo(args):
 
 def _bench(args):
     from aifi_learning import bench
-    bench.run(sim_seconds=args.sim_seconds, node_seconds=args.node_seconds)
+    bench.run(sim_seconds=args.sim_seconds, node_seconds=args.node_seconds,
+              repeats=args.repeats)
     return 0
 
 
@@ -67,6 +68,7 @@ def build_parser():
     bench = sub.add_parser('bench', help='measure simulator speed (JSON on the last line)')
     bench.add_argument('--sim-seconds', type=float, default=60.0)
     bench.add_argument('--node-seconds', type=float, default=20.0)
+    bench.add_argument('--repeats', type=int, default=3, help='runs per figure; the median is reported')
     bench.set_defaults(func=_bench)
     return parser
 

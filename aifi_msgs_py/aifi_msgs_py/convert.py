@@ -25,6 +25,11 @@ topic                      message and fields used
                            (+1 forward: nose down)
 =========================  ==========================================================
 
+Every ``*_to_msg`` takes an optional ``msg`` to fill in place and return:
+a driver publishing hundreds of messages per simulated second reuses one
+message per topic instead of building a new one each time (rclpy serialises
+on ``publish``, so reuse is safe).
+
 Incoming commands are validated here (:func:`tail_command_from_msg`,
 :func:`scalar_command_from_msg`): a malformed message raises ``ValueError``
 whose text names what was wrong; the caller logs it and changes nothing.
@@ -49,19 +54,28 @@ def stamp_to_time(stamp):
     return Time(sec=total // _NS, nanosec=total % _NS)
 
 
+def set_time(time_msg, stamp):
+    """Write simulated seconds into an existing builtin_interfaces/Time."""
+    total = int(round(stamp * _NS))
+    time_msg.sec = total // _NS
+    time_msg.nanosec = total % _NS
+    return time_msg
+
+
 def time_to_stamp(time_msg):
     return time_msg.sec + time_msg.nanosec / _NS
 
 
-def quaternion_from_rpy(roll, pitch, yaw):
+def quaternion_from_rpy(roll, pitch, yaw, q=None):
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return Quaternion(
-        x=sr * cp * cy - cr * sp * sy,
-        y=cr * sp * cy + sr * cp * sy,
-        z=cr * cp * sy - sr * sp * cy,
-        w=cr * cp * cy + sr * sp * sy)
+    q = Quaternion() if q is None else q
+    q.x = sr * cp * cy - cr * sp * sy
+    q.y = cr * sp * cy + sr * cp * sy
+    q.z = cr * cp * sy - sr * sp * cy
+    q.w = cr * cp * cy + sr * sp * sy
+    return q
 
 
 def rpy_from_quaternion(q):
@@ -71,9 +85,9 @@ def rpy_from_quaternion(q):
     return roll, pitch, yaw
 
 
-def range_to_msg(reading, frame_id):
-    msg = Range()
-    msg.header.stamp = stamp_to_time(reading.stamp)
+def range_to_msg(reading, frame_id, msg=None):
+    msg = Range() if msg is None else msg
+    set_time(msg.header.stamp, reading.stamp)
     msg.header.frame_id = frame_id
     msg.radiation_type = Range.INFRARED
     msg.field_of_view = float(reading.field_of_view)
@@ -90,11 +104,11 @@ def range_from_msg(msg):
         field_of_view=msg.field_of_view)
 
 
-def imu_to_msg(reading, frame_id):
-    msg = Imu()
-    msg.header.stamp = stamp_to_time(reading.stamp)
+def imu_to_msg(reading, frame_id, msg=None):
+    msg = Imu() if msg is None else msg
+    set_time(msg.header.stamp, reading.stamp)
     msg.header.frame_id = frame_id
-    msg.orientation = quaternion_from_rpy(reading.roll, reading.pitch, reading.yaw)
+    quaternion_from_rpy(reading.roll, reading.pitch, reading.yaw, msg.orientation)
     (msg.angular_velocity.x, msg.angular_velocity.y,
      msg.angular_velocity.z) = (float(v) for v in reading.angular_velocity)
     (msg.linear_acceleration.x, msg.linear_acceleration.y,
@@ -110,9 +124,9 @@ def imu_from_msg(msg):
         angular_velocity=(w.x, w.y, w.z), linear_acceleration=(a.x, a.y, a.z))
 
 
-def pressure_to_msg(reading, frame_id):
-    msg = FluidPressure()
-    msg.header.stamp = stamp_to_time(reading.stamp)
+def pressure_to_msg(reading, frame_id, msg=None):
+    msg = FluidPressure() if msg is None else msg
+    set_time(msg.header.stamp, reading.stamp)
     msg.header.frame_id = frame_id
     msg.fluid_pressure = float(reading.pressure)
     msg.variance = float(reading.variance)
@@ -125,9 +139,9 @@ def pressure_from_msg(msg):
         variance=msg.variance)
 
 
-def joints_to_msg(reading):
-    msg = JointState()
-    msg.header.stamp = stamp_to_time(reading.stamp)
+def joints_to_msg(reading, msg=None):
+    msg = JointState() if msg is None else msg
+    set_time(msg.header.stamp, reading.stamp)
     msg.name = list(topics.TAIL_JOINT_NAMES)
     msg.position = [float(v) for v in reading.positions]
     msg.velocity = [float(v) for v in reading.velocities]
@@ -153,9 +167,9 @@ def joints_from_msg(msg):
         velocities=pick(msg.velocity), currents=pick(msg.effort))
 
 
-def battery_to_msg(reading):
-    msg = BatteryState()
-    msg.header.stamp = stamp_to_time(reading.stamp)
+def battery_to_msg(reading, msg=None):
+    msg = BatteryState() if msg is None else msg
+    set_time(msg.header.stamp, reading.stamp)
     msg.voltage = float(reading.voltage)
     msg.current = -float(reading.current)
     msg.percentage = float(reading.percentage)
@@ -170,15 +184,15 @@ def battery_from_msg(msg):
         current=-msg.current, percentage=msg.percentage)
 
 
-def ground_truth_to_odom(truth, child_frame_id, frame_id='tank'):
-    msg = Odometry()
-    msg.header.stamp = stamp_to_time(truth.stamp)
+def ground_truth_to_odom(truth, child_frame_id, frame_id='tank', msg=None):
+    msg = Odometry() if msg is None else msg
+    set_time(msg.header.stamp, truth.stamp)
     msg.header.frame_id = frame_id
     msg.child_frame_id = child_frame_id
     msg.pose.pose.position.x = float(truth.x)
     msg.pose.pose.position.y = float(truth.y)
     msg.pose.pose.position.z = -float(truth.depth)
-    msg.pose.pose.orientation = quaternion_from_rpy(0.0, truth.pitch, truth.yaw)
+    quaternion_from_rpy(0.0, truth.pitch, truth.yaw, msg.pose.pose.orientation)
     # Odometry twist is in the child (body) frame.
     c, s = math.cos(truth.yaw), math.sin(truth.yaw)
     msg.twist.twist.linear.x = c * truth.vx + s * truth.vy

@@ -60,7 +60,11 @@ def run_nodes(factories, argv=None, description=''):
         executor = make_executor(options.executor)
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        # Not executor.spin(): rclpy 7.1.6's EventsExecutor.spin() ignores
+        # SIGINT once spinning and keeps a core busy; spin_once in a loop
+        # does neither, on both executors.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -98,14 +98,17 @@ class SimulatedFish:
             along += length
         self.head = self.bodies[0]
         rho = config.water_density
-        self.drag = [(body._body, hydro.link_drag(l, h, w, rho, config.normal_drag_coefficient,
-                                            config.tangential_drag_coefficient))
-                     for body, l, h, w in zip(self.bodies, lengths, heights, widths)]
-        self._joint_bodies = [(self.bodies[i], self.bodies[i + 1], self.motors[i])
-                              for i in range(len(self.motors))]
+        self.drag = [hydro.link_drag(l, h, w, rho, config.normal_drag_coefficient,
+                                     config.tangential_drag_coefficient)
+                     for l, h, w in zip(lengths, heights, widths)]
+        self._drag_links = [(body._body, d.k_t, d.k_n, d.k_r)
+                            for body, d in zip(self.bodies, self.drag)]
         # Raw chipmunk handles for the per-step servo loop (see hydro.apply_drag).
         self._motor_handles = [motor._constraint for motor in self.motors]
+        self._body_handles = [body._body for body in self.bodies]
         self._angles = [0.0] * len(self.bodies)
+        self._servo_gain = config.servo_gain
+        self._servo_rate_limit = config.servo_rate_limit
         self._head_forward = 0.0
         self.joint_targets = [0.0] * len(self.motors)
         # Vertical plane.
@@ -114,6 +117,7 @@ class SimulatedFish:
         top_area = math.pi / 4 * config.length * config.head_width
         self._k_vertical = 0.5 * rho * config.vertical_drag_coefficient * top_area
         self._depth_margin = config.head_height / 2
+        self._depth_floor = tank_depth - self._depth_margin
         self.depth = _clip(depth, self._depth_margin, tank_depth - self._depth_margin)
         self.sink_speed = 0.0
         self.pitch = 0.0
@@ -136,47 +140,57 @@ class SimulatedFish:
     def apply_forces(self, current_x, current_y):
         """Drag, then the servo loops, before each pymunk step."""
         angles = self._angles
-        self._head_forward = hydro.apply_drag(self.drag, current_x, current_y, angles)
-        cfg = self.config
-        gain, rate_max = cfg.servo_gain, cfg.servo_rate_limit
-        for i, motor in enumerate(self._motor_handles):
-            rate = gain * (self.joint_targets[i] - (angles[i + 1] - angles[i]))
+        self._head_forward = hydro.apply_drag(self._drag_links, current_x, current_y, angles)
+        gain, rate_max = self._servo_gain, self._servo_rate_limit
+        targets = self.joint_targets
+        i = 0
+        for motor in self._motor_handles:
+            rate = gain * (targets[i] - (angles[i + 1] - angles[i]))
+            i += 1
             # SimpleMotor holds front.w - back.w = rate, hence the sign.
-            _set_motor_rate(motor, -_clip(rate, -rate_max, rate_max))
+            _set_motor_rate(motor, rate_max if rate < -rate_max else -rate_max
+                            if rate > rate_max else -rate)
 
     def step_vertical(self, dt):
         """Pump, centre of gravity, pitch and depth (the module docstring's equations)."""
         cfg = self.config
-        pump_step = cfg.pump_rate * dt
         gap = self.pump_command - self.pump_fill
-        self.pump_running = abs(gap) > 1e-9
-        self.pump_fill += _clip(gap, -pump_step, pump_step)
-        cog_step = cfg.cog_rate * dt
-        self.cog += _clip(self.cog_command - self.cog, -cog_step, cog_step)
-        self.pitch += (self.cog * cfg.cog_pitch_max - self.pitch) * dt / cfg.pitch_time_constant
-        force = self.pump_fill * cfg.buoyancy_force_max + hydro.quadratic_drag(
-            self._k_vertical, self.sink_speed)
-        self.sink_speed += force / self._vertical_mass * dt
+        self.pump_running = gap != 0.0
+        if gap:
+            pump_step = cfg.pump_rate * dt
+            self.pump_fill += _clip(gap, -pump_step, pump_step)
+        gap = self.cog_command - self.cog
+        if gap:
+            cog_step = cfg.cog_rate * dt
+            self.cog += _clip(gap, -cog_step, cog_step)
+        pitch = self.pitch
+        pitch += (self.cog * cfg.cog_pitch_max - pitch) * dt / cfg.pitch_time_constant
+        self.pitch = pitch
+        sink = self.sink_speed
+        sink += (self.pump_fill * cfg.buoyancy_force_max
+                 + hydro.quadratic_drag(self._k_vertical, sink)) / self._vertical_mass * dt
         # The head's forward speed as measured by the drag pass just before the step.
-        depth = self.depth + (self.sink_speed + self._head_forward * math.sin(self.pitch)) * dt
-        lo, hi = self._depth_margin, self.tank_depth - self._depth_margin
+        depth = self.depth + (sink + self._head_forward * math.sin(pitch)) * dt
+        lo, hi = self._depth_margin, self._depth_floor
         if depth < lo or depth > hi:
             depth = _clip(depth, lo, hi)
-            self.sink_speed = 0.0
+            sink = 0.0
+        self.sink_speed = sink
         self.depth = depth
 
     # -- state --------------------------------------------------------------------
 
     def joint_angles(self):
-        return [back.angle - front.angle for front, back, _ in self._joint_bodies]
+        angles = [_cp.cpBodyGetAngle(h) for h in self._body_handles]
+        return [b - a for a, b in zip(angles, angles[1:])]
 
     def joint_rates(self):
-        return [back.angular_velocity - front.angular_velocity
-                for front, back, _ in self._joint_bodies]
+        rates = [_cp.cpBodyGetAngularVelocity(h) for h in self._body_handles]
+        return [b - a for a, b in zip(rates, rates[1:])]
 
     def servo_torques(self, dt):
         """Torque each servo applied over the last step (N m), from the motor impulse."""
-        return [motor.impulse / dt for motor in self.motors]
+        return [_cp.cpConstraintGetImpulse(m) / dt for m in self._motor_handles]
 
     def link_poses(self):
         """(x, y, angle, length, width) of each link, head first."""

@@ -33,6 +33,8 @@ _get_angle = _cp.cpBodyGetAngle
 _get_angular_velocity = _cp.cpBodyGetAngularVelocity
 _set_force = _cp.cpBodySetForce
 _set_torque = _cp.cpBodySetTorque
+_cos = math.cos
+_sin = math.sin
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,7 +57,7 @@ def link_drag(length, height, width, rho, c_n, c_t):
 
 
 def apply_drag(links, current_x, current_y, angles):
-    """Set the drag force and torque of every ``(body handle, LinkDrag)`` in ``links``.
+    """Set the drag force and torque of every ``(body handle, k_t, k_n, k_r)`` in ``links``.
 
     Fills ``angles`` (a list as long as ``links``) with each body's angle and
     returns the first body's forward speed over ground, both of which the
@@ -69,23 +71,28 @@ def apply_drag(links, current_x, current_y, angles):
     zeroes both after every step and nothing else applies a force to a link,
     so the drag is the only load on the body at this point.
     """
-    head_forward = 0.0
-    for i, (handle, drag) in enumerate(links):
+    head_forward = None
+    i = 0
+    for handle, k_t, k_n, k_r in links:
         velocity = _get_velocity(handle)
         angle = _get_angle(handle)
         angles[i] = angle
-        c, s = math.cos(angle), math.sin(angle)
-        if i == 0:
-            head_forward = c * velocity.x + s * velocity.y
-        vx = velocity.x - current_x
-        vy = velocity.y - current_y
+        i += 1
+        c = _cos(angle)
+        s = _sin(angle)
+        vx = velocity.x
+        vy = velocity.y
+        if head_forward is None:
+            head_forward = c * vx + s * vy
+        vx -= current_x
+        vy -= current_y
         u = c * vx + s * vy
         v = c * vy - s * vx
-        f_t = -drag.k_t * abs(u) * u
-        f_n = -drag.k_n * abs(v) * v
+        f_t = -k_t * abs(u) * u
+        f_n = -k_n * abs(v) * v
         _set_force(handle, (c * f_t - s * f_n, s * f_t + c * f_n))
         w = _get_angular_velocity(handle)
-        _set_torque(handle, -drag.k_r * abs(w) * w)
+        _set_torque(handle, -k_r * abs(w) * w)
     return head_forward
 
 

@@ -25,6 +25,8 @@ fish's own seeded generator so that a seed fixes every sample.
 import math
 
 import pymunk
+from pymunk._chipmunk import ffi as _ffi
+from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
 from aifi_msgs_py.angles import wrap
@@ -36,12 +38,17 @@ GRAVITY = 9.81
 class FishSensors:
     """Samples the sensors of one :class:`~aifi_sim.fish.SimulatedFish`."""
 
-    def __init__(self, space, fish, config, rng):
+    def __init__(self, space, fish, config, noise):
         self.space = space
         self.fish = fish
         self.config = config
-        self.rng = rng
+        self.noise = noise
         self.filter = pymunk.ShapeFilter(group=fish.group)
+        # Raycasts are the sensors' main cost: call chipmunk directly with a
+        # prebuilt filter and result struct (Space.segment_query_first builds
+        # both and a result object per ray).
+        self._space_handle = space._space
+        self._query_info = _ffi.new('cpSegmentQueryInfo *')
         head = fish.config.head_length / 2
         shoulder = fish.config.head_width / 2
         # (origin in the head frame, direction angle in the head frame)
@@ -58,7 +65,7 @@ class FishSensors:
         self.last_current = 0.0
 
     def _noisy(self, value, std, bias=0.0):
-        return value + bias + (self.rng.gauss(0.0, std) if std > 0 else 0.0)
+        return value + bias + self.noise.sample(std)
 
     def ir(self, which, stamp):
         cfg = self.config
@@ -66,19 +73,21 @@ class FishSensors:
             distance = self.fish.tank_depth - self.fish.depth - self.fish.config.head_height / 2
         else:
             (ox, oy), direction = self.mounts[which]
-            head = self.fish.head
-            angle = head.angle
+            head = self.fish.head._body
+            angle = _cp.cpBodyGetAngle(head)
             c, s = math.cos(angle), math.sin(angle)
-            px, py = head.position
+            position = _cp.cpBodyGetPosition(head)
+            px, py = position.x, position.y
             start = (px + c * ox - s * oy, py + s * ox + c * oy)
             distance = math.inf
             for offset in self.ray_offsets:
                 a = angle + direction + offset
                 end = (start[0] + cfg.ir_max_range * math.cos(a),
                        start[1] + cfg.ir_max_range * math.sin(a))
-                hit = self.space.segment_query_first(start, end, 0.0, self.filter)
-                if hit is not None:
-                    distance = min(distance, hit.alpha * cfg.ir_max_range)
+                hit = _cp.cpSpaceSegmentQueryFirst(self._space_handle, start, end, 0.0,
+                                                   self.filter, self._query_info)
+                if hit != _ffi.NULL:
+                    distance = min(distance, self._query_info.alpha * cfg.ir_max_range)
         if distance >= cfg.ir_max_range:
             value = cfg.ir_max_range
         else:
@@ -90,9 +99,10 @@ class FishSensors:
 
     def imu(self, stamp):
         cfg = self.config
-        head = self.fish.head
-        vx, vy = head.velocity
-        angle = head.angle
+        head = self.fish.head._body
+        velocity = _cp.cpBodyGetVelocity(head)
+        vx, vy = velocity.x, velocity.y
+        angle = _cp.cpBodyGetAngle(head)
         if self._last_accel_time is None or stamp <= self._last_accel_time:
             ax = ay = 0.0
         else:
@@ -113,7 +123,8 @@ class FishSensors:
             roll=self._noisy(0.0, cfg.inclinometer_noise),
             pitch=self._noisy(pitch, cfg.inclinometer_noise),
             yaw=wrap(self._noisy(angle, cfg.compass_noise, cfg.compass_bias)),
-            angular_velocity=(0.0, 0.0, self._noisy(head.angular_velocity, cfg.gyro_noise,
+            angular_velocity=(0.0, 0.0, self._noisy(_cp.cpBodyGetAngularVelocity(head),
+                                                    cfg.gyro_noise,
                                                     cfg.gyro_bias)),
             linear_acceleration=tuple(self._noisy(v, an) for v in specific_force))
 

@@ -47,7 +47,7 @@ from visualization_msgs.msg import MarkerArray
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_sim import config as sim_config
-from aifi_sim.markers import tank_markers
+from aifi_sim.markers import TankMarkers
 from aifi_sim.tank import TankFileError, load_tank
 from aifi_sim.world import FishSetup, Simulator
 
@@ -78,8 +78,12 @@ class _FishPort:
         self.publishers = {
             kind: node.create_publisher(msg_type, prefix + topic, ros_qos.for_topic(topic))
             for kind, (topic, msg_type) in _SENSOR_TOPIC.items()}
+        # One message per topic, filled in place before each publish.
+        self.messages = {kind: msg_type() for kind, (_, msg_type) in _SENSOR_TOPIC.items()}
+        self.frames = {kind: self.frame(kind) for kind in _SENSOR_TOPIC}
         self.markers = node.create_publisher(
             MarkerArray, prefix + topics.MARKERS, ros_qos.for_topic(topics.MARKERS))
+        self.marker_source = None  # built from the simulator at the first publish
         self.answered = False
         qos = ros_qos.for_topic(topics.TAIL_COMMANDS)
         self.tail_subscription = node.create_subscription(
@@ -107,6 +111,7 @@ class SimNode(Node):
             self.ports.append(_FishPort(self, setup.name, prefix))
         self.clock_pub = self.create_publisher(
             Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
+        self._clock_msg = Clock()
         self.create_service(Trigger, topics.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -284,27 +289,30 @@ class SimNode(Node):
         if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
             self._last_marker_tick = tick
             for port in self.ports:
-                port.markers.publish(tank_markers(
-                    self.sim, port.name, convert.stamp_to_time(self.sim.time)))
+                if port.marker_source is None or port.marker_source.sim is not self.sim:
+                    port.marker_source = TankMarkers(self.sim, port.name)
+                port.markers.publish(port.marker_source.update(self.sim.time))
         at_start = self.sim.tick == 0
         for port in self.ports:
             port.answered = at_start
         self._waiting_since = time.monotonic()
-        self.clock_pub.publish(Clock(clock=convert.stamp_to_time(self.sim.time)))
+        convert.set_time(self._clock_msg.clock, self.sim.time)
+        self.clock_pub.publish(self._clock_msg)
 
     @staticmethod
     def _to_msg(port, kind, reading):
+        msg = port.messages[kind]
         if kind.startswith('ir_'):
-            return convert.range_to_msg(reading, port.frame(kind))
+            return convert.range_to_msg(reading, port.frames[kind], msg)
         if kind == 'imu':
-            return convert.imu_to_msg(reading, port.frame('imu'))
+            return convert.imu_to_msg(reading, port.frames[kind], msg)
         if kind == 'pressure':
-            return convert.pressure_to_msg(reading, port.frame('pressure'))
+            return convert.pressure_to_msg(reading, port.frames[kind], msg)
         if kind == 'joint_states':
-            return convert.joints_to_msg(reading)
+            return convert.joints_to_msg(reading, msg)
         if kind == 'battery':
-            return convert.battery_to_msg(reading)
-        return convert.ground_truth_to_odom(reading, f'{port.frame_prefix}/base_link')
+            return convert.battery_to_msg(reading, msg)
+        return convert.ground_truth_to_odom(reading, f'{port.frame_prefix}/base_link', msg=msg)
 
     # -- commands ----------------------------------------------------------------------
 

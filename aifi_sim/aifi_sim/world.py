@@ -3,8 +3,9 @@
 :class:`Simulator` owns the pymunk space, the fish, the moving obstacles and
 the sensor schedule. Time is an integer count of physics steps (``tick``),
 so simulated time never drifts and a seed fixes the whole run: every source
-of randomness is a ``random.Random`` seeded from ``(seed, fish name)``, and
-pymunk is deterministic for a given sequence of calls.
+of randomness is a :class:`~aifi_sim.noise.GaussianNoise` stream seeded from
+``(seed, fish name)``, and pymunk is deterministic for a given sequence of
+calls.
 
 Each sensor samples on the physics steps that are multiples of its period
 (``physics_rate / rate``, rounded); its readings go to the fish's
@@ -21,14 +22,15 @@ Minimal use::
 
 import dataclasses
 import math
-import random
 
 import pymunk
+from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
 from aifi_msgs_py.angles import wrap
 from aifi_sim import config as sim_config
 from aifi_sim.fish import FISH_COLLISION_TYPE, SimulatedFish
+from aifi_sim.noise import GaussianNoise
 from aifi_sim.sensors import FishSensors
 from aifi_sim.tank import BoxObstacle, CircleObstacle, Tank
 
@@ -118,8 +120,8 @@ class Simulator:
         for group, setup in enumerate(self.setups, start=1):
             fish = SimulatedFish(space, setup.name, self.fish_config, group, setup.x,
                                  setup.y, setup.yaw, setup.depth, self.tank.depth)
-            rng = random.Random(f'{self.seed}:{setup.name}')
-            entry = _Entry(fish, FishSensors(space, fish, self.sensor_config, rng))
+            noise = GaussianNoise(f'{self.seed}:{setup.name}')
+            entry = _Entry(fish, FishSensors(space, fish, self.sensor_config, noise))
             self.entries[setup.name] = entry
             for shape in fish.shapes:
                 self._shape_owner[shape] = entry
@@ -128,6 +130,7 @@ class Simulator:
         rate = self.physics.physics_rate
         self._periods = {kind: max(1, round(rate / getattr(self.sensor_config, attr)))
                          for kind, attr in _KIND_RATE.items()}
+        space.step(0.0)  # pymunk's checks of every body; chipmunk skips a zero step
         self._sample_all()
 
     def _build_tank(self):
@@ -217,12 +220,16 @@ class Simulator:
         dt = self.dt
         cx, cy = self.tank.current
         fishes = [e.fish for e in self.entries.values()]
+        # Straight to chipmunk: pymunk's Space.step adds bookkeeping for bodies
+        # added or removed during a step, which this world never does (reset
+        # ran one pymunk step of length 0 to get its body checks).
+        space_step, space = _cp.cpSpaceStep, self.space._space
         for _ in range(n):
             for record in self.movers:
                 self._move_obstacle(record)
             for fish in fishes:
                 fish.apply_forces(cx, cy)
-            self.space.step(dt)
+            space_step(space, dt)
             for fish in fishes:
                 fish.step_vertical(dt)
             self.tick += 1
