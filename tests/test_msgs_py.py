@@ -117,3 +117,19 @@ def test_heading_change_unwraps_across_pi():
     assert angles.heading_change(yaws) == pytest.approx(0.2 + (2 * math.pi - 6.2), abs=1e-9)
     assert angles.heading_change([]) == 0.0
     assert angles.wrap(3 * math.pi) == pytest.approx(math.pi)
+
+
+def test_atomic_write_replaces_whole_files_and_a_failure_keeps_the_old_one(tmp_path):
+    from aifi_msgs_py.files import atomic_open, atomic_write
+    target = tmp_path / 'table.csv'
+    atomic_write(target, 'good\n')
+    assert target.read_text() == 'good\n'
+    assert target.stat().st_mode & 0o644 == 0o644
+    with pytest.raises(RuntimeError):
+        with atomic_open(target) as handle:
+            handle.write('half')
+            raise RuntimeError('disk on fire')
+    assert target.read_text() == 'good\n'
+    assert [p.name for p in tmp_path.iterdir()] == ['table.csv']  # no temporary left behind
+    atomic_write(target, b'\x00bytes')
+    assert target.read_bytes() == b'\x00bytes'
