@@ -1,9 +1,9 @@
 """Every setting of the simulated fish and its sensors, with its range.
 
-Each field carries ``metadata`` with a description and the closed range of
-values that is physically meaningful; ``sim_node`` declares one ROS parameter
-per field from that metadata, and :func:`validate` refuses anything else, so
-the ranges live here and only here.
+Each field is an :func:`aifi_msgs_py.settings.setting` carrying its
+description and the closed range of values that is physically meaningful;
+``sim_node`` declares one ROS parameter per field from it, and
+``validate`` refuses anything else, so the ranges live here and only here.
 
 Where a number comes from: the chapter gives Aifi's size (0.50 x 0.20 x
 0.12 m), three tail joints on servos, a CoG motor, a pump, four IR sensors
@@ -16,11 +16,7 @@ fish"), tuned so that the swimming tests of issue 2 hold.
 import dataclasses
 import math
 
-
-def setting(default, lo, hi, description):
-    """A dataclass field with its range and description in ``metadata``."""
-    return dataclasses.field(
-        default=default, metadata={'range': (lo, hi), 'description': description})
+from aifi_msgs_py.settings import setting
 
 
 @dataclasses.dataclass
@@ -106,26 +102,3 @@ class SensorConfig:
 class PhysicsConfig:
     physics_rate: float = setting(200.0, 50.0, 2000.0, 'physics steps per simulated second (Hz)')
     solver_iterations: int = setting(10, 1, 100, 'pymunk solver iterations per step')
-
-
-def ranged_fields(config_cls):
-    """The fields of ``config_cls`` that carry a range: (name, default, (lo, hi), description)."""
-    for f in dataclasses.fields(config_cls):
-        if 'range' in f.metadata:
-            yield f.name, f.default, f.metadata['range'], f.metadata['description']
-
-
-def validate(config):
-    """Raise ``ValueError`` naming the first field that is out of its range or not finite."""
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        values = value if isinstance(value, tuple) else (value,)
-        for v in values:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f'{type(config).__name__}.{f.name} = {value!r} is not a finite number')
-        if 'range' in f.metadata:
-            lo, hi = f.metadata['range']
-            if not lo <= value <= hi:
-                raise ValueError(
-                    f'{type(config).__name__}.{f.name} = {value!r} is outside [{lo}, {hi}]')
-    return config

@@ -46,6 +46,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.settings import ranged_fields, validate
 from aifi_sim import config as sim_config
 from aifi_sim.markers import TankMarkers
 from aifi_sim.tank import TankFileError, load_tank
@@ -153,7 +154,7 @@ class SimNode(Node):
             description='x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish',
             type=ParameterType.PARAMETER_DOUBLE_ARRAY))
         for group, cls in _CONFIG_GROUPS:
-            for name, default, (lo, hi), description in sim_config.ranged_fields(cls):
+            for name, default, (lo, hi), description in ranged_fields(cls):
                 if isinstance(default, int) and not isinstance(default, bool):
                     descriptor = ParameterDescriptor(description=description, integer_range=[
                         IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
@@ -177,8 +178,8 @@ class SimNode(Node):
         configs = {}
         for group, cls in _CONFIG_GROUPS:
             values = {name: self._value(f'{group}.{name}', overrides)
-                      for name, *_ in sim_config.ranged_fields(cls)}
-            configs[group] = sim_config.validate(cls(**values))
+                      for name, *_ in ranged_fields(cls)}
+            configs[group] = validate(cls(**values))
         namespaces = self._namespaces(overrides)
         poses = list(self._value('start_poses', overrides))
         if not namespaces or len(set(namespaces)) != len(namespaces):

@@ -28,6 +28,7 @@ from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
 from aifi_msgs_py.angles import wrap
+from aifi_msgs_py.settings import validate
 from aifi_sim import config as sim_config
 from aifi_sim.fish import FISH_COLLISION_TYPE, SimulatedFish
 from aifi_sim.noise import GaussianNoise
@@ -90,9 +91,9 @@ class Simulator:
         names = [f.name for f in self.setups]
         if len(set(names)) != len(names):
             raise ValueError(f'fish names must be unique, got {names}')
-        self.fish_config = sim_config.validate(fish_config or sim_config.FishConfig())
-        self.sensor_config = sim_config.validate(sensor_config or sim_config.SensorConfig())
-        self.physics = sim_config.validate(physics or sim_config.PhysicsConfig())
+        self.fish_config = validate(fish_config or sim_config.FishConfig())
+        self.sensor_config = validate(sensor_config or sim_config.SensorConfig())
+        self.physics = validate(physics or sim_config.PhysicsConfig())
         self.dt = 1.0 / self.physics.physics_rate
         self.seed = seed
         self.start_time = float(start_time)
