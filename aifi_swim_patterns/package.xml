@@ -18,6 +18,7 @@
 
   <!-- Python libraries (rosdep keys; requirements.txt pins them for the venv) -->
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

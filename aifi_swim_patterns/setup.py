@@ -11,9 +11,10 @@ data_files = [
     ('share/' + package_name, ['package.xml']),
 ]
 
-# Parameter files (config/*.yaml beside package.xml), installed to
-# share/aifi_swim_patterns/config when there are any.
-config_files = sorted(glob(os.path.join('config', '*.yaml')))
+# Parameter files live inside the python package (aifi_swim_patterns/config/*.yaml)
+# so that editable installs find them through package_data; they are also
+# installed to share/aifi_swim_patterns/config for ROS-style lookups.
+config_files = sorted(glob(os.path.join(package_name, 'config', '*.yaml')))
 if config_files:
     data_files.append(('share/' + package_name + '/config', config_files))
 
@@ -25,8 +26,9 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
+    package_data={package_name: ['config/*.yaml']},
     data_files=data_files,
-    install_requires=['setuptools'],
+    install_requires=['setuptools', 'PyYAML'],
     zip_safe=True,
     author='Aifi developers',
     author_email='aifi-dev@essex-robotics.example.org',
@@ -44,4 +46,9 @@ setup(
     ),
     license='Apache-2.0',
     tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'swim_pattern_node = aifi_swim_patterns.swim_pattern_node:main',
+        ],
+    },
 )

@@ -9,7 +9,11 @@ import enum
 
 
 class SwimPattern(str, enum.Enum):
-    """Primary swim patterns of the swim-pattern layer (chapter section 6.1)."""
+    """Primary swim patterns of the swim-pattern layer (chapter section 6.1).
+
+    ``level`` is ours: the neutral vertical set-point (pump and CoG centred),
+    which keep_level needs between ascents and descents.
+    """
 
     CRUISE_STRAIGHT = 'cruise_straight'
     CRUISE_TURN_LEFT = 'cruise_turn_left'
@@ -18,12 +22,23 @@ class SwimPattern(str, enum.Enum):
     SHARP_TURN_RIGHT = 'sharp_turn_right'
     ASCENT = 'ascent'
     DESCENT = 'descent'
+    LEVEL = 'level'
     STOP = 'stop'
 
     @classmethod
     def parse(cls, name):
         """Return the pattern called ``name``; ``ValueError`` naming it otherwise."""
         return _parse(cls, name)
+
+    @property
+    def is_vertical(self):
+        """ascent, descent and level drive the pump and CoG; the others drive the tail."""
+        return self in (SwimPattern.ASCENT, SwimPattern.DESCENT, SwimPattern.LEVEL)
+
+    @property
+    def is_finite(self):
+        """Sharp turns end by themselves (and report ``swim_pattern/done``)."""
+        return self in (SwimPattern.SHARP_TURN_LEFT, SwimPattern.SHARP_TURN_RIGHT)
 
 
 class Behaviour(str, enum.Enum):

@@ -41,6 +41,10 @@ class FishConfig:
         1.5, 0.1, 5.0, 'drag coefficient across a link (a flat plate of aspect ratio 2-5 is 1.2-1.5)')
     tangential_drag_coefficient: float = setting(
         0.15, 0.001, 2.0, 'drag coefficient along a link (streamlined body)')
+    linear_drag_tangential: float = setting(
+        0.8, 0.0, 20.0, 'linear (skin-friction) drag along the fish, whole body (N s/m)')
+    linear_drag_normal: float = setting(
+        2.0, 0.0, 50.0, 'linear drag across the fish, whole body (N s/m)')
     # Servos: the three tail joints.
     joint_limit: float = setting(math.radians(60), 0.1, 1.5, 'joint angle limit (rad, +-)')
     servo_rate_limit: float = setting(8.0, 0.5, 30.0, 'servo no-load speed (rad/s)')

@@ -98,10 +98,13 @@ class SimulatedFish:
             along += length
         self.head = self.bodies[0]
         rho = config.water_density
+        total = sum(lengths)
         self.drag = [hydro.link_drag(l, h, w, rho, config.normal_drag_coefficient,
-                                     config.tangential_drag_coefficient)
+                                     config.tangential_drag_coefficient,
+                                     config.linear_drag_tangential * l / total,
+                                     config.linear_drag_normal * l / total)
                      for l, h, w in zip(lengths, heights, widths)]
-        self._drag_links = [(body._body, d.k_t, d.k_n, d.k_r)
+        self._drag_links = [(body._body, d.k_t, d.k_n, d.k_r, d.b_t, d.b_n)
                             for body, d in zip(self.bodies, self.drag)]
         # Raw chipmunk handles for the per-step servo loop (see hydro.apply_drag).
         self._motor_handles = [motor._constraint for motor in self.motors]

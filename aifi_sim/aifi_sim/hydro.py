@@ -6,11 +6,15 @@ side height h and top width w, with velocity relative to the water resolved
 into the link's own axes, tangential ``u`` (along the link) and normal ``v``
 (across it), and angular velocity ``omega``::
 
-    F_t   = -1/2 rho C_t A_t |u| u          A_t = (pi/4) w h  (frontal area)
-    F_n   = -1/2 rho C_n A_n |v| v          A_n = L h        (side area)
+    F_t   = -(b_t + 1/2 rho C_t A_t |u|) u     A_t = (pi/4) w h  (frontal area)
+    F_n   = -(b_n + 1/2 rho C_n A_n |v|) v     A_n = L h        (side area)
     tau   = -1/2 rho C_n h L^4 / 32 |omega| omega
 
-applied at the link's centre. ``tau`` is the exact integral of the normal
+applied at the link's centre. The linear terms b_t, b_n (the fish's
+``linear_drag_*`` shared among its links by length) stand for skin friction
+at low speed, where quadratic drag alone would let a gliding fish coast for
+minutes (Fossen's linear-plus-quadratic damping of marine vehicles). ``tau``
+is the exact integral of the normal
 drag of a link turning about its centre, int_{-L/2}^{L/2} |omega s| omega s
 s ds, which a force at the centre alone would miss. Because C_n A_n >> C_t
 A_t, a tail link swept sideways at an angle is pushed forward: an undulating
@@ -39,25 +43,28 @@ _sin = math.sin
 
 @dataclasses.dataclass(frozen=True)
 class LinkDrag:
-    """Precomputed drag constants of one link: F_t = -k_t|u|u, F_n = -k_n|v|v, tau = -k_r|w|w."""
+    """Drag constants of one link: F_t = -(b_t + k_t|u|)u, F_n = -(b_n + k_n|v|)v, tau = -k_r|w|w."""
 
     k_t: float
     k_n: float
     k_r: float
+    b_t: float = 0.0
+    b_n: float = 0.0
 
 
-def link_drag(length, height, width, rho, c_n, c_t):
+def link_drag(length, height, width, rho, c_n, c_t, b_t=0.0, b_n=0.0):
     """The :class:`LinkDrag` constants of a link (the formulas of the module docstring)."""
     frontal_area = math.pi / 4 * width * height
     side_area = length * height
     return LinkDrag(
         k_t=0.5 * rho * c_t * frontal_area,
         k_n=0.5 * rho * c_n * side_area,
-        k_r=0.5 * rho * c_n * height * length ** 4 / 32.0)
+        k_r=0.5 * rho * c_n * height * length ** 4 / 32.0,
+        b_t=b_t, b_n=b_n)
 
 
 def apply_drag(links, current_x, current_y, angles):
-    """Set the drag force and torque of every ``(body handle, k_t, k_n, k_r)`` in ``links``.
+    """Set the drag force and torque of every ``(body handle, k_t, k_n, k_r, b_t, b_n)`` in ``links``.
 
     Fills ``angles`` (a list as long as ``links``) with each body's angle and
     returns the first body's forward speed over ground, both of which the
@@ -73,7 +80,7 @@ def apply_drag(links, current_x, current_y, angles):
     """
     head_forward = None
     i = 0
-    for handle, k_t, k_n, k_r in links:
+    for handle, k_t, k_n, k_r, b_t, b_n in links:
         velocity = _get_velocity(handle)
         angle = _get_angle(handle)
         angles[i] = angle
@@ -88,8 +95,8 @@ def apply_drag(links, current_x, current_y, angles):
         vy -= current_y
         u = c * vx + s * vy
         v = c * vy - s * vx
-        f_t = -k_t * abs(u) * u
-        f_n = -k_n * abs(v) * v
+        f_t = -(b_t + k_t * abs(u)) * u
+        f_n = -(b_n + k_n * abs(v)) * v
         _set_force(handle, (c * f_t - s * f_n, s * f_t + c * f_n))
         w = _get_angular_velocity(handle)
         _set_torque(handle, -k_r * abs(w) * w)

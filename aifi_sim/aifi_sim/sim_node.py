@@ -35,8 +35,8 @@ the next ``reset``; timing settings at once.
 import math
 import time
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import (IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
@@ -46,7 +46,9 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.settings import ranged_fields, validate
+from aifi_msgs_py.ros_params import (declare_settings, float_range, refuse_non_finite,
+                                     settings_from_parameters)
+from aifi_msgs_py.settings import validate
 from aifi_sim import config as sim_config
 from aifi_sim.markers import TankMarkers
 from aifi_sim.tank import TankFileError, load_tank
@@ -64,10 +66,6 @@ _CONFIG_GROUPS = (('fish', sim_config.FishConfig), ('sensors', sim_config.Sensor
 # Parameters that take effect at once; every other one at the next reset.
 _TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate'}
 _MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
-
-
-def _float_range(lo, hi):
-    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
 
 
 class _FishPort:
@@ -136,17 +134,17 @@ class SimNode(Node):
                                          integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)]))
         d('control_rate', 50.0, ParameterDescriptor(
             description='control ticks per simulated second: /clock step and lockstep unit (Hz)',
-            floating_point_range=_float_range(5.0, 500.0)))
+            floating_point_range=float_range(5.0, 500.0)))
         d('real_time_factor', 1.0, ParameterDescriptor(
             description='free-running speed: simulated seconds per wall second',
-            floating_point_range=_float_range(0.01, 1000.0)))
+            floating_point_range=float_range(0.01, 1000.0)))
         d('lockstep', False, ParameterDescriptor(
             description='advance a tick only after every fish answered with a tail command'))
         d('lockstep_timeout', 2.0, ParameterDescriptor(
             description='wall seconds to wait for a lockstep answer before advancing anyway',
-            floating_point_range=_float_range(0.001, 3600.0)))
+            floating_point_range=float_range(0.001, 3600.0)))
         d('marker_rate', 5.0, ParameterDescriptor(
-            description='markers per simulated second (Hz)', floating_point_range=_float_range(0.1, 50.0)))
+            description='markers per simulated second (Hz)', floating_point_range=float_range(0.1, 50.0)))
         d('fish_namespaces', [''], ParameterDescriptor(
             description="namespace of each fish in the tank; '' is the node's own namespace",
             type=ParameterType.PARAMETER_STRING_ARRAY))
@@ -154,15 +152,7 @@ class SimNode(Node):
             description='x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish',
             type=ParameterType.PARAMETER_DOUBLE_ARRAY))
         for group, cls in _CONFIG_GROUPS:
-            for name, default, (lo, hi), description in ranged_fields(cls):
-                if isinstance(default, int) and not isinstance(default, bool):
-                    descriptor = ParameterDescriptor(description=description, integer_range=[
-                        IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
-                else:
-                    default = float(default)
-                    descriptor = ParameterDescriptor(
-                        description=description, floating_point_range=_float_range(lo, hi))
-                d(f'{group}.{name}', default, descriptor)
+            declare_settings(self, group, cls)
 
     def _namespaces(self, overrides=None):
         return list(self._value('fish_namespaces', overrides))
@@ -175,11 +165,8 @@ class SimNode(Node):
     def _build_simulator(self, overrides=None, start_time=0.0):
         """A Simulator from the parameters (``overrides``: values about to be set)."""
         tank = load_tank(self._value('tank_file', overrides) or None)
-        configs = {}
-        for group, cls in _CONFIG_GROUPS:
-            values = {name: self._value(f'{group}.{name}', overrides)
-                      for name, *_ in ranged_fields(cls)}
-            configs[group] = validate(cls(**values))
+        configs = {group: validate(settings_from_parameters(self, group, cls, overrides))
+                   for group, cls in _CONFIG_GROUPS}
         namespaces = self._namespaces(overrides)
         poses = list(self._value('start_poses', overrides))
         if not namespaces or len(set(namespaces)) != len(namespaces):
@@ -198,12 +185,10 @@ class SimNode(Node):
                          seed=self._value('seed', overrides), start_time=start_time)
 
     def _on_set_parameters(self, params):
-        overrides = {}
-        for p in params:
-            value = p.value
-            if isinstance(value, float) and not math.isfinite(value):
-                return SetParametersResult(successful=False, reason=f'{p.name} must be finite, got {value}')
-            overrides[p.name] = value
+        refusal = refuse_non_finite(params)
+        if refusal is not None:
+            return refusal
+        overrides = {p.name: p.value for p in params}
         if 'fish_namespaces' in overrides and list(overrides['fish_namespaces']) != self._namespaces():
             return SetParametersResult(
                 successful=False, reason='fish_namespaces is fixed at start-up (it names topics)')

@@ -1,0 +1,108 @@
+"""ROS parameters from ranged settings (nodes only; imports rclpy types).
+
+:func:`declare_settings` declares one parameter per
+:func:`aifi_msgs_py.settings.setting` field of a dataclass, named
+``<prefix>.<field>``, with the field's description and range in its
+``ParameterDescriptor`` — what ``ros2 param describe`` shows. rclpy then
+refuses out-of-range values and wrong types by itself; :func:`refuse_non_finite`
+is the part of an on-set-parameters callback that refuses NaN and infinity,
+which rclpy's range check lets through.
+"""
+
+import math
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+
+from aifi_msgs_py.settings import ranged_fields
+
+
+def float_range(lo, hi):
+    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+
+
+def ranged_descriptor(default, lo, hi, description):
+    """A descriptor with an integer or floating-point range matching ``default``'s type."""
+    if isinstance(default, int) and not isinstance(default, bool):
+        return ParameterDescriptor(description=description, integer_range=[
+            IntegerRange(from_value=int(lo), to_value=int(hi), step=1)])
+    return ParameterDescriptor(description=description, floating_point_range=float_range(lo, hi))
+
+
+def declare_settings(node, prefix, config_cls, defaults=None):
+    """Declare ``prefix.<field>`` for every ranged field of ``config_cls``; return the names."""
+    names = []
+    for name, default, (lo, hi), description in ranged_fields(config_cls):
+        value = (defaults or {}).get(name, default)
+        if not (isinstance(default, int) and not isinstance(default, bool)):
+            value = float(value)
+        node.declare_parameter(f'{prefix}.{name}', value,
+                               ranged_descriptor(default, lo, hi, description))
+        names.append(f'{prefix}.{name}')
+    return names
+
+
+def settings_from_parameters(node, prefix, config_cls, overrides=None):
+    """Build ``config_cls`` from the node's ``prefix.*`` parameters (``overrides`` win)."""
+    values = {}
+    for name, *_ in ranged_fields(config_cls):
+        full = f'{prefix}.{name}'
+        values[name] = overrides[full] if overrides and full in overrides else \
+            node.get_parameter(full).value
+    return config_cls(**values)
+
+
+def refuse_non_finite(params):
+    """A failed ``SetParametersResult`` naming the first NaN/inf value, or None."""
+    for p in params:
+        values = p.value if isinstance(p.value, (list, tuple)) else [p.value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} must be finite, got {p.value}')
+    return None
+
+
+def default_to_sim_time(node):
+    """Run ``node`` on ``/clock`` unless the user set ``use_sim_time`` themselves.
+
+    Every Aifi node runs on the simulator's time (DESIGN.md section 4), so
+    ``ros2 run`` needs no ``-p use_sim_time:=true``; a user's own value (from
+    the command line, a params file, or the constructor) wins. rclpy keeps
+    the overrides it was given in ``Node._parameter_overrides``.
+    """
+    from rclpy.parameter import Parameter
+    if 'use_sim_time' not in getattr(node, '_parameter_overrides', {}):
+        node.set_parameters([Parameter('use_sim_time', value=True)])
+
+
+def load_params_file(path, node_name):
+    """The ``ros__parameters`` of ``node_name`` (or ``/**``) in a --params-file YAML, flattened.
+
+    Returns ``{'group.name': value}``. Raises ``ValueError`` naming the file
+    when it is unreadable or not in the --params-file format.
+    """
+    import yaml
+    try:
+        data = yaml.safe_load(open(path).read())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'parameters file {path}: {exc}') from None
+    if not isinstance(data, dict):
+        raise ValueError(f'parameters file {path}: not a --params-file mapping')
+    flat = {}
+    for key in ('/**', node_name, '/' + node_name.lstrip('/')):
+        section = data.get(key)
+        if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
+            _flatten(section['ros__parameters'], '', flat)
+    if not flat:
+        raise ValueError(f'parameters file {path}: no ros__parameters for /** or {node_name}')
+    return flat
+
+
+def _flatten(tree, prefix, out):
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            _flatten(value, name + '.', out)
+        else:
+            out[name] = value

@@ -1,0 +1,54 @@
+"""cruise_straight, cruise_turn_left, cruise_turn_right: the travelling body wave.
+
+The tail's midline follows the carangiform body wave (Lighthill; the form
+used for Aifi's patterns in Liu and Hu's robotic-fish work)
+
+    y(x, t) = (c1 x + c2 x^2) sin(k x - omega t),   omega = 2 pi f,
+
+with x measured backward from the first tail joint and y to the fish's
+right. The wave is sampled at the joints and the tail tip, x_0 = 0,
+x_i = L_1 + ... + L_i, and each link is laid along the chord between its
+ends:
+
+    theta_i = atan((y(x_i) - y(x_{i-1})) / L_i),     (link i's angle to the head)
+    phi_i   = theta_i - theta_{i-1},  theta_0 = 0,   (joint i's angle)
+
+A cruise turn adds the same offset to every joint, toward the turn
+(positive joint angles swing the tail right and turn the fish right). The
+amplitude ramps up over the first tail beat, so the wave starts without a
+sideways kick.
+"""
+
+import math
+
+# Aifi's tail links behind the head (m): see aifi_sim.config.FishConfig.
+TAIL_LINKS = (0.08, 0.07, 0.07)
+
+
+def body_wave_angles(t, params, links=TAIL_LINKS, ramp=True):
+    """Joint angles (rad) of the body wave at time ``t`` since the pattern started.
+
+    ``ramp``: grow the amplitude over the first beat (a fresh start); off
+    when a running wave continues on new parameters.
+    """
+    omega = 2 * math.pi * params.frequency
+    envelope = min(1.0, t * params.frequency) if ramp else 1.0
+    angles = []
+    x_prev, y_prev, theta_prev = 0.0, 0.0, 0.0
+    for length in links:
+        x = x_prev + length
+        y = envelope * (params.c1 * x + params.c2 * x * x) * math.sin(
+            params.wave_number * x - omega * t)
+        theta = math.atan2(y - y_prev, length)
+        angles.append(theta - theta_prev)
+        x_prev, y_prev, theta_prev = x, y, theta
+    return angles
+
+
+def cruise_angles(t, params, turn=0, turn_params=None, ramp=True):
+    """The cruise wave, with ``turn`` -1 (left), 0 (straight) or +1 (right)."""
+    angles = body_wave_angles(t, params, ramp=ramp)
+    if turn:
+        offset = turn * turn_params.offset
+        angles = [a + offset for a in angles]
+    return angles

@@ -1,0 +1,162 @@
+"""The swim-pattern generator: pattern commands in, joint/pump/CoG targets out.
+
+Two channels run side by side:
+
+* the **tail** channel runs one of cruise_straight, cruise_turn_left,
+  cruise_turn_right, sharp_turn_left, sharp_turn_right or stop;
+* the **vertical** channel holds one of ascent, descent or level (pump and
+  CoG set-points, :mod:`aifi_swim_patterns.depth`).
+
+so that keep_level can descend while follow_wall steers. Rules:
+
+* A command for the running continuous pattern changes nothing (its wave
+  keeps its phase); a different tail pattern starts at once, except that a
+  sharp turn, once started, runs to its end: a tail command received
+  meanwhile is kept (the latest one) and starts when the turn is done.
+* When a sharp turn ends the generator reports it once (``done``) and goes
+  on with the queued command, else with the continuous pattern that ran
+  before the turn, else stop.
+* ascent/descent/level set the vertical channel; ascent and descent come
+  "with the cruise wave" (chapter 6.1), so if the tail is stopped they also
+  start cruise_straight.
+* Parameters (:meth:`set_params`) never change a running sharp turn: they
+  take effect at the next pattern start, and for a running continuous wave
+  at its next beat boundary (where the new wave starts at the same phase, so
+  the tail does not jump).
+* Every joint target moves at most ``servo_rate_limit * dt`` per update, so
+  no pattern change asks the servos for a jump they cannot make.
+"""
+
+import dataclasses
+import math
+from typing import Optional, Tuple
+
+from aifi_msgs_py.enums import SwimPattern
+from aifi_swim_patterns import cruise, depth, params as swim_params, sharp_turn
+
+_TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
+              SwimPattern.CRUISE_TURN_RIGHT: +1}
+_SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1}
+
+
+def default_params():
+    """Every parameter group at its default: {'cruise': CruiseParams(), ...}."""
+    return {group: cls() for group, cls in swim_params.PARAMETER_GROUPS.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class SwimOutput:
+    joints: Tuple[float, float, float]
+    pump: float
+    cog: float
+    tail_pattern: SwimPattern
+    vertical_pattern: SwimPattern
+    done: Optional[SwimPattern] = None  # the finite pattern that ended at this update
+
+    @property
+    def active(self):
+        """What ``swim_pattern/active`` says: ``tail`` or ``tail+vertical``."""
+        if self.vertical_pattern is SwimPattern.LEVEL:
+            return self.tail_pattern.value
+        return f'{self.tail_pattern.value}+{self.vertical_pattern.value}'
+
+
+class SwimPatternGenerator:
+    """See the module docstring. ``update(now)`` once per control tick."""
+
+    def __init__(self, params=None):
+        self._params = dict(params or default_params())
+        self._pending = None
+        self.tail = SwimPattern.STOP
+        self.vertical = SwimPattern.LEVEL
+        self._tail_params = self._params
+        self._start = 0.0
+        self._ramp = True
+        self._beat = 0
+        self._queued = None
+        self._resume = SwimPattern.STOP
+        self._joints = [0.0, 0.0, 0.0]
+        self._last_time = None
+
+    @property
+    def params(self):
+        """The parameters new patterns will use (pending ones included)."""
+        return self._pending or self._params
+
+    def set_params(self, params):
+        """New parameter groups (a dict like :func:`default_params`); see the module docstring."""
+        merged = dict(self.params)
+        merged.update(params)
+        self._pending = merged
+
+    def command(self, name, now):
+        """Take a pattern command; ``ValueError`` (naming it) for an unknown name."""
+        pattern = SwimPattern.parse(name)
+        if pattern.is_vertical:
+            self.vertical = pattern
+            if pattern is not SwimPattern.LEVEL and self.tail is SwimPattern.STOP:
+                self._start_tail(SwimPattern.CRUISE_STRAIGHT, now)
+            return
+        if self.tail.is_finite:
+            if pattern is not self.tail:
+                self._queued = pattern
+            return
+        if pattern is self.tail:
+            return
+        self._start_tail(pattern, now)
+
+    def _start_tail(self, pattern, now):
+        if self._pending is not None:
+            self._params, self._pending = self._pending, None
+        if pattern.is_finite and not self.tail.is_finite:
+            self._resume = self.tail
+        self.tail = pattern
+        self._tail_params = self._params
+        self._start = now
+        self._ramp = True
+        self._beat = 0
+
+    def update(self, now):
+        """Targets at simulated time ``now`` (s); call once per control tick."""
+        dt = 0.0 if self._last_time is None else max(0.0, now - self._last_time)
+        self._last_time = now
+        done = None
+        p = self._tail_params
+        t = now - self._start
+        if self.tail.is_finite:
+            settle = p['generator'].turn_settle_time
+            if t >= sharp_turn.sharp_turn_duration(p['sharp_turn'], settle):
+                done = self.tail
+                following = self._queued or self._resume
+                self._queued = None
+                self.tail = SwimPattern.STOP  # so that _start_tail does not take it as resumable
+                self._start_tail(following, now)
+                p, t = self._tail_params, 0.0
+        elif self.tail is not SwimPattern.STOP:
+            frequency = p['cruise'].frequency
+            beat = math.floor(t * frequency)
+            if self._pending is not None and beat > self._beat:
+                # Past a beat boundary: restart the wave on the new parameters from
+                # that boundary (phase 2 pi n = 0, so the tail does not jump), unramped.
+                self._start += beat / frequency
+                self._params, self._pending = self._pending, None
+                self._tail_params = p = self._params
+                self._ramp = False
+                t = now - self._start
+                beat = math.floor(t * p['cruise'].frequency)
+            self._beat = beat
+        wanted = self._tail_targets(p, t)
+        limit = p['generator'].servo_rate_limit * dt
+        self._joints = [prev + max(-limit, min(limit, want - prev))
+                        for prev, want in zip(self._joints, wanted)]
+        pump, cog = depth.depth_setpoints(self.vertical.value, self._params['depth'])
+        return SwimOutput(joints=tuple(self._joints), pump=pump, cog=cog,
+                          tail_pattern=self.tail, vertical_pattern=self.vertical, done=done)
+
+    def _tail_targets(self, p, t):
+        if self.tail is SwimPattern.STOP:
+            return (0.0, 0.0, 0.0)
+        if self.tail.is_finite:
+            return sharp_turn.sharp_turn_angles(t, p['sharp_turn'], _SHARP_SIDE[self.tail])
+        return cruise.cruise_angles(t, p['cruise'], _TURN_SIDE[self.tail], p['cruise_turn'],
+                                    ramp=self._ramp)

@@ -1,0 +1,139 @@
+"""swim_pattern_node: the swim-pattern layer as a reconfigurable node.
+
+A thin adapter over :class:`~aifi_swim_patterns.generator.SwimPatternGenerator`.
+On a timer of ``1/control_rate`` on simulated time it publishes the three
+joint targets on ``tail_controller/commands`` (so in lockstep every tick is
+answered), and ``buoyancy/command`` / ``cog/command`` when they change and
+once a second. It takes pattern names on ``swim_pattern/command``, says
+what runs on ``swim_pattern/active`` (on change and once a second) and
+names each finished sharp turn on ``swim_pattern/done``.
+
+Parameters: every kinematic parameter of :mod:`aifi_swim_patterns.params`
+as ``<group>.<name>`` (``cruise.frequency``, the eight ``sharp_turn.*``,
+...), declared with its description and range, defaulting to the shipped
+hand-tuned ``config/swim_patterns.yaml``; plus ``control_rate``. A set that
+is out of range, NaN, infinite or of the wrong type is refused with the
+reason and changes nothing; a valid one takes effect from the next pattern
+start (a running sharp turn is never changed; a running wave changes at its
+next beat). An unknown pattern name is refused with a warning and the fish
+keeps its pattern. The node runs on ``/clock`` unless told otherwise.
+"""
+
+from importlib import resources
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Float64, Float64MultiArray, String
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
+                                     load_params_file, refuse_non_finite,
+                                     settings_from_parameters)
+from aifi_msgs_py.settings import validate
+from aifi_swim_patterns.generator import SwimPatternGenerator
+from aifi_swim_patterns.params import PARAMETER_GROUPS
+
+NODE_NAME = 'swim_pattern_node'
+HAND_TUNED = resources.files('aifi_swim_patterns') / 'config' / 'swim_patterns.yaml'
+REPUBLISH_PERIOD = 1.0  # s of simulated time between repeats of latched-like state
+
+
+def hand_tuned_parameters():
+    """The shipped manual tuning, {'cruise.frequency': 1.5, ...}."""
+    return load_params_file(HAND_TUNED, NODE_NAME)
+
+
+class SwimPatternNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        default_to_sim_time(self)
+        tuned = hand_tuned_parameters()
+        for group, cls in PARAMETER_GROUPS.items():
+            prefix = group + '.'
+            declare_settings(self, group, cls, {k[len(prefix):]: v for k, v in tuned.items()
+                                                if k.startswith(prefix)})
+        self.declare_parameter('control_rate', 50.0, ParameterDescriptor(
+            description='joint-target rate on simulated time (Hz); the lockstep tick',
+            floating_point_range=float_range(5.0, 500.0), read_only=True))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.generator = SwimPatternGenerator(self._read_params())
+        qos = ros_qos.for_topic
+        self.tail_pub = self.create_publisher(Float64MultiArray, topics.TAIL_COMMANDS,
+                                              qos(topics.TAIL_COMMANDS))
+        self.pump_pub = self.create_publisher(Float64, topics.BUOYANCY_COMMAND,
+                                              qos(topics.BUOYANCY_COMMAND))
+        self.cog_pub = self.create_publisher(Float64, topics.COG_COMMAND, qos(topics.COG_COMMAND))
+        self.active_pub = self.create_publisher(String, topics.SWIM_PATTERN_ACTIVE,
+                                                qos(topics.SWIM_PATTERN_ACTIVE))
+        self.done_pub = self.create_publisher(String, topics.SWIM_PATTERN_DONE,
+                                              qos(topics.SWIM_PATTERN_DONE))
+        self.create_subscription(String, topics.SWIM_PATTERN_COMMAND, self._on_command,
+                                 qos(topics.SWIM_PATTERN_COMMAND))
+        self._tail_msg = Float64MultiArray(data=[0.0, 0.0, 0.0])
+        self._last_vertical = None
+        self._last_active = None
+        self._last_repeat = None
+        self.timer = self.create_timer(1.0 / self.get_parameter('control_rate').value, self._tick)
+        self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
+
+    # -- parameters -----------------------------------------------------------
+
+    def _read_params(self, overrides=None):
+        return {group: validate(settings_from_parameters(self, group, cls, overrides))
+                for group, cls in PARAMETER_GROUPS.items()}
+
+    def _check_parameters(self, params):
+        refusal = refuse_non_finite(params)
+        if refusal is not None:
+            return refusal
+        try:
+            self._read_params({p.name: p.value for p in params})
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):
+            self.generator.set_params(self._read_params())
+
+    # -- patterns -------------------------------------------------------------------
+
+    def _now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_command(self, msg):
+        try:
+            self.generator.command(msg.data, self._now())
+        except ValueError as exc:
+            self.get_logger().warn(f'{topics.SWIM_PATTERN_COMMAND}: refused: {exc}; keeping '
+                                   f'{self.generator.tail.value}', throttle_duration_sec=2.0)
+
+    def _tick(self):
+        now = self._now()
+        out = self.generator.update(now)
+        self._tail_msg.data = list(out.joints)
+        self.tail_pub.publish(self._tail_msg)
+        repeat = self._last_repeat is None or now - self._last_repeat >= REPUBLISH_PERIOD
+        if repeat:
+            self._last_repeat = now
+        if repeat or (out.pump, out.cog) != self._last_vertical:
+            self._last_vertical = (out.pump, out.cog)
+            self.pump_pub.publish(convert.scalar_command_to_msg(out.pump))
+            self.cog_pub.publish(convert.scalar_command_to_msg(out.cog))
+        if repeat or out.active != self._last_active:
+            self._last_active = out.active
+            self.active_pub.publish(String(data=out.active))
+        if out.done is not None:
+            self.done_pub.publish(String(data=out.done.value))
+            self.get_logger().info(f'{out.done.value} done')
+
+
+def main(argv=None):
+    from aifi_msgs_py.ros_runtime import run_nodes
+    return run_nodes([SwimPatternNode], argv, description=__doc__.split('\n')[0])
+
+
+if __name__ == '__main__':
+    main()
