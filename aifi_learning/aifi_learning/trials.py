@@ -49,7 +49,7 @@ def run_pattern_trial(pattern, params=None, seed=0, duration=None, tank=None,
         sim.reset(seed=seed)
     name = sim.setups[0].name
     steps = max(1, round(sim.physics.physics_rate / CONTROL_RATE))
-    generator = SwimPatternGenerator(params or default_params())
+    generator = SwimPatternGenerator(params or default_params(), control_period=1.0 / CONTROL_RATE)
     sim.drain(name)
     yaws, track, joints, voltages = [], [], [], []
     begin = sim.time

@@ -62,9 +62,14 @@ class SwimOutput:
 
 
 class SwimPatternGenerator:
-    """See the module docstring. ``update(now)`` once per control tick."""
+    """See the module docstring. ``update(now)`` once per control tick.
 
-    def __init__(self, params=None):
+    ``control_period`` is the tick the first update assumes has passed (later
+    ones measure it), so that a generator created just before a command
+    moves the joints on its first tick, as a long-running one does.
+    """
+
+    def __init__(self, params=None, control_period=0.02):
         self._params = dict(params or default_params())
         self._pending = None
         self.tail = SwimPattern.STOP
@@ -77,6 +82,7 @@ class SwimPatternGenerator:
         self._resume = SwimPattern.STOP
         self._joints = [0.0, 0.0, 0.0]
         self._last_time = None
+        self._control_period = control_period
 
     @property
     def params(self):
@@ -118,7 +124,7 @@ class SwimPatternGenerator:
 
     def update(self, now):
         """Targets at simulated time ``now`` (s); call once per control tick."""
-        dt = 0.0 if self._last_time is None else max(0.0, now - self._last_time)
+        dt = self._control_period if self._last_time is None else max(0.0, now - self._last_time)
         self._last_time = now
         done = None
         p = self._tail_params

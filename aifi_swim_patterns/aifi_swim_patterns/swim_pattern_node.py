@@ -58,7 +58,8 @@ class SwimPatternNode(Node):
             floating_point_range=float_range(5.0, 500.0), read_only=True))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self.generator = SwimPatternGenerator(self._read_params())
+        self.generator = SwimPatternGenerator(
+            self._read_params(), control_period=1.0 / self.get_parameter('control_rate').value)
         qos = ros_qos.for_topic
         self.tail_pub = self.create_publisher(Float64MultiArray, topics.TAIL_COMMANDS,
                                               qos(topics.TAIL_COMMANDS))
