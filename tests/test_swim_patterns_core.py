@@ -170,3 +170,21 @@ def test_payoffs():
     assert payoff.track_speed([(0.0, 0.0, 0.0), (1.0, 0.3, 0.4), (2.0, 0.6, 0.8)]) == 0.5
     assert payoff.servo_power([(1.0, 1.0, 1.0)], [8.0]) == 24.0
     assert payoff.efficiency(0.5, 0.0) == 0.0
+
+
+# Found by `aifi explore-sharp-turn` (1500 samples, seed 0): the best setting.
+ROOMY_SHARP_TURN = SharpTurnParams(bend_1=0.88, bend_2=0.99, bend_3=0.35, return_1=0.9,
+                                   return_2=0.02, return_3=0.93, bend_duration=1.49,
+                                   return_duration=1.23)
+
+
+@pytest.mark.parametrize('pattern', ['sharp_turn_left', 'sharp_turn_right'])
+def test_the_ranges_leave_the_learning_somewhere_to_go(pattern):
+    from aifi_learning.trials import run_pattern_trial
+    from aifi_msgs_py.settings import validate
+    validate(ROOMY_SHARP_TURN)  # inside every declared range
+    default = run_pattern_trial(pattern, seed=1).turn_deg
+    roomy = run_pattern_trial(pattern, dict(default_params(), sharp_turn=ROOMY_SHARP_TURN),
+                              seed=1).turn_deg
+    assert 40.0 <= default <= 70.0
+    assert roomy >= 1.8 * default, (default, roomy)

@@ -8,6 +8,8 @@ Subcommands:
   heading change) under ``--out``.
 * ``aifi bench`` — the benchmark; prints a table and, on its last line, a
   JSON object (``sim_rtf``, ``node_rtf``, ...).
+* ``aifi explore-sharp-turn`` — random search of the sharp turn's eight
+  parameters inside their ranges: how far learning could take the turn.
 """
 
 import argparse
@@ -50,6 +52,14 @@ def _bench(args):
     return 0
 
 
+def _explore(args):
+    from aifi_learning.explore import random_search_sharp_turn
+    default, best, params = random_search_sharp_turn(args.samples, args.seed)
+    print(f'hand-tuned {default:.1f} deg; best of {args.samples} random settings '
+          f'{best:.1f} deg ({best / default:.2f} x): {params}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
@@ -70,6 +80,11 @@ def build_parser():
     bench.add_argument('--node-seconds', type=float, default=20.0)
     bench.add_argument('--repeats', type=int, default=3, help='runs per figure; the median is reported')
     bench.set_defaults(func=_bench)
+    explore = sub.add_parser('explore-sharp-turn',
+                             help='random search of the sharp-turn ranges (in-process)')
+    explore.add_argument('--samples', type=int, default=1500)
+    explore.add_argument('--seed', type=int, default=0)
+    explore.set_defaults(func=_explore)
     return parser
 
 
