@@ -35,4 +35,9 @@ setup(
     ),
     license='Apache-2.0',
     tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'behaviour_node = aifi_behaviours.behaviour_node:main',
+        ],
+    },
 )

@@ -35,4 +35,9 @@ setup(
     ),
     license='Apache-2.0',
     tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'planner_node = aifi_cognitive.planner_node:main',
+        ],
+    },
 )

@@ -3,4 +3,15 @@
 It will hold event extraction, the level and vertical MDP states and
 Q-learning (plain Python, no ``rclpy`` import) and ``planner_node``, the thin
 ``rclpy`` wrapper around them (DESIGN.md section 1).
+
+The core modules (chapter section 6.4 and the tank border exploration task
+of section 6.5.2):
+
+* :mod:`~aifi_cognitive.events`: binary events bv_i from the recent IR
+  history (and depth), the level states of Table 6.1 and the vertical
+  states, bump detection.
+* :mod:`~aifi_cognitive.mdp`: the level MDP's actions and rewards, the
+  vertical MDP's depth-control actions.
+* :mod:`~aifi_cognitive.q_learning`: tabular Q-learning (equation 6.15,
+  Algorithm 6.2) and the JSON Q-table file format.
 """

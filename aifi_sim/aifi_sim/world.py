@@ -67,6 +67,7 @@ class _Entry:
         self.outbox = []
         self.queue_readings = False
         self.bumps = 0
+        self.fin_touches = 0
         self.last_bump_time = None
 
 
@@ -165,9 +166,17 @@ class Simulator:
             self.movers.append([body, mover, 1])
 
     def _on_bump(self, arbiter, space, data):
+        """Count a contact: a *bump* for the head and the rigid tail links, a *fin touch*
+        for the caudal fin, which is a soft, flexible plate on the real fish (it
+        brushes along a wall rather than striking it, and neither the front IR nor
+        the accelerometer would feel it)."""
         for shape in arbiter.shapes:
             entry = self._shape_owner.get(shape)
-            if entry is not None:
+            if entry is None:
+                continue
+            if shape is entry.fish.shapes[-1]:
+                entry.fin_touches += 1
+            else:
                 entry.bumps += 1
                 entry.last_bump_time = self.time
 
@@ -317,7 +326,12 @@ class Simulator:
             yaw_rate=head.angular_velocity)
 
     def bumps(self, name='aifi'):
+        """Collisions of the head or the rigid tail links with walls, obstacles, other fish."""
         return self.entry(name).bumps
+
+    def fin_touches(self, name='aifi'):
+        """Contacts of the soft caudal fin (counted apart from bumps)."""
+        return self.entry(name).fin_touches
 
     def link_poses(self, name='aifi'):
         return self.fish(name).link_poses()

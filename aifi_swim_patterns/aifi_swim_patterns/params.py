@@ -34,7 +34,7 @@ class CruiseParams:
 class TurnParams:
     """cruise_turn_left/right: the cruise wave plus a joint offset toward the turn."""
 
-    offset: float = setting(0.2, 0.0, 0.6, 'offset added to every joint, toward the turn (rad)')
+    offset: float = setting(0.45, 0.0, 0.6, 'offset added to every joint, toward the turn (rad)')
 
 
 @dataclasses.dataclass(frozen=True)

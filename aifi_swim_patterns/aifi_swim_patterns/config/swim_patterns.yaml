@@ -16,7 +16,7 @@
       c2: 1.6
       wave_number: 8.0     # rad/m
     cruise_turn:
-      offset: 0.2          # rad on every joint, toward the turn
+      offset: 0.45         # rad on every joint, toward the turn (radius ~0.1 m)
     sharp_turn:
       bend_1: 0.5          # rad, toward the turn
       bend_2: 0.8

@@ -1,0 +1,81 @@
+"""The arbiter: which behaviour drives the tail, and keep_level beside it.
+
+Per decision (``decide(now)``):
+
+1. If the IR sensors have been silent for longer than
+   ``arbiter.sensor_timeout`` simulated seconds, command ``stop`` (and level
+   the depth): the fish will not swim blind. It resumes by itself when
+   readings return.
+2. Else ``avoid_obstacle``, the low-level reflex, pre-empts when an obstacle
+   is close (chapter 6.4.1: it "is not listed as one of actions in the
+   cognitive layer because it is a low-level behaviour").
+3. Else the behaviour selected by the cognitive layer (``behaviour/command``)
+   drives the tail; ``avoid_obstacle`` selected on purpose runs as the
+   reflex does, and swims straight when nothing is close.
+4. ``keep_level`` runs alongside in the vertical plane, always.
+
+The result is the tail pattern, the vertical pattern, and the name of the
+behaviour in control (``behaviour/active``).
+"""
+
+import dataclasses
+
+from aifi_msgs_py.enums import Behaviour as B
+from aifi_msgs_py.enums import SwimPattern as P
+from aifi_behaviours import behaviours
+from aifi_behaviours.params import PARAMETER_GROUPS
+from aifi_behaviours.perception import Perception
+
+
+def default_params():
+    return {group: cls() for group, cls in PARAMETER_GROUPS.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Decision:
+    tail: P
+    vertical: P
+    active: B          # the behaviour that chose the tail pattern
+    silent: bool = False
+
+
+class Arbiter:
+
+    def __init__(self, params=None, seed=None):
+        self.params = dict(params or default_params())
+        self.perception = Perception()
+        self.selected = B.FIND_WALL
+        self.wander = behaviours.Wander(seed)
+
+    def select(self, name):
+        """The cognitive layer's choice; ``ValueError`` (naming it) for an unknown behaviour."""
+        behaviour = B.parse(name)
+        if behaviour is B.KEEP_LEVEL:
+            raise ValueError('keep_level always runs alongside; select a level-plane behaviour')
+        self.selected = behaviour
+
+    def set_params(self, params):
+        self.params.update(params)
+
+    def decide(self, now):
+        p, seen = self.params, self.perception
+        vertical = behaviours.keep_level(seen, p['keep_level'])
+        if seen.silent_for(now) > p['arbiter'].sensor_timeout:
+            return Decision(P.STOP, P.LEVEL, B.STOP, silent=True)
+        reflex = behaviours.avoid_obstacle(seen, p['avoid_obstacle'])
+        if reflex is not None:
+            return Decision(reflex, vertical, B.AVOID_OBSTACLE)
+        selected = self.selected
+        if selected is B.FOLLOW_WALL:
+            tail = behaviours.follow_wall(seen, p['follow_wall'])
+        elif selected is B.FIND_WALL:
+            tail = behaviours.find_wall(seen, p['follow_wall'])
+        elif selected is B.WANDER:
+            tail = self.wander(now, p['wander'])
+        elif selected is B.SEEK_GOAL:
+            tail = behaviours.seek_goal(seen, p['seek_goal'])
+        elif selected is B.STOP:
+            tail = P.STOP
+        else:  # avoid_obstacle selected, nothing close
+            tail = P.CRUISE_STRAIGHT
+        return Decision(tail, vertical, selected)

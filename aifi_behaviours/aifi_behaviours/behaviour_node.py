@@ -1,0 +1,145 @@
+"""behaviour_node: the behaviour layer (behaviours + arbiter) as a node.
+
+A thin adapter over :class:`~aifi_behaviours.arbiter.Arbiter`. It listens to
+the fish's own sensors — ``ir/front|left|right|down``, ``pressure``,
+``imu`` (never the overhead camera: the fish cannot localise itself) —
+and to the cognitive layer's choice on ``behaviour/command``. On a timer of
+``decision_rate`` on simulated time it asks the arbiter for a decision and
+publishes the tail and vertical patterns on ``swim_pattern/command`` when
+they change (and once a second, so a restarted swim-pattern node catches
+up) and the behaviour in control on ``behaviour/active``.
+
+If the IR sensors fall silent for longer than ``arbiter.sensor_timeout``
+simulated seconds it commands ``stop`` and ``level``, says so, and resumes
+by itself when readings return. Malformed readings (NaN, negative) are
+dropped and counted; an unknown behaviour name is refused with a warning
+and the current one kept. Coordination parameters (``follow_wall.*``,
+``avoid_obstacle.*``, ``keep_level.*``, ...) are ROS parameters with
+ranges, changeable at run time.
+"""
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import FluidPressure, Imu, Range
+from std_msgs.msg import String
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
+                                     refuse_non_finite, settings_from_parameters)
+from aifi_msgs_py.settings import validate
+from aifi_behaviours.arbiter import Arbiter
+from aifi_behaviours.params import PARAMETER_GROUPS
+
+REPUBLISH_PERIOD = 1.0
+
+
+class BehaviourNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('behaviour_node', **kwargs)
+        default_to_sim_time(self)
+        for group, cls in PARAMETER_GROUPS.items():
+            declare_settings(self, group, cls)
+        self.declare_parameter('decision_rate', 10.0, ParameterDescriptor(
+            description='arbiter decisions per simulated second (Hz)',
+            floating_point_range=float_range(1.0, 50.0), read_only=True))
+        self.declare_parameter('initial_behaviour', 'find_wall', ParameterDescriptor(
+            description='behaviour run before the cognitive layer chooses one', read_only=True))
+        self.declare_parameter('seed', 0, ParameterDescriptor(
+            description='seed of wander', read_only=True))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.arbiter = Arbiter(self._read_params(), seed=self.get_parameter('seed').value)
+        self.arbiter.select(self.get_parameter('initial_behaviour').value)
+        qos = ros_qos.for_topic
+        seen = self.arbiter.perception
+        for which, topic in topics.IR_TOPICS.items():
+            self.create_subscription(
+                Range, topic, lambda m, w=which: self._on_range(w, m), qos(topic))
+        self.create_subscription(FluidPressure, topics.PRESSURE, lambda m: self._check(
+            seen.add_pressure(convert.time_to_stamp(m.header.stamp), m.fluid_pressure),
+            topics.PRESSURE), qos(topics.PRESSURE))
+        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU))
+        self.create_subscription(String, topics.BEHAVIOUR_COMMAND, self._on_command,
+                                 qos(topics.BEHAVIOUR_COMMAND))
+        self.pattern_pub = self.create_publisher(String, topics.SWIM_PATTERN_COMMAND,
+                                                 qos(topics.SWIM_PATTERN_COMMAND))
+        self.active_pub = self.create_publisher(String, topics.BEHAVIOUR_ACTIVE,
+                                                qos(topics.BEHAVIOUR_ACTIVE))
+        self._sent = (None, None, None)
+        self._last_repeat = None
+        self._silent = False
+        self.timer = self.create_timer(1.0 / self.get_parameter('decision_rate').value,
+                                       self._decide)
+        self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
+
+    def _read_params(self, overrides=None):
+        return {group: validate(settings_from_parameters(self, group, cls, overrides))
+                for group, cls in PARAMETER_GROUPS.items()}
+
+    def _check_parameters(self, params):
+        refusal = refuse_non_finite(params)
+        if refusal is not None:
+            return refusal
+        try:
+            self._read_params({p.name: p.value for p in params})
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):
+            self.arbiter.set_params(self._read_params())
+
+    def _check(self, accepted, topic):
+        if not accepted:
+            self.get_logger().warn(f'{topic}: dropped a malformed reading '
+                                   f'({self.arbiter.perception.rejected} so far)',
+                                   throttle_duration_sec=5.0)
+
+    def _on_range(self, which, msg):
+        self._check(self.arbiter.perception.add_ir(
+            which, convert.time_to_stamp(msg.header.stamp), msg.range), topics.IR_TOPICS[which])
+
+    def _on_imu(self, msg):
+        imu = convert.imu_from_msg(msg)
+        self._check(self.arbiter.perception.add_imu(
+            imu.stamp, imu.yaw, imu.angular_velocity[2], imu.linear_acceleration[0]), topics.IMU)
+
+    def _on_command(self, msg):
+        try:
+            self.arbiter.select(msg.data)
+        except ValueError as exc:
+            self.get_logger().warn(f'{topics.BEHAVIOUR_COMMAND}: refused: {exc}; keeping '
+                                   f'{self.arbiter.selected.value}', throttle_duration_sec=2.0)
+
+    def _decide(self):
+        now = self.get_clock().now().nanoseconds * 1e-9
+        decision = self.arbiter.decide(now)
+        if decision.silent and not self._silent:
+            self.get_logger().warn(
+                f'no IR reading for {self.arbiter.perception.silent_for(now):.2f} s: stopping the '
+                'tail until the sensors come back')
+        elif self._silent and not decision.silent:
+            self.get_logger().info('IR readings are back: resuming '
+                                   f'{self.arbiter.selected.value}')
+        self._silent = decision.silent
+        sent = (decision.tail, decision.vertical, decision.active)
+        repeat = self._last_repeat is None or now - self._last_repeat >= REPUBLISH_PERIOD
+        if repeat:
+            self._last_repeat = now
+        if repeat or sent[:2] != self._sent[:2]:
+            self.pattern_pub.publish(String(data=decision.tail.value))
+            self.pattern_pub.publish(String(data=decision.vertical.value))
+        if repeat or sent[2] != self._sent[2]:
+            self.active_pub.publish(String(data=decision.active.value))
+        self._sent = sent
+
+
+def main(argv=None):
+    from aifi_msgs_py.ros_runtime import run_nodes
+    return run_nodes([BehaviourNode], argv, description=__doc__.split('\n')[0])
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,69 @@
+"""Coordination parameters of the behaviour layer, with their scopes.
+
+These are what the cognitive layer may change ("it changes the coordination
+parameters which are used to coordinate all individual behaviours",
+chapter 6.1); ``behaviour_node`` declares each as a ROS parameter
+``<group>.<name>`` from this metadata.
+"""
+
+import dataclasses
+import math
+
+from aifi_msgs_py.settings import setting
+
+
+@dataclasses.dataclass(frozen=True)
+class FollowWallParams:
+    appointed_distance: float = setting(
+        0.20, 0.08, 0.35, 'distance kept between the right IR and the wall (m)')
+    tolerance: float = setting(0.025, 0.0, 0.15, 'dead band around the appointed distance (m)')
+    gain: float = setting(2.4, 0.0, 10.0, 'weight of the distance error (1/m)')
+    damping: float = setting(1.1, 0.0, 10.0, 'weight of the distance rate (s/m)')
+    yaw_damping: float = setting(
+        0.02, 0.0, 2.0, 'weight of the gyro yaw rate (s/rad): turning away from the wall '
+        'counts as drifting away, so the swing is caught before the tail swings in')
+
+
+@dataclasses.dataclass(frozen=True)
+class AvoidObstacleParams:
+    reflex_distance: float = setting(
+        0.39, 0.05, 0.40, 'front IR range that pre-empts the selected behaviour (m)')
+    sharp_distance: float = setting(
+        0.14, 0.02, 0.40, 'front IR range below which the avoiding turn is a sharp turn (m)')
+    side_distance: float = setting(
+        0.11, 0.02, 0.40, 'side IR range that pre-empts, turning away from that side (m)')
+
+
+@dataclasses.dataclass(frozen=True)
+class KeepLevelParams:
+    desired_depth: float = setting(0.5, 0.1, 0.9, 'depth to hold (m below the surface)')
+    tolerance: float = setting(0.04, 0.005, 0.3, 'dead band around the desired depth (m)')
+
+
+@dataclasses.dataclass(frozen=True)
+class WanderParams:
+    min_hold: float = setting(1.0, 0.1, 30.0, 'shortest time a random pattern is kept (s)')
+    max_hold: float = setting(3.0, 0.1, 30.0, 'longest time a random pattern is kept (s)')
+
+
+@dataclasses.dataclass(frozen=True)
+class SeekGoalParams:
+    goal_bearing: float = setting(
+        0.0, -math.pi, math.pi, 'compass heading to swim toward (rad, CCW from the tank x axis)')
+    tolerance: float = setting(0.2, 0.0, 1.5, 'heading error swum straight (rad)')
+
+
+@dataclasses.dataclass(frozen=True)
+class ArbiterParams:
+    sensor_timeout: float = setting(
+        0.5, 0.05, 10.0, 'simulated seconds without IR readings before the fish is stopped')
+
+
+PARAMETER_GROUPS = {
+    'follow_wall': FollowWallParams,
+    'avoid_obstacle': AvoidObstacleParams,
+    'keep_level': KeepLevelParams,
+    'wander': WanderParams,
+    'seek_goal': SeekGoalParams,
+    'arbiter': ArbiterParams,
+}

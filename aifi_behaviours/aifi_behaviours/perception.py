@@ -1,0 +1,74 @@
+"""What the behaviours know of the world: the recent readings of the fish's own sensors.
+
+No position, no speed: Aifi cannot localise itself (chapter 6.2). The
+behaviours see the four IR ranges (the latest, and how the right and left
+ones are changing), the depth from the pressure sensor, and the compass.
+Bad samples (NaN, infinite, negative) are dropped and counted.
+"""
+
+import collections
+import math
+
+ATMOSPHERE_PA = 101325.0
+RHO_G = 1000.0 * 9.81
+
+
+class Perception:
+
+    def __init__(self, max_range=0.40, rate_window=0.4):
+        self.max_range = max_range
+        self.rate_window = rate_window
+        self.ranges = {'front': max_range, 'left': max_range, 'right': max_range,
+                       'down': max_range}
+        self._history = {side: collections.deque(maxlen=32) for side in ('left', 'right')}
+        self.depth = None
+        self.yaw = None
+        self.yaw_rate = 0.0
+        self.forward_accel = 0.0
+        self.last_ir_time = None
+        self.rejected = 0
+
+    def add_ir(self, which, stamp, value):
+        if not (math.isfinite(value) and value >= 0.0 and math.isfinite(stamp)):
+            self.rejected += 1
+            return False
+        value = min(value, self.max_range)
+        self.ranges[which] = value
+        if which in self._history:
+            self._history[which].append((stamp, value))
+        self.last_ir_time = stamp if self.last_ir_time is None else max(self.last_ir_time, stamp)
+        return True
+
+    def add_pressure(self, stamp, pascal):
+        if not math.isfinite(pascal):
+            self.rejected += 1
+            return False
+        self.depth = max(0.0, (pascal - ATMOSPHERE_PA) / RHO_G)
+        return True
+
+    def add_imu(self, stamp, yaw, yaw_rate=0.0, forward_accel=0.0):
+        if not all(math.isfinite(v) for v in (yaw, yaw_rate, forward_accel)):
+            self.rejected += 1
+            return False
+        self.yaw = yaw
+        self.yaw_rate = yaw_rate
+        self.forward_accel = forward_accel
+        return True
+
+    def sees(self, which):
+        return self.ranges[which] < self.max_range
+
+    def rate(self, which):
+        """d(range)/dt over the last ``rate_window`` s of *seen* readings (m/s), 0 if unknown."""
+        samples = [(t, r) for t, r in self._history[which] if r < self.max_range]
+        if len(samples) < 2:
+            return 0.0
+        latest = samples[-1][0]
+        window = [(t, r) for t, r in samples if t >= latest - self.rate_window]
+        if len(window) < 2 or window[-1][0] <= window[0][0]:
+            return 0.0
+        return (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
+
+    def silent_for(self, now):
+        """Seconds since the last IR reading (inf if none yet)."""
+        return math.inf if self.last_ir_time is None else now - self.last_ir_time

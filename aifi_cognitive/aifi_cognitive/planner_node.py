@@ -1,0 +1,176 @@
+"""planner_node: the cognitive layer (level MDP + Q-learning) as a node.
+
+A thin adapter over :class:`~aifi_cognitive.planner.LevelPlanner`. It feeds
+the event extractor from ``ir/front``, ``ir/left``, ``ir/right`` (a sample
+when all three of one stamp have arrived) and the accelerometer on
+``imu``; every ``decision_period`` simulated seconds it takes one step of
+Algorithm 6.2 and publishes the chosen behaviour on ``behaviour/command``,
+the state on ``cognitive/state`` and the reward of the previous action on
+``cognitive/reward``.
+
+Modes: ``learn`` (epsilon-greedy, updates by equation 6.15, saves the table
+every ``save_every`` decisions and at shutdown) and ``deploy`` (greedy on a
+saved table, never writes). The table is ``q_table`` (JSON, see
+:mod:`aifi_cognitive.q_learning`), written atomically. A corrupt file, or a
+missing one in ``deploy`` mode, stops the node at start-up with an error
+naming the file; a corrupt file is never overwritten. Learning
+hyperparameters default to the chapter's alpha = 0.5, gamma = 0.3,
+epsilon = 0.01 (Figure 6.5). The node never reads the overhead camera.
+"""
+
+from pathlib import Path
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, Range
+from std_msgs.msg import Float64, String, UInt8
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
+                                     refuse_non_finite, settings_from_parameters)
+from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES, EventConfig
+from aifi_cognitive.planner import LevelPlanner
+from aifi_cognitive.q_learning import QLearner, load_q_table, save_q_table
+
+MODES = ('learn', 'deploy')
+
+
+class PlannerNode(Node):
+
+    def __init__(self, **kwargs):
+        super().__init__('planner_node', **kwargs)
+        default_to_sim_time(self)
+        d = self.declare_parameter
+        d('mode', 'learn', ParameterDescriptor(
+            description="'learn' (epsilon-greedy, updates, saves) or 'deploy' (greedy, read-only)",
+            read_only=True))
+        d('q_table', '', ParameterDescriptor(
+            description='Q-table file (JSON); empty: learn from scratch and keep it in memory',
+            read_only=True))
+        d('decision_period', 1.0, ParameterDescriptor(
+            description='simulated seconds between decisions',
+            floating_point_range=float_range(0.1, 10.0), read_only=True))
+        d('alpha', 0.5, ParameterDescriptor(description='learning rate of equation 6.15',
+                                            floating_point_range=float_range(0.0, 1.0)))
+        d('gamma', 0.3, ParameterDescriptor(description='discount of equation 6.15',
+                                            floating_point_range=float_range(0.0, 1.0)))
+        d('epsilon', 0.01, ParameterDescriptor(description='exploration rate of epsilon-greedy',
+                                               floating_point_range=float_range(0.0, 1.0)))
+        d('save_every', 50, ParameterDescriptor(description='decisions between saves (learn)'))
+        d('seed', 0, ParameterDescriptor(description='seed of epsilon-greedy', read_only=True))
+        declare_settings(self, 'events', EventConfig)
+        mode = self.get_parameter('mode').value
+        if mode not in MODES:
+            raise ValueError(f"planner_node: mode must be one of {MODES}, not {mode!r}")
+        self.path = Path(self.get_parameter('q_table').value) if \
+            self.get_parameter('q_table').value else None
+        learner = self._load_or_create(mode)
+        self.planner = LevelPlanner(learner, self._event_config(), learn=(mode == 'learn'))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        qos = ros_qos.for_topic
+        self._ir = {}
+        for which in ('front', 'left', 'right'):
+            topic = topics.IR_TOPICS[which]
+            self.create_subscription(Range, topic, lambda m, w=which: self._on_range(w, m),
+                                     qos(topic))
+        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU))
+        self.command_pub = self.create_publisher(String, topics.BEHAVIOUR_COMMAND,
+                                                 qos(topics.BEHAVIOUR_COMMAND))
+        self.state_pub = self.create_publisher(UInt8, topics.COGNITIVE_STATE,
+                                               qos(topics.COGNITIVE_STATE))
+        self.reward_pub = self.create_publisher(Float64, topics.COGNITIVE_REWARD,
+                                                qos(topics.COGNITIVE_REWARD))
+        self.decisions = 0
+        self.timer = self.create_timer(self.get_parameter('decision_period').value, self._decide)
+        self.get_logger().info(f'planner_node ready: {mode}, table '
+                               f'{self.path or "in memory"} ({learner.updates} updates so far)')
+
+    # -- the table ----------------------------------------------------------------
+
+    def _load_or_create(self, mode):
+        g = self.get_parameter
+        hyper = dict(alpha=g('alpha').value, gamma=g('gamma').value, epsilon=g('epsilon').value)
+        if self.path is not None and self.path.exists():
+            learner, _ = load_q_table(self.path, expect_shape=(N_LEVEL_STATES, len(LevelAction)),
+                                      seed=g('seed').value)  # raises QTableError naming the file
+            for name, value in hyper.items():
+                setattr(learner, name, value)
+            return learner
+        if mode == 'deploy':
+            raise FileNotFoundError(f'planner_node: deploy mode needs a Q-table; '
+                                    f'{self.path or "(q_table is empty)"} does not exist')
+        return QLearner(N_LEVEL_STATES, len(LevelAction), seed=g('seed').value, **hyper)
+
+    def save(self):
+        """Write the table (learn mode with a file only); atomic, so never half-written."""
+        if self.path is None or not self.planner.learn:
+            return None
+        return save_q_table(self.path, self.planner.learner, state_names=LEVEL_STATE_NAMES,
+                            action_names=[a.name for a in LevelAction],
+                            meta={'decisions': self.decisions, 'node': self.get_fully_qualified_name()})
+
+    def destroy_node(self):
+        try:
+            self.save()
+        finally:
+            super().destroy_node()
+
+    # -- parameters -----------------------------------------------------------------
+
+    def _event_config(self, overrides=None):
+        return settings_from_parameters(self, 'events', EventConfig, overrides)
+
+    def _check_parameters(self, params):
+        refusal = refuse_non_finite(params)
+        if refusal is not None:
+            return refusal
+        try:
+            from aifi_msgs_py.settings import validate
+            validate(self._event_config({p.name: p.value for p in params}))
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        learner = self.planner.learner
+        for p in params:
+            if p.name in ('alpha', 'gamma', 'epsilon'):
+                setattr(learner, p.name, p.value)
+        if any(p.name.startswith('events.') for p in params):
+            self.planner.events.config = self._event_config()
+
+    # -- sensing and deciding ------------------------------------------------------------
+
+    def _on_range(self, which, msg):
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        self._ir[which] = (stamp, msg.range)
+        if len(self._ir) == 3 and len({s for s, _ in self._ir.values()}) == 1:
+            if not self.planner.observe_ir(self._ir['front'][1], self._ir['left'][1],
+                                           self._ir['right'][1]):
+                self.get_logger().warn('dropped a malformed IR sample', throttle_duration_sec=5.0)
+            self._ir = {}
+
+    def _on_imu(self, msg):
+        self.planner.observe_accel(msg.linear_acceleration.x)
+
+    def _decide(self):
+        step = self.planner.decide()
+        self.decisions += 1
+        self.command_pub.publish(String(data=step.action.behaviour.value))
+        self.state_pub.publish(UInt8(data=step.state))
+        if step.reward is not None:
+            self.reward_pub.publish(Float64(data=float(step.reward)))
+        save_every = self.get_parameter('save_every').value
+        if self.planner.learn and save_every > 0 and self.decisions % save_every == 0:
+            self.save()
+
+
+def main(argv=None):
+    from aifi_msgs_py.ros_runtime import run_nodes
+    return run_nodes([PlannerNode], argv, description=__doc__.split('\n')[0])
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,318 @@
+"""Tabular one-step Q-learning of the cognitive layer (equation 6.15, Algorithm 6.2).
+
+Algorithm 6.2, with the line numbers the docstrings below cite::
+
+    1. Initialize: Q(s_0, a_0) arbitrarily;
+    2. While t < T_E do:
+    3.   choose a_t from s_t using the policy derived from Q via epsilon-greedy;
+    4.   take action a_t, observe new state s_{t+1} and reward r_{t+1};
+    5.   Q(s_t, a_t) = Q(s_t, a_t) + alpha [r_{t+1} + gamma max_a Q(s_{t+1}, a) - Q(s_t, a_t)];
+    6.   t = t + 1;
+    7. endwhile
+
+:class:`QLearner` does lines 1, 3 and 5; the caller (the planner) runs the
+loop and line 4. The chapter's learning ratios for the tank border task
+are the defaults: alpha = 0.5, gamma = 0.3, epsilon = 0.01 (Figure 6.5).
+
+Q-table files
+-------------
+
+A learned table is saved as UTF-8 JSON (never pickle: a table is data, and
+loading it must not run code), one object::
+
+    {
+      "format": "aifi-q-table",        # always this string
+      "version": 1,                    # this layout
+      "n_states": 4,                   # rows
+      "n_actions": 4,                  # columns
+      "state_names": ["open_water", ...],   # n_states strings
+      "action_names": ["WD", "FLW", "AO", "FW"],   # n_actions strings
+      "alpha": 0.5, "gamma": 0.3, "epsilon": 0.01,
+      "updates": 1234,                 # equation 6.15 updates made so far
+      "q": [[0.0, 1.25, ...], ...],    # n_states rows of n_actions finite numbers
+      "meta": {...}                    # free: whatever the caller wants to keep
+    }
+
+Floats are written with Python's shortest round-trip repr, so a save/load
+round trip gives the same table bit for bit. NaN and infinities are refused
+both ways. :func:`save_q_table` writes atomically
+(:func:`aifi_msgs_py.files.atomic_open`): a failure leaves the previous file
+as it was. :func:`load_q_table` only reads, and raises :class:`QTableError`
+naming the file and the problem for anything but a well-formed table.
+"""
+
+import copy
+import json
+import math
+import numbers
+from pathlib import Path
+
+import numpy as np
+
+from aifi_msgs_py.files import atomic_open
+
+Q_TABLE_FORMAT = 'aifi-q-table'
+Q_TABLE_VERSION = 1
+
+
+def _is_int(value):
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _is_number(value):
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _check_ratio(name, value, lo, hi, lo_open=False):
+    if not _is_number(value) or not math.isfinite(value):
+        raise ValueError(f'QLearner: {name} = {value!r} is not a finite number')
+    if (value <= lo if lo_open else value < lo) or value > hi:
+        bracket = '(' if lo_open else '['
+        raise ValueError(f'QLearner: {name} = {value!r} is outside {bracket}{lo}, {hi}]')
+    return float(value)
+
+
+class QLearner:
+    """A Q-table Q(s, a) with epsilon-greedy selection and the update of equation 6.15.
+
+    ``alpha`` in (0, 1] is the step size, ``gamma`` in [0, 1] the discount of
+    equations 6.13-6.14, ``epsilon`` in [0, 1] the exploration rate. All
+    randomness comes from ``numpy.random.default_rng(seed)``, so a seed fixes
+    every choice.
+    """
+
+    def __init__(self, n_states, n_actions, alpha=0.5, gamma=0.3, epsilon=0.01, seed=None):
+        for name, value in (('n_states', n_states), ('n_actions', n_actions)):
+            if not _is_int(value) or value < 1:
+                raise ValueError(f'QLearner: {name} = {value!r} is not a positive integer')
+        self.n_states = int(n_states)
+        self.n_actions = int(n_actions)
+        self.alpha = alpha
+        self.gamma = gamma
+        self.epsilon = epsilon
+        # Algorithm 6.2 line 1: "Initialize Q(s, a) arbitrarily". Zeros: with
+        # rewards in {-3, -1, 0, +1} this is neither optimistic nor
+        # pessimistic, and it makes ties, which select() breaks at random.
+        self.q = np.zeros((self.n_states, self.n_actions), dtype=float)
+        self.updates = 0
+        self.rng = np.random.default_rng(seed)
+
+    # The learning ratios are checked whenever they are set (e.g. epsilon = 0
+    # for deployment), so a learner never holds a bad one.
+    @property
+    def alpha(self):
+        return self._alpha
+
+    @alpha.setter
+    def alpha(self, value):
+        self._alpha = _check_ratio('alpha', value, 0.0, 1.0, lo_open=True)
+
+    @property
+    def gamma(self):
+        return self._gamma
+
+    @gamma.setter
+    def gamma(self, value):
+        self._gamma = _check_ratio('gamma', value, 0.0, 1.0)
+
+    @property
+    def epsilon(self):
+        return self._epsilon
+
+    @epsilon.setter
+    def epsilon(self, value):
+        self._epsilon = _check_ratio('epsilon', value, 0.0, 1.0)
+
+    def _check_state(self, name, state):
+        if not _is_int(state) or not 0 <= state < self.n_states:
+            raise ValueError(f'QLearner: {name} = {state!r} is not a state in [0, {self.n_states})')
+        return int(state)
+
+    def _check_action(self, name, action):
+        if not _is_int(action) or not 0 <= action < self.n_actions:
+            raise ValueError(
+                f'QLearner: {name} = {action!r} is not an action in [0, {self.n_actions})')
+        return int(action)
+
+    def select(self, state):
+        """Algorithm 6.2 line 3: the epsilon-greedy action in ``state``.
+
+        With probability epsilon, an action drawn uniformly from *all*
+        actions, the greedy one included (the textbook epsilon-greedy, so
+        each non-greedy action has probability epsilon / n_actions and the
+        greedy one 1 - epsilon + epsilon / n_actions). Otherwise the greedy
+        action, with ties broken uniformly at random: with a zero-initialised
+        table every action ties at first, and always taking the lowest index
+        would only ever try action 0 (WD) outside the rare exploration steps,
+        biasing what is learned.
+        """
+        state = self._check_state('state', state)
+        if self.rng.random() < self.epsilon:
+            return int(self.rng.integers(self.n_actions))
+        row = self.q[state]
+        best = np.flatnonzero(row == row.max())
+        return int(best[0]) if best.size == 1 else int(self.rng.choice(best))
+
+    def greedy(self, state):
+        """The greedy action argmax_a Q(state, a), ties to the lowest index.
+
+        Deterministic, for deployment of the learned policy pi*: the same
+        table always gives the same behaviour.
+        """
+        state = self._check_state('state', state)
+        return int(np.argmax(self.q[state]))
+
+    def policy(self):
+        """The greedy action of every state (a list of ints)."""
+        return [self.greedy(s) for s in range(self.n_states)]
+
+    def update(self, state, action, reward, next_state, terminal=False):
+        """Equation 6.15 (Algorithm 6.2 line 5); returns the TD error.
+
+            Q(s, a) <- Q(s, a) + alpha [r + gamma max_a' Q(s', a') - Q(s, a)]
+
+        ``terminal=True`` drops the bootstrap term gamma max_a' Q(s', a') (no
+        return after the end of an episode). Arguments are all checked before
+        anything changes, so a refused update leaves the learner as it was.
+        """
+        state = self._check_state('state', state)
+        action = self._check_action('action', action)
+        next_state = self._check_state('next_state', next_state)
+        if not _is_number(reward) or not math.isfinite(reward):
+            raise ValueError(f'QLearner: reward = {reward!r} is not a finite number')
+        if not isinstance(terminal, (bool, np.bool_)):
+            raise ValueError(f'QLearner: terminal = {terminal!r} is not a bool')
+        bootstrap = 0.0 if terminal else self.gamma * float(self.q[next_state].max())
+        td_target = float(reward) + bootstrap
+        td_error = td_target - float(self.q[state, action])
+        self.q[state, action] += self.alpha * td_error
+        self.updates += 1
+        return td_error
+
+    def copy(self):
+        """An independent copy: same ratios, table, counter and generator state."""
+        return copy.deepcopy(self)
+
+
+class QTableError(ValueError):
+    """A Q-table file that cannot be loaded (or a table that cannot be saved)."""
+
+
+def _names(kind, names, n, path):
+    """``names`` as a list of ``n`` strings; defaults s0, s1, ... (a0, a1, ... for actions)."""
+    if names is None:
+        return [f'{kind[0]}{i}' for i in range(n)]
+    names = list(names)
+    if len(names) != n or not all(isinstance(name, str) for name in names):
+        raise QTableError(f'{path}: {kind}_names must be {n} strings, got {names!r}')
+    return names
+
+
+def save_q_table(path, learner, state_names=None, action_names=None, meta=None):
+    """Write ``learner``'s table to ``path`` as JSON (module docstring), atomically.
+
+    ``state_names``/``action_names`` default to s0, s1, ... and a0, a1, ...;
+    ``meta`` is any JSON-serialisable dict. A table with NaN or inf in it is
+    refused (``QTableError``); a failure while writing leaves the previous
+    file untouched. Returns the path.
+    """
+    path = Path(path)
+    if not np.all(np.isfinite(learner.q)):
+        raise QTableError(f'{path}: refusing to save a Q-table with non-finite values')
+    if meta is not None and not isinstance(meta, dict):
+        raise QTableError(f'{path}: meta must be a dict, got {type(meta).__name__}')
+    document = {
+        'format': Q_TABLE_FORMAT,
+        'version': Q_TABLE_VERSION,
+        'n_states': learner.n_states,
+        'n_actions': learner.n_actions,
+        'state_names': _names('state', state_names, learner.n_states, path),
+        'action_names': _names('action', action_names, learner.n_actions, path),
+        'alpha': learner.alpha,
+        'gamma': learner.gamma,
+        'epsilon': learner.epsilon,
+        'updates': int(learner.updates),
+        'q': [[float(v) for v in row] for row in learner.q],
+        'meta': meta if meta is not None else {},
+    }
+    with atomic_open(path, 'w') as handle:
+        json.dump(document, handle, indent=2, allow_nan=False)
+        handle.write('\n')
+    return path
+
+
+def _refuse_constant(name):
+    raise ValueError(f'non-finite number {name}')
+
+
+def load_q_table(path, expect_shape=None, seed=None):
+    """Read a Q-table file; return ``(QLearner, meta)``.
+
+    ``expect_shape`` (n_states, n_actions), if given, must match the file.
+    ``seed`` seeds the new learner's generator (the file holds none). The
+    file is only read. Anything but a well-formed table (missing, unreadable,
+    truncated, not JSON, another format or version, wrong shape, non-finite
+    values, bad ratios) raises :class:`QTableError` naming the file.
+    """
+    path = Path(path)
+
+    def fail(what):
+        return QTableError(f'{path}: {what}')
+
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise fail('no such Q-table file') from None
+    except OSError as error:
+        raise fail(f'cannot read the Q-table file ({error.strerror or error})') from None
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as error:
+        raise fail(f'not a Q-table: not UTF-8 text (byte {error.start})') from None
+    try:
+        document = json.loads(text, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as error:
+        raise fail(f'not valid JSON (truncated or corrupt?): {error.msg} at line '
+                   f'{error.lineno} column {error.colno}') from None
+    except ValueError as error:  # NaN, Infinity, -Infinity
+        raise fail(f'not a Q-table: {error}') from None
+    if not isinstance(document, dict) or document.get('format') != Q_TABLE_FORMAT:
+        raise fail(f'not a Q-table: "format" is not {Q_TABLE_FORMAT!r}')
+    if document.get('version') != Q_TABLE_VERSION or not _is_int(document.get('version')):
+        raise fail(f'unsupported Q-table version {document.get("version")!r} '
+                   f'(this code reads version {Q_TABLE_VERSION})')
+    missing = [key for key in ('n_states', 'n_actions', 'alpha', 'gamma', 'epsilon', 'q')
+               if key not in document]
+    if missing:
+        raise fail(f'Q-table lacks {", ".join(missing)}')
+    n_states, n_actions = document['n_states'], document['n_actions']
+    if not (_is_int(n_states) and _is_int(n_actions) and n_states >= 1 and n_actions >= 1):
+        raise fail(f'bad shape n_states={n_states!r}, n_actions={n_actions!r}')
+    q = document['q']
+    if not isinstance(q, list) or len(q) != n_states or not all(
+            isinstance(row, list) and len(row) == n_actions for row in q):
+        raise fail(f'"q" is not {n_states} rows of {n_actions} numbers')
+    if not all(_is_number(v) and math.isfinite(v) for row in q for v in row):
+        raise fail('"q" holds a value that is not a finite number')
+    if expect_shape is not None and (n_states, n_actions) != tuple(expect_shape):
+        raise fail(f'Q-table has shape ({n_states}, {n_actions}), '
+                   f'expected {tuple(expect_shape)}')
+    for kind, n in (('state', n_states), ('action', n_actions)):
+        names = document.get(f'{kind}_names')
+        if names is not None and (not isinstance(names, list) or len(names) != n or
+                                  not all(isinstance(name, str) for name in names)):
+            raise fail(f'{kind}_names is not a list of {n} strings')
+    updates = document.get('updates', 0)
+    if not _is_int(updates) or updates < 0:
+        raise fail(f'updates = {updates!r} is not a count')
+    meta = document.get('meta', {})
+    if not isinstance(meta, dict):
+        raise fail('"meta" is not an object')
+    try:
+        learner = QLearner(n_states, n_actions, alpha=document['alpha'],
+                           gamma=document['gamma'], epsilon=document['epsilon'], seed=seed)
+    except ValueError as error:
+        raise fail(f'bad learning ratio: {error}') from None
+    learner.q = np.array(q, dtype=float)
+    learner.updates = updates
+    return learner, meta

@@ -1,0 +1,89 @@
+"""The tank border exploration task (chapter 6.5.2), in-process.
+
+One *trip*: the fish starts at a random pose in open water (every wall at
+least ``start_margin`` away, so out of IR range), and for ``steps``
+decisions the level planner (:class:`~aifi_cognitive.planner.LevelPlanner`,
+Algorithm 6.2) picks a level action every ``decision_period`` simulated
+seconds; the behaviour layer runs it; the planner learns from the reward
+of section 6.5.2 (learn mode) or only exploits (deploy). The chapter's
+trips have 50 steps (Figure 6.6).
+
+The same cores as the node graph (sim_node + swim_pattern_node +
+behaviour_node + planner_node), ticked at the same rates, so this is the
+planner's own learn mode without the ROS transport. The overhead camera's
+track is recorded for evaluation only.
+"""
+
+import dataclasses
+import math
+import random
+from typing import List
+
+from aifi_msgs_py.enums import LevelAction
+from aifi_sim.world import FishSetup
+from aifi_learning.stack import InProcessFish
+
+
+@dataclasses.dataclass
+class TripResult:
+    start: FishSetup
+    actions: List[int]
+    states: List[int]
+    rewards: List[float]
+    bumps: int
+    truth: list             # GroundTruth at 25 Hz (camera; evaluation only)
+
+    @property
+    def total_reward(self):
+        return sum(self.rewards)
+
+
+def random_start(rng, tank, margin=0.5, depth=0.5):
+    """A start pose with every wall at least ``margin`` away, any heading."""
+    return FishSetup(x=rng.uniform(margin, tank.length - margin),
+                     y=rng.uniform(margin, tank.width - margin),
+                     yaw=rng.uniform(-math.pi, math.pi), depth=depth)
+
+
+def attach(planner, fish):
+    """Feed the planner the readings planner_node subscribes to (IR triplets, accelerometer)."""
+    pending = {}
+
+    def listen(kind, reading):
+        if kind in ('ir_front', 'ir_left', 'ir_right'):
+            pending[kind] = reading.range
+            if len(pending) == 3:
+                planner.observe_ir(pending['ir_front'], pending['ir_left'], pending['ir_right'])
+                pending.clear()
+        elif kind == 'imu':
+            planner.observe_accel(reading.linear_acceleration[0])
+    fish.listeners.append(listen)
+
+
+def run_trip(planner, start, tank=None, seed=0, steps=50, decision_period=1.0,
+             swim_params=None, behaviour_params=None):
+    """One trip from ``start``; the planner learns if it is in learn mode."""
+    fish = InProcessFish(tank=tank, start=start, seed=seed, swim_params=swim_params,
+                         behaviour_params=behaviour_params)
+    attach(planner, fish)
+    planner.end_trip()
+    actions, states, rewards = [], [], []
+    for _ in range(steps):
+        step = planner.decide()
+        if step.reward is not None:
+            rewards.append(step.reward)
+        actions.append(int(step.action))
+        states.append(step.state)
+        fish.select(LevelAction(step.action).behaviour.value)
+        fish.run(decision_period)
+    final = planner.decide() if planner.learn else None  # the last action's reward and update
+    if final is not None and final.reward is not None:
+        rewards.append(final.reward)
+    planner.end_trip()
+    return TripResult(start=start, actions=actions, states=states, rewards=rewards,
+                      bumps=fish.sim.bumps(fish.name), truth=fish.trace.truth)
+
+
+def trip_starts(tank, trips, seed):
+    rng = random.Random(seed)
+    return [random_start(rng, tank) for _ in range(trips)]

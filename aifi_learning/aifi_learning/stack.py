@@ -1,0 +1,85 @@
+"""The whole controller in-process: simulator, swim patterns, behaviours (and a planner).
+
+The fast path for behaviour tests, Q-learning trips and experiments: the
+same cores the nodes wrap, ticked at the same rates as the node graph —
+swim patterns every control tick (50 Hz), the arbiter at ``behaviour_rate``
+(10 Hz), the cognitive layer (a callable given by the caller) every
+``decision_period`` — and fed the same readings the nodes subscribe to. The
+overhead camera (``ground_truth``) is recorded for evaluation only; nothing
+that decides reads it.
+"""
+
+import dataclasses
+from typing import List
+
+from aifi_msgs_py.readings import GroundTruth
+from aifi_sim.world import FishSetup, Simulator
+from aifi_swim_patterns.generator import SwimPatternGenerator, default_params as swim_defaults
+from aifi_behaviours.arbiter import Arbiter
+
+CONTROL_RATE = 50.0
+BEHAVIOUR_RATE = 10.0
+
+
+@dataclasses.dataclass
+class StackTrace:
+    truth: List[GroundTruth] = dataclasses.field(default_factory=list)  # camera, evaluation only
+    active: List[tuple] = dataclasses.field(default_factory=list)       # (t, behaviour, pattern)
+
+
+class InProcessFish:
+    """One fish with its full controller; ``run(seconds)`` advances everything."""
+
+    def __init__(self, tank=None, start=None, seed=0, swim_params=None, behaviour_params=None,
+                 sim=None):
+        self.sim = sim or Simulator(tank=tank, fish=[start or FishSetup()], seed=seed)
+        self.name = self.sim.setups[0].name
+        self.generator = SwimPatternGenerator(swim_params or swim_defaults(),
+                                              control_period=1.0 / CONTROL_RATE)
+        self.arbiter = Arbiter(behaviour_params, seed=seed)
+        self.steps = max(1, round(self.sim.physics.physics_rate / CONTROL_RATE))
+        self.ticks_per_decision = max(1, round(CONTROL_RATE / BEHAVIOUR_RATE))
+        self.tick = 0
+        self.trace = StackTrace()
+        self.last_decision = None
+        self.listeners = []  # callables(kind, reading) fed every reading, as a subscriber is
+        self.sim.drain(self.name)
+
+    def select(self, behaviour):
+        self.arbiter.select(behaviour)
+
+    def run(self, seconds, on_tick=None):
+        """Advance ``seconds`` of simulated time; ``on_tick(self)`` after every control tick."""
+        end = self.sim.time + seconds - 1e-9
+        while self.sim.time < end:
+            now = self.sim.time
+            if self.tick % self.ticks_per_decision == 0:
+                decision = self.arbiter.decide(now)
+                self.generator.command(decision.tail.value, now)
+                self.generator.command(decision.vertical.value, now)
+                self.last_decision = decision
+                self.trace.active.append((now, decision.active.value, decision.tail.value))
+            out = self.generator.update(now)
+            self.sim.set_tail_targets(self.name, out.joints)
+            self.sim.set_buoyancy(self.name, out.pump)
+            self.sim.set_cog(self.name, out.cog)
+            self.sim.step(self.steps)
+            self.tick += 1
+            self._perceive()
+            if on_tick is not None:
+                on_tick(self)
+
+    def _perceive(self):
+        seen = self.arbiter.perception
+        for kind, reading in self.sim.drain(self.name):
+            for listener in self.listeners:
+                listener(kind, reading)
+            if kind.startswith('ir_'):
+                seen.add_ir(kind[3:], reading.stamp, reading.range)
+            elif kind == 'pressure':
+                seen.add_pressure(reading.stamp, reading.pressure)
+            elif kind == 'imu':
+                seen.add_imu(reading.stamp, reading.yaw, reading.angular_velocity[2],
+                             reading.linear_acceleration[0])
+            elif kind == 'ground_truth':
+                self.trace.truth.append(reading)
