@@ -91,10 +91,16 @@ class Wander:
 
 
 def keep_level(seen, p):
-    """Hold the desired depth (from the pressure sensor) with ascent / descent / level."""
+    """Hold the desired depth (from the pressure sensor) with ascent / descent / level.
+
+    Score ``e = (depth - desired) + damping * d(depth)/dt``: the pump takes
+    seconds to fill, so the depth rate stands in for where the fish will be
+    when a pump command has taken effect, and the fish levels off early
+    instead of overshooting.
+    """
     if seen.depth is None:
         return P.LEVEL
-    error = seen.depth - p.desired_depth
+    error = seen.depth - p.desired_depth + p.damping * seen.depth_rate()
     if error > p.tolerance:
         return P.ASCENT
     if error < -p.tolerance:

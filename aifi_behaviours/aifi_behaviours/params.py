@@ -38,6 +38,9 @@ class AvoidObstacleParams:
 class KeepLevelParams:
     desired_depth: float = setting(0.5, 0.1, 0.9, 'depth to hold (m below the surface)')
     tolerance: float = setting(0.04, 0.005, 0.3, 'dead band around the desired depth (m)')
+    damping: float = setting(
+        4.0, 0.0, 30.0, 'seconds of the depth rate added to the error: the pump is slow, so '
+        'the fish must stop pumping before it reaches the depth')
 
 
 @dataclasses.dataclass(frozen=True)

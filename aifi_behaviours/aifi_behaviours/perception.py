@@ -21,6 +21,7 @@ class Perception:
         self.ranges = {'front': max_range, 'left': max_range, 'right': max_range,
                        'down': max_range}
         self._history = {side: collections.deque(maxlen=32) for side in ('left', 'right')}
+        self._depths = collections.deque(maxlen=16)
         self.depth = None
         self.yaw = None
         self.yaw_rate = 0.0
@@ -44,7 +45,18 @@ class Perception:
             self.rejected += 1
             return False
         self.depth = max(0.0, (pascal - ATMOSPHERE_PA) / RHO_G)
+        self._depths.append((stamp, self.depth))
         return True
+
+    def depth_rate(self, window=1.0):
+        """d(depth)/dt over the last ``window`` s of pressure readings (m/s, + sinking)."""
+        if len(self._depths) < 2:
+            return 0.0
+        latest = self._depths[-1][0]
+        recent = [(t, d) for t, d in self._depths if t >= latest - window]
+        if len(recent) < 2 or recent[-1][0] <= recent[0][0]:
+            return 0.0
+        return (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
 
     def add_imu(self, stamp, yaw, yaw_rate=0.0, forward_accel=0.0):
         if not all(math.isfinite(v) for v in (yaw, yaw_rate, forward_accel)):

@@ -81,7 +81,8 @@ class QLearner:
     every choice.
     """
 
-    def __init__(self, n_states, n_actions, alpha=0.5, gamma=0.3, epsilon=0.01, seed=None):
+    def __init__(self, n_states, n_actions, alpha=0.5, gamma=0.3, epsilon=0.01, seed=None,
+                 initial_q=0.0):
         for name, value in (('n_states', n_states), ('n_actions', n_actions)):
             if not _is_int(value) or value < 1:
                 raise ValueError(f'QLearner: {name} = {value!r} is not a positive integer')
@@ -90,10 +91,16 @@ class QLearner:
         self.alpha = alpha
         self.gamma = gamma
         self.epsilon = epsilon
-        # Algorithm 6.2 line 1: "Initialize Q(s, a) arbitrarily". Zeros: with
-        # rewards in {-3, -1, 0, +1} this is neither optimistic nor
-        # pessimistic, and it makes ties, which select() breaks at random.
-        self.q = np.zeros((self.n_states, self.n_actions), dtype=float)
+        # Algorithm 6.2 line 1: "Initialize Q(s, a) arbitrarily". Zeros by
+        # default (ties, which select() breaks at random). ``initial_q`` lets a
+        # trainer start optimistic: with epsilon = 0.01 a zero table that meets
+        # one penalty on the right action (a lost wall at a corner) settles on
+        # untried zero-valued actions and never explores back; a table that
+        # starts at the largest possible return, 1 / (1 - gamma) for rewards
+        # <= 1, tries every action until its value has come down to the truth.
+        if not _is_number(initial_q):
+            raise ValueError(f'QLearner: initial_q = {initial_q!r} is not a finite number')
+        self.q = np.full((self.n_states, self.n_actions), float(initial_q))
         self.updates = 0
         self.rng = np.random.default_rng(seed)
 

@@ -60,6 +60,18 @@ def _explore(args):
     return 0
 
 
+def _learn_border(args):
+    from aifi_learning.border_learning import learn_border
+    from aifi_cognitive.events import LEVEL_STATE_NAMES
+    from aifi_msgs_py.enums import LevelAction
+    learner, _ = learn_border(args.trips, args.seed, out=args.out, tank_file=args.tank or None)
+    for state, name in enumerate(LEVEL_STATE_NAMES):
+        print(f'{name:>22}: {LevelAction(learner.greedy(state)).name}  '
+              f'Q = {[round(v, 3) for v in learner.q[state]]}')
+    print(f'wrote {args.out}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
@@ -85,6 +97,13 @@ def build_parser():
     explore.add_argument('--samples', type=int, default=1500)
     explore.add_argument('--seed', type=int, default=0)
     explore.set_defaults(func=_explore)
+    learn = sub.add_parser('learn-border',
+                           help='Q-learning of the tank border exploration (in-process)')
+    learn.add_argument('--trips', type=int, default=60)
+    learn.add_argument('--seed', type=int, default=0)
+    learn.add_argument('--out', default='runs/border_q_table.json')
+    learn.add_argument('--tank', default='')
+    learn.set_defaults(func=_learn_border)
     return parser
 
 

@@ -67,8 +67,8 @@ class SharpTurnParams:
 class DepthParams:
     """ascent/descent: pump and centre-of-gravity set-points (fractions of full travel)."""
 
-    pump: float = setting(0.8, 0.0, 1.0, 'pump set-point magnitude (0..1 of full)')
-    cog: float = setting(0.6, 0.0, 1.0, 'centre-of-gravity set-point magnitude (0..1 of travel)')
+    pump: float = setting(0.3, 0.0, 1.0, 'pump set-point magnitude (0..1 of full)')
+    cog: float = setting(0.1, 0.0, 1.0, 'centre-of-gravity set-point magnitude (0..1 of travel)')
 
 
 @dataclasses.dataclass(frozen=True)

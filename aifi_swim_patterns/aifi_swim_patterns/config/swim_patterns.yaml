@@ -27,8 +27,8 @@
       bend_duration: 0.5   # s
       return_duration: 0.3 # s
     depth:
-      pump: 0.8            # of full
-      cog: 0.6             # of travel
+      pump: 0.3            # of full (gentle: keep_level holds depth with it)
+      cog: 0.1             # of travel
     generator:
       servo_rate_limit: 8.0   # rad/s
       turn_settle_time: 1.0   # s of glide before a sharp turn is done

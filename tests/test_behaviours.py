@@ -1,0 +1,183 @@
+"""The behaviour layer: behaviours, arbiter, and in-simulation behaviour tests (issue 4).
+
+The simulation tests run the in-process stack (aifi_learning.stack): the
+simulator, swim-pattern and behaviour cores ticked at the node graph's rates
+and fed the same readings the nodes subscribe to. The camera track is used
+only to measure the result.
+"""
+
+import dataclasses
+import math
+
+import pytest
+
+from aifi_msgs_py.enums import Behaviour, SwimPattern as P
+from aifi_behaviours import behaviours
+from aifi_behaviours.arbiter import Arbiter, default_params
+from aifi_behaviours.perception import Perception
+from aifi_learning.stack import InProcessFish
+from aifi_sim.tank import tank_from_dict
+from aifi_sim.world import FishSetup
+
+SHOULDER = 0.06  # the right IR sits this far right of the head's centre line
+
+
+def seen(front=0.4, left=0.4, right=0.4, t=0.0):
+    p = Perception()
+    for which, value in (('front', front), ('left', left), ('right', right)):
+        p.add_ir(which, t, value)
+    return p
+
+
+def test_avoid_obstacle_turns_away_and_is_silent_in_open_water():
+    p = default_params()['avoid_obstacle']
+    assert behaviours.avoid_obstacle(seen(), p) is None
+    assert behaviours.avoid_obstacle(seen(front=0.3, right=0.2), p) is P.CRUISE_TURN_LEFT
+    assert behaviours.avoid_obstacle(seen(front=0.3, left=0.2), p) is P.CRUISE_TURN_RIGHT
+    assert behaviours.avoid_obstacle(seen(front=0.05, right=0.2), p) is P.SHARP_TURN_LEFT
+    assert behaviours.avoid_obstacle(seen(right=0.05), p) is P.CRUISE_TURN_LEFT
+    assert behaviours.avoid_obstacle(seen(left=0.05), p) is P.CRUISE_TURN_RIGHT
+
+
+def test_follow_wall_steers_on_distance_and_its_rate():
+    p = default_params()['follow_wall']
+    d = p.appointed_distance
+    assert behaviours.follow_wall(seen(right=d), p) is P.CRUISE_STRAIGHT
+    assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_TURN_RIGHT
+    assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_TURN_LEFT
+    assert behaviours.follow_wall(seen(), p) is P.CRUISE_TURN_RIGHT  # lost: the wall is right
+    closing = Perception()
+    for i in range(8):  # at the appointed distance but closing in fast
+        closing.add_ir('right', i * 0.05, d + 0.08 - i * 0.02)
+    assert behaviours.follow_wall(closing, p) is P.CRUISE_TURN_LEFT
+
+
+def test_find_wall_keep_level_seek_goal_and_wander():
+    fw = default_params()['follow_wall']
+    assert behaviours.find_wall(seen(), fw) is P.CRUISE_STRAIGHT
+    assert behaviours.find_wall(seen(front=0.3), fw) is P.CRUISE_TURN_LEFT
+    assert behaviours.find_wall(seen(left=0.3), fw) is P.CRUISE_TURN_LEFT
+    assert behaviours.find_wall(seen(right=0.3), fw) is P.CRUISE_STRAIGHT
+    kl = default_params()['keep_level']
+    deep, shallow, level = Perception(), Perception(), Perception()
+    deep.add_pressure(0.0, 101325 + 9810 * (kl.desired_depth + 0.2))
+    shallow.add_pressure(0.0, 101325 + 9810 * (kl.desired_depth - 0.2))
+    level.add_pressure(0.0, 101325 + 9810 * kl.desired_depth)
+    assert behaviours.keep_level(deep, kl) is P.ASCENT
+    assert behaviours.keep_level(shallow, kl) is P.DESCENT
+    assert behaviours.keep_level(level, kl) is P.LEVEL
+    sg = dataclasses.replace(default_params()['seek_goal'], goal_bearing=1.0)
+    heading = Perception()
+    heading.add_imu(0.0, 0.0)
+    assert behaviours.seek_goal(heading, sg) is P.CRUISE_TURN_LEFT
+    heading.add_imu(0.1, 2.0)
+    assert behaviours.seek_goal(heading, sg) is P.CRUISE_TURN_RIGHT
+    heading.add_imu(0.2, 1.1)
+    assert behaviours.seek_goal(heading, sg) is P.CRUISE_STRAIGHT
+    wander = behaviours.Wander(seed=4)
+    wp = default_params()['wander']
+    picks = [wander(t * 0.1, wp) for t in range(600)]
+    assert set(picks) == set(behaviours.Wander.CHOICES)
+    changes = sum(a is not b for a, b in zip(picks, picks[1:]))
+    assert 60 / wp.max_hold - 5 <= changes <= 60 / wp.min_hold  # held 1-3 s each
+
+
+def test_arbiter_reflex_pre_empts_and_keep_level_runs_alongside():
+    arbiter = Arbiter()
+    arbiter.select('follow_wall')
+    arbiter.perception = seen(right=0.2)
+    arbiter.perception.add_pressure(0.0, 101325 + 9810 * 0.9)
+    decision = arbiter.decide(0.0)
+    assert (decision.active, decision.vertical) == (Behaviour.FOLLOW_WALL, P.ASCENT)
+    arbiter.perception.add_ir('front', 0.0, 0.1)
+    decision = arbiter.decide(0.0)
+    assert decision.active is Behaviour.AVOID_OBSTACLE and decision.vertical is P.ASCENT
+    with pytest.raises(ValueError, match='unknown Behaviour'):
+        arbiter.select('dance')
+    with pytest.raises(ValueError, match='keep_level'):
+        arbiter.select('keep_level')
+    assert arbiter.selected is Behaviour.FOLLOW_WALL
+
+
+def test_arbiter_stops_when_the_sensors_fall_silent_and_resumes():
+    arbiter = Arbiter()
+    arbiter.select('wander')
+    arbiter.perception = seen(t=1.0)
+    assert not arbiter.decide(1.2).silent
+    timeout = default_params()['arbiter'].sensor_timeout
+    stopped = arbiter.decide(1.0 + timeout + 0.1)
+    assert stopped.silent and stopped.tail is P.STOP and stopped.vertical is P.LEVEL
+    arbiter.perception.add_ir('front', 1.0 + timeout + 0.2, 0.4)
+    assert not arbiter.decide(1.0 + timeout + 0.25).silent
+
+
+def test_perception_drops_malformed_readings():
+    p = Perception()
+    assert not p.add_ir('front', 0.0, math.nan)
+    assert not p.add_ir('front', 0.0, -1.0)
+    assert not p.add_pressure(0.0, math.inf)
+    assert not p.add_imu(0.0, math.nan)
+    assert p.rejected == 4 and p.ranges['front'] == 0.4 and p.depth is None
+
+
+# -- in simulation ------------------------------------------------------------------
+
+def _right_distance_along_wall(fish, since):
+    """Camera-measured distance from the right shoulder to the y = 0 wall."""
+    return [o.y - SHOULDER for o in fish.trace.truth if o.stamp >= since]
+
+
+@pytest.mark.parametrize('appointed', [0.15, 0.25])
+def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointed):
+    tank = tank_from_dict({'tank': {'length': 6.0, 'width': 2.0, 'depth': 1.0}})
+    params = default_params()
+    params['follow_wall'] = dataclasses.replace(params['follow_wall'],
+                                                appointed_distance=appointed)
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=appointed + SHOULDER, yaw=0.0),
+                         seed=2, behaviour_params=params)
+    fish.select('follow_wall')
+    fish.run(25.0)
+    held = _right_distance_along_wall(fish, since=8.0)
+    mean = sum(held) / len(held)
+    # Tolerance: within 4 cm on average and 10 cm at worst of the appointed distance.
+    assert abs(mean - appointed) < 0.04, mean
+    assert max(abs(d - appointed) for d in held) < 0.10
+    assert fish.trace.truth[-1].x > 2.0 and fish.sim.bumps() == 0
+
+
+def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():
+    tank = tank_from_dict({'tank': {'length': 8.0, 'width': 2.0, 'depth': 1.0}})
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=0.2 + SHOULDER, yaw=0.0), seed=2)
+    fish.select('follow_wall')
+    fish.run(15.0)
+    near = _right_distance_along_wall(fish, since=7.0)
+    fish.arbiter.set_params({'follow_wall': dataclasses.replace(
+        fish.arbiter.params['follow_wall'], appointed_distance=0.30)})
+    fish.run(15.0)
+    far = _right_distance_along_wall(fish, since=fish.sim.time - 6.0)
+    assert sum(far) / len(far) - sum(near) / len(near) > 0.06
+
+
+def test_avoid_obstacle_avoids_a_post_in_the_fish_path():
+    tank = tank_from_dict({'static_obstacles': [{'shape': 'circle', 'x': 1.6, 'y': 1.0,
+                                                 'radius': 0.06}]})
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=1.0, yaw=0.0), seed=2)
+    fish.select('avoid_obstacle')  # swims straight until something is close
+    fish.run(12.0)
+    assert fish.sim.bumps() == 0
+    closest = min(math.hypot(o.x - 1.6, o.y - 1.0) for o in fish.trace.truth)
+    assert closest > 0.06 + 0.06  # never closer than the post plus half a head width
+    assert any(a == 'avoid_obstacle' for _, a, _ in fish.trace.active)
+
+
+def test_keep_level_holds_a_depth():
+    params = default_params()
+    params['keep_level'] = dataclasses.replace(params['keep_level'], desired_depth=0.3)
+    tank = tank_from_dict({'tank': {'length': 10.0, 'width': 2.0, 'depth': 1.0}})
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.6, y=1.0, yaw=0.0, depth=0.6), seed=2,
+                         behaviour_params=params)
+    fish.select('avoid_obstacle')  # swim straight down the long tank, holding 0.3 m
+    fish.run(40.0)
+    late = [o.depth for o in fish.trace.truth if o.stamp > 25.0]
+    # Tolerance 6 cm: the dead band (4 cm) plus the pump's lag.
+    assert all(abs(d - 0.3) < 0.06 for d in late), (min(late), max(late))
