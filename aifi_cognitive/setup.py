@@ -16,6 +16,7 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
+    package_data={package_name: ['data/*.json']},
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=True,

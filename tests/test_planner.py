@@ -1,0 +1,113 @@
+"""The level planner (Algorithm 6.2 step by step) and planner_node (issue 4)."""
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String, UInt8
+
+from aifi_cognitive.planner import LevelPlanner
+from aifi_cognitive.planner_node import PlannerNode
+from aifi_cognitive.q_learning import QLearner, QTableError, load_q_table, save_q_table
+from aifi_learning.launch_composed import ComposedGraph
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.enums import LevelAction
+
+
+def feed(planner, right, n=10, left=0.4, front=0.4):
+    for _ in range(n):
+        planner.observe_ir(front, left, right)
+
+
+def test_one_decision_is_one_pass_of_algorithm_6_2():
+    learner = QLearner(4, 4, alpha=0.5, gamma=0.3, epsilon=0.0, seed=1)
+    learner.q[3, LevelAction.FLW] = 1.0  # FLW is greedy at the wall
+    learner.q[0, LevelAction.FW] = 0.5
+    planner = LevelPlanner(learner, learn=True)
+    first = planner.decide()  # open water: only a choice, no reward yet
+    assert (first.state, first.action, first.reward) == (0, LevelAction.FW, None)
+    feed(planner, right=0.2)   # the wall is on the right at the appointed distance
+    second = planner.decide()
+    assert second.state == 3 and second.action is LevelAction.FLW
+    assert second.reward == 0.0  # FW is not follow-wall: r = 0
+    # Equation 6.15 on (s=0, a=FW, r=0, s'=3): 0.5 + 0.5 (0 + 0.3 * 1.0 - 0.5)
+    assert learner.q[0, LevelAction.FW] == pytest.approx(0.5 + 0.5 * (0.3 * 1.0 - 0.5))
+    third = planner.decide()
+    assert third.reward == 1.0  # followed the wall and still in range
+    feed(planner, right=0.4)    # the wall is gone
+    assert planner.decide().reward == -1.0
+    planner.end_trip()
+    assert planner.decide().reward is None  # no update bridges two trips
+
+
+def test_deploy_mode_is_greedy_and_never_learns():
+    learner = QLearner(4, 4, epsilon=1.0, seed=1)
+    learner.q[0] = [0.0, 0.0, 0.0, 2.0]
+    before = learner.q.copy()
+    planner = LevelPlanner(learner, learn=False)
+    assert all(planner.decide().action is LevelAction.FW for _ in range(20))
+    assert np.array_equal(learner.q, before)
+
+
+def test_a_bump_costs_three_whatever_the_action():
+    planner = LevelPlanner(QLearner(4, 4, epsilon=0.0, seed=1), learn=True)
+    planner.decide()
+    planner.observe_ir(0.03, 0.4, 0.4)  # front IR at the bump range
+    assert planner.decide().reward == -3.0
+
+
+@pytest.fixture
+def graph(ros_domain_id):
+    with ComposedGraph(domain_id=ros_domain_id) as g:
+        yield g
+
+
+def test_planner_node_deploys_a_saved_table_and_publishes_its_choice(graph, tmp_path):
+    table = tmp_path / 'q.json'
+    learner = QLearner(4, 4)
+    learner.q[:, LevelAction.FW] = 1.0
+    save_q_table(table, learner)
+    before = table.read_bytes()
+    graph.add(PlannerNode, namespace='aifi', parameters={
+        'mode': 'deploy', 'q_table': str(table), 'decision_period': 0.5})
+    probe = graph.node('probe')
+    commands, states = [], []
+    probe.create_subscription(String, '/aifi/' + topics.BEHAVIOUR_COMMAND,
+                              lambda m: commands.append(m.data),
+                              ros_qos.for_topic(topics.BEHAVIOUR_COMMAND))
+    probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
+                              lambda m: states.append(m.data),
+                              ros_qos.for_topic(topics.COGNITIVE_STATE))
+    clock = probe.create_publisher(Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
+    t = 0.0
+    for _ in range(40):  # drive simulated time by hand: 4 s, no IR, so open water
+        t += 0.1
+        clock.publish(Clock(clock=convert.stamp_to_time(t)))
+        graph.spin_until(lambda: False, 0.02)
+    assert commands and set(commands) == {'find_wall'} and set(states) == {0}
+    assert table.read_bytes() == before  # deploy never writes
+
+
+def test_planner_node_refuses_a_missing_or_corrupt_table_naming_it(ros_context, tmp_path):
+    missing = tmp_path / 'none.json'
+    with pytest.raises(FileNotFoundError, match='none.json'):
+        PlannerNode(context=ros_context, parameter_overrides=[
+            Parameter('mode', value='deploy'), Parameter('q_table', value=str(missing))])
+    corrupt = tmp_path / 'bad.json'
+    corrupt.write_text('{"format": "aifi-q-table", "q": [[1, 2')
+    before = corrupt.read_bytes()
+    for mode in ('deploy', 'learn'):
+        with pytest.raises(QTableError, match='bad.json'):
+            PlannerNode(context=ros_context, parameter_overrides=[
+                Parameter('mode', value=mode), Parameter('q_table', value=str(corrupt))])
+    assert corrupt.read_bytes() == before  # the user's file is left as it was
+
+
+def test_planner_node_in_learn_mode_saves_its_table(ros_context, tmp_path):
+    table = tmp_path / 'learned.json'
+    node = PlannerNode(context=ros_context, parameter_overrides=[
+        Parameter('mode', value='learn'), Parameter('q_table', value=str(table))])
+    node.planner.learner.q[0, 0] = 0.25
+    node.destroy_node()
+    learner, meta = load_q_table(table)
+    assert learner.q[0, 0] == 0.25 and meta['decisions'] == 0
