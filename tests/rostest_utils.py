@@ -93,3 +93,17 @@ class LineReader:
                 break
             self.lines.append(line)
         return ''.join(self.lines)
+
+
+def double_parameter(name, value):
+    """An rcl_interfaces/Parameter message holding a double (for parameter-service calls)."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                     double_value=value))
+
+
+def string_parameter(name, value):
+    """An rcl_interfaces/Parameter message holding a string."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                                     string_value=value))

@@ -8,8 +8,6 @@ import math
 
 import pytest
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
@@ -18,6 +16,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from aifi_learning.launch_composed import ComposedGraph
+from rostest_utils import double_parameter, string_parameter
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_sim.sim_node import SimNode
 from aifi_sim.tail_beat_node import TailBeatNode
@@ -155,24 +154,14 @@ def _set_atomically(graph, client_node, params):
     return graph.spin_future(client.call_async(request)).result
 
 
-def _double(name, value):
-    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                                        double_value=value))
-
-
-def _string(name, value):
-    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
-                                                        string_value=value))
-
-
 @pytest.mark.parametrize('bad', [
-    [_double('sensors.ir_noise', -1.0)],
-    [_double('sensors.ir_noise', math.nan)],
-    [_double('fish.joint_limit', math.inf)],
-    [_string('sensors.ir_noise', 'loud')],
-    [_string('tank_file', '/nonexistent/tank.yaml')],
-    [_double('real_time_factor', 0.0)],
-    [_double('control_rate', 10.0), _double('sensors.ir_noise', 5.0)],  # atomic: neither
+    [double_parameter('sensors.ir_noise', -1.0)],
+    [double_parameter('sensors.ir_noise', math.nan)],
+    [double_parameter('fish.joint_limit', math.inf)],
+    [string_parameter('sensors.ir_noise', 'loud')],
+    [string_parameter('tank_file', '/nonexistent/tank.yaml')],
+    [double_parameter('real_time_factor', 0.0)],
+    [double_parameter('control_rate', 10.0), double_parameter('sensors.ir_noise', 5.0)],  # atomic: neither
 ], ids=['negative', 'nan', 'inf', 'wrong-type', 'missing-tank', 'zero-rtf', 'atomic'])
 def test_invalid_parameters_are_refused_with_a_reason_and_change_nothing(graph, bad):
     sim = graph.add(SimNode, namespace='aifi')
@@ -206,7 +195,7 @@ def test_physical_parameters_take_effect_at_the_next_reset(graph, tmp_path):
     tank.write_text('tank: {length: 5.0, width: 2.0, depth: 1.0}\n')
     sim = graph.add(SimNode, namespace='aifi', parameters={'real_time_factor': 20.0})
     node = graph.node('client')
-    assert _set_atomically(graph, node, [_string('tank_file', str(tank))]).successful
+    assert _set_atomically(graph, node, [string_parameter('tank_file', str(tank))]).successful
     assert sim.sim.tank.length == 3.0
     client = node.create_client(Trigger, '/aifi/' + topics.RESET_SERVICE)
     assert client.wait_for_service(timeout_sec=5.0)

@@ -4,11 +4,10 @@ in one executor, simulated time, lockstep, fixed seed."""
 import math
 
 import pytest
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 
 from aifi_learning.launch_composed import ComposedGraph
+from rostest_utils import double_parameter, string_parameter
 from aifi_learning.trials import run_pattern_trial
 from aifi_msgs_py.angles import heading_change
 from aifi_sim.world import FishSetup
@@ -111,16 +110,6 @@ def _all_parameters():
             for name, _, (lo, hi), _ in ranged_fields(cls)]
 
 
-def _double(name, value):
-    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                                        double_value=value))
-
-
-def _string(name, value):
-    return ParameterMsg(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
-                                                        string_value=value))
-
-
 def test_every_parameter_refuses_bad_values_through_the_parameter_services(graph):
     fish = SwimGraph(graph)
     client_node = graph.node('param_client')
@@ -135,15 +124,15 @@ def test_every_parameter_refuses_bad_values_through_the_parameter_services(graph
     before = graph.spin_future(get.call_async(GetParameters.Request(names=names))).values
     fish.command('cruise_straight')
     for name, lo, hi in _all_parameters() + [('control_rate', 5.0, 500.0)]:
-        bad_values = [_double(name, hi + 1.0), _double(name, lo - 1.0),
-                      _double(name, math.nan), _double(name, math.inf),
-                      _double(name, -math.inf), _string(name, 'fast')]
+        bad_values = [double_parameter(name, hi + 1.0), double_parameter(name, lo - 1.0),
+                      double_parameter(name, math.nan), double_parameter(name, math.inf),
+                      double_parameter(name, -math.inf), string_parameter(name, 'fast')]
         results = graph.spin_future(set_one.call_async(
             SetParameters.Request(parameters=bad_values))).results
         assert [r.successful for r in results] == [False] * len(bad_values), (name, results)
         assert all(r.reason for r in results)
         # Atomically with a valid value: nothing at all is set.
-        mixed = [_double(name, (lo + hi) / 2), _double(name, math.nan)]
+        mixed = [double_parameter(name, (lo + hi) / 2), double_parameter(name, math.nan)]
         assert not graph.spin_future(set_all.call_async(
             SetParametersAtomically.Request(parameters=mixed))).result.successful
     after = graph.spin_future(get.call_async(GetParameters.Request(names=names))).values
@@ -161,7 +150,7 @@ def test_a_valid_parameter_takes_effect_from_the_next_pattern_start(graph):
     fish.command('sharp_turn_left')
     fish.run_for(0.2)
     request = SetParametersAtomically.Request(parameters=[
-        _double('sharp_turn.bend_1', 0.9), _double('sharp_turn.bend_3', 0.2)])
+        double_parameter('sharp_turn.bend_1', 0.9), double_parameter('sharp_turn.bend_3', 0.2)])
     assert graph.spin_future(client.call_async(request)).result.successful
     fish.run_for(0.2)
     running = fish.sim.sim.fish('aifi').joint_targets

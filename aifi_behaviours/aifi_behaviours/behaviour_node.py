@@ -18,15 +18,14 @@ and the current one kept. Coordination parameters (``follow_wall.*``,
 ranges, changeable at run time.
 """
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import String
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
-                                     refuse_non_finite, settings_from_parameters)
-from aifi_msgs_py.settings import validate
+from aifi_msgs_py.ros_params import (check_setting_groups, declare_settings, default_to_sim_time,
+                                     float_range, read_setting_groups)
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import PARAMETER_GROUPS
 
@@ -73,19 +72,11 @@ class BehaviourNode(Node):
                                        self._decide)
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
 
-    def _read_params(self, overrides=None):
-        return {group: validate(settings_from_parameters(self, group, cls, overrides))
-                for group, cls in PARAMETER_GROUPS.items()}
+    def _read_params(self):
+        return read_setting_groups(self, PARAMETER_GROUPS)
 
     def _check_parameters(self, params):
-        refusal = refuse_non_finite(params)
-        if refusal is not None:
-            return refusal
-        try:
-            self._read_params({p.name: p.value for p in params})
-        except (ValueError, TypeError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
+        return check_setting_groups(self, PARAMETER_GROUPS, params)
 
     def _apply_parameters(self, params):
         if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):

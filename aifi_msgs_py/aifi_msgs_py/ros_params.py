@@ -106,3 +106,23 @@ def _flatten(tree, prefix, out):
             _flatten(value, name + '.', out)
         else:
             out[name] = value
+
+
+def read_setting_groups(node, groups, overrides=None):
+    """{group: validated dataclass} from the node's parameters, for ``groups`` {prefix: cls}."""
+    from aifi_msgs_py.settings import validate
+    return {group: validate(settings_from_parameters(node, group, cls, overrides))
+            for group, cls in groups.items()}
+
+
+def check_setting_groups(node, groups, params):
+    """An on-set-parameters verdict: refuse non-finite values and anything that would not
+    make valid settings; accept the rest (rclpy has checked ranges and types)."""
+    refusal = refuse_non_finite(params)
+    if refusal is not None:
+        return refusal
+    try:
+        read_setting_groups(node, groups, {p.name: p.value for p in params})
+    except (ValueError, TypeError) as exc:
+        return SetParametersResult(successful=False, reason=str(exc))
+    return SetParametersResult(successful=True)

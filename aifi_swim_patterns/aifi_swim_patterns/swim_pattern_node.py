@@ -21,15 +21,13 @@ keeps its pattern. The node runs on ``/clock`` unless told otherwise.
 
 from importlib import resources
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
-                                     load_params_file, refuse_non_finite,
-                                     settings_from_parameters)
-from aifi_msgs_py.settings import validate
+from aifi_msgs_py.ros_params import (check_setting_groups, declare_settings, default_to_sim_time,
+                                     float_range, load_params_file, read_setting_groups)
 from aifi_swim_patterns.generator import SwimPatternGenerator
 from aifi_swim_patterns.params import PARAMETER_GROUPS
 
@@ -81,19 +79,11 @@ class SwimPatternNode(Node):
 
     # -- parameters -----------------------------------------------------------
 
-    def _read_params(self, overrides=None):
-        return {group: validate(settings_from_parameters(self, group, cls, overrides))
-                for group, cls in PARAMETER_GROUPS.items()}
+    def _read_params(self):
+        return read_setting_groups(self, PARAMETER_GROUPS)
 
     def _check_parameters(self, params):
-        refusal = refuse_non_finite(params)
-        if refusal is not None:
-            return refusal
-        try:
-            self._read_params({p.name: p.value for p in params})
-        except (ValueError, TypeError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
+        return check_setting_groups(self, PARAMETER_GROUPS, params)
 
     def _apply_parameters(self, params):
         if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):
