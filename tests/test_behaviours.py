@@ -35,8 +35,27 @@ def test_avoid_obstacle_turns_away_and_is_silent_in_open_water():
     assert behaviours.avoid_obstacle(seen(front=0.3, right=0.2), p) is P.CRUISE_TURN_LEFT
     assert behaviours.avoid_obstacle(seen(front=0.3, left=0.2), p) is P.CRUISE_TURN_RIGHT
     assert behaviours.avoid_obstacle(seen(front=0.05, right=0.2), p) is P.SHARP_TURN_LEFT
-    assert behaviours.avoid_obstacle(seen(right=0.05), p) is P.CRUISE_TURN_LEFT
-    assert behaviours.avoid_obstacle(seen(left=0.05), p) is P.CRUISE_TURN_RIGHT
+
+    def side(which, ranges):
+        s = Perception()
+        for i, value in enumerate(ranges):
+            s.add_ir(which, i * 0.05, value)
+        return s
+    # A side wall close and closing in: turn away from it ...
+    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_LEFT
+    assert behaviours.avoid_obstacle(side('left', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_RIGHT
+    # ... but not when the fish is already leaving it (the turn would pivot the tail in).
+    assert behaviours.avoid_obstacle(side('right', [0.1, 0.15, 0.2]), p) is None
+
+
+def test_no_tight_turn_away_from_a_near_side_wall():
+    p = default_params()['avoid_obstacle']
+    near_right = seen(right=p.tail_clearance - 0.05)
+    assert behaviours.guard_tail_clearance(P.CRUISE_TURN_LEFT, near_right, p) is P.CRUISE_STRAIGHT
+    assert behaviours.guard_tail_clearance(P.CRUISE_TURN_RIGHT, near_right, p) is P.CRUISE_TURN_RIGHT
+    near_left = seen(left=p.tail_clearance - 0.05)
+    assert behaviours.guard_tail_clearance(P.CRUISE_TURN_RIGHT, near_left, p) is P.CRUISE_STRAIGHT
+    assert behaviours.guard_tail_clearance(P.CRUISE_TURN_LEFT, seen(), p) is P.CRUISE_TURN_LEFT
 
 
 def test_follow_wall_steers_on_distance_and_its_rate():

@@ -12,6 +12,9 @@ Per decision (``decide(now)``):
 3. Else the behaviour selected by the cognitive layer (``behaviour/command``)
    drives the tail; ``avoid_obstacle`` selected on purpose runs as the
    reflex does, and swims straight when nothing is close.
+   Wander's random turns are kept from pivoting the tail into a near side
+   wall (:func:`~aifi_behaviours.behaviours.guard_tail_clearance`); the
+   other behaviours turn away from a wall only when closing in on it.
 4. ``keep_level`` runs alongside in the vertical plane, always.
 
 The result is the tail pattern, the vertical pattern, and the name of the
@@ -62,7 +65,14 @@ class Arbiter:
         vertical = behaviours.keep_level(seen, p['keep_level'])
         if seen.silent_for(now) > p['arbiter'].sensor_timeout:
             return Decision(P.STOP, P.LEVEL, B.STOP, silent=True)
-        reflex = behaviours.avoid_obstacle(seen, p['avoid_obstacle'])
+        avoid = p['avoid_obstacle']
+        if self.selected is B.FOLLOW_WALL:
+            # Following a wall means being near it on purpose: the side reflex
+            # keeps out of the way of the appointed distance.
+            follow = p['follow_wall']
+            avoid = dataclasses.replace(avoid, side_distance=min(
+                avoid.side_distance, follow.appointed_distance - 2 * follow.tolerance))
+        reflex = behaviours.avoid_obstacle(seen, avoid)
         if reflex is not None:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE)
         selected = self.selected
@@ -71,7 +81,8 @@ class Arbiter:
         elif selected is B.FIND_WALL:
             tail = behaviours.find_wall(seen, p['follow_wall'])
         elif selected is B.WANDER:
-            tail = self.wander(now, p['wander'])
+            tail = behaviours.guard_tail_clearance(self.wander(now, p['wander']), seen,
+                                                   p['avoid_obstacle'])
         elif selected is B.SEEK_GOAL:
             tail = behaviours.seek_goal(seen, p['seek_goal'])
         elif selected is B.STOP:

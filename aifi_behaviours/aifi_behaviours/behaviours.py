@@ -23,7 +23,8 @@ def avoid_obstacle(seen, p):
 
     Returns None when nothing is close (the arbiter then runs the selected
     behaviour). Ahead, it turns toward the side with more room; a tie goes
-    left, because the task keeps the wall on the right.
+    left, because the task keeps the wall on the right. At a side, it turns
+    away only while that side's range is falling.
     """
     front, left, right = seen.ranges['front'], seen.ranges['left'], seen.ranges['right']
     if front < p.reflex_distance:
@@ -31,11 +32,28 @@ def avoid_obstacle(seen, p):
         if front < p.sharp_distance:
             return P.SHARP_TURN_LEFT if turn_left else P.SHARP_TURN_RIGHT
         return P.CRUISE_TURN_LEFT if turn_left else P.CRUISE_TURN_RIGHT
-    if right < p.side_distance:
+    # A side wall is only a threat while the fish closes in on it: turning
+    # away from a wall it is already leaving pivots the tail into it.
+    if right < p.side_distance and seen.rate('right') < 0.0:
         return P.CRUISE_TURN_LEFT
-    if left < p.side_distance:
+    if left < p.side_distance and seen.rate('left') < 0.0:
         return P.CRUISE_TURN_RIGHT
     return None
+
+
+def guard_tail_clearance(pattern, seen, p):
+    """No tight turn away from a near side wall: swim straight instead.
+
+    A cruise turn pivots the fish about its heavy head, so its tail sweeps
+    toward the side it turns away from; with a wall within
+    ``tail_clearance`` there the tail would strike it. Straight on, the
+    fish leaves the wall as it came (the reflex handles closing in).
+    """
+    if pattern is P.CRUISE_TURN_LEFT and seen.ranges['right'] < p.tail_clearance:
+        return P.CRUISE_STRAIGHT
+    if pattern is P.CRUISE_TURN_RIGHT and seen.ranges['left'] < p.tail_clearance:
+        return P.CRUISE_STRAIGHT
+    return pattern
 
 
 def follow_wall(seen, p):

@@ -31,7 +31,11 @@ class AvoidObstacleParams:
     sharp_distance: float = setting(
         0.14, 0.02, 0.40, 'front IR range below which the avoiding turn is a sharp turn (m)')
     side_distance: float = setting(
-        0.11, 0.02, 0.40, 'side IR range that pre-empts, turning away from that side (m)')
+        0.22, 0.02, 0.40, 'side IR range that pre-empts, turning away from a side wall the '
+        'fish is closing in on (m)')
+    tail_clearance: float = setting(
+        0.25, 0.0, 0.40, 'side IR range under which a behaviour may not turn away from that '
+        'side: the turn pivots the fish and sweeps its tail into the wall (m)')
 
 
 @dataclasses.dataclass(frozen=True)
