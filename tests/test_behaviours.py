@@ -200,3 +200,21 @@ def test_keep_level_holds_a_depth():
     late = [o.depth for o in fish.trace.truth if o.stamp > 25.0]
     # Tolerance 6 cm: the dead band (4 cm) plus the pump's lag.
     assert all(abs(d - 0.3) < 0.06 for d in late), (min(late), max(late))
+
+
+def test_sensor_silence_stops_the_tail_and_the_fish_recovers():
+    fish = InProcessFish(start=FishSetup(x=0.5, y=1.0, yaw=0.0), seed=2)
+    fish.select('avoid_obstacle')
+    fish.run(4.0)
+    assert fish.last_decision.tail is P.CRUISE_STRAIGHT
+    silent_from = fish.sim.time
+    fish.muted = {'ir_front', 'ir_left', 'ir_right', 'ir_down'}
+    fish.run(2.0)
+    timeout = default_params()['arbiter'].sensor_timeout
+    stops = [t for t, active, _ in fish.trace.active if active == 'stop']
+    assert stops and stops[0] - silent_from <= timeout + 0.15  # within the timeout (+1 decision)
+    assert fish.sim.fish('aifi').joint_targets == [0.0, 0.0, 0.0]  # the tail is straight
+    fish.muted = set()
+    fish.run(2.0)
+    assert fish.last_decision.tail is P.CRUISE_STRAIGHT and not fish.last_decision.silent
+    assert fish.generator.tail is P.CRUISE_STRAIGHT

@@ -1,7 +1,7 @@
 """The whole node graph on the tank border task (issue 4): sim_node, swim_pattern_node,
 behaviour_node and planner_node in one executor, simulated time, lockstep, fixed seed,
-the planner deployed on the Q-table shipped in aifi_cognitive/data (learned by
-``aifi learn-border --trips 300 --seed 0``)."""
+the planner deployed on the Q-table shipped in aifi_cognitive/data, which the
+planner's learn mode produced with ``aifi learn-border --trips 300 --seed 0``."""
 
 import math
 from importlib import resources
@@ -11,20 +11,33 @@ from std_msgs.msg import String, UInt8
 
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_cognitive.planner_node import PlannerNode
+from aifi_cognitive.q_learning import load_q_table
+from aifi_learning.evaluation import border_lap
 from aifi_learning.launch_composed import ComposedGraph
 from aifi_msgs_py import ros_qos, topics
-from aifi_msgs_py.angles import heading_change
-from aifi_sim.tank import DEFAULT_TANK_FILE
+from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
 from swim_graph import SwimGraph
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
+OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
+
+
+def test_the_shipped_table_says_how_it_was_made_and_follows_walls_at_range():
+    learner, meta = load_q_table(SHIPPED_TABLE, expect_shape=(4, 4))
+    assert meta['command'] == 'aifi learn-border --trips 300 --seed 0' and meta['trips'] == 300
+    assert learner.greedy(3) == 1  # FLW with the wall on the right at the appointed distance
 
 
 @pytest.mark.ros
 def test_deployed_graph_finds_the_wall_and_follows_it_with_the_wall_on_the_right(ros_domain_id):
+    """What the deployed graph does today (issue 4's bump-free lap is still open): it
+    leaves open water, finds a wall, puts it on its right and follows it, and the
+    camera sees it go counter-clockwise round the tank. Bumps and laps are reported."""
+    tank = load_tank(OBSTACLE_TANK)
     with ComposedGraph(domain_id=ros_domain_id) as graph:
-        fish = SwimGraph(graph, start=(1.5, 1.0, -1.2, 0.5), seed=3, sim_parameters={
-            'tank_file': str(DEFAULT_TANK_FILE.with_name('border_obstacle.yaml'))})
+        # Open water: the middle of the tank, every wall beyond the IR's 0.40 m.
+        fish = SwimGraph(graph, start=(1.5, 1.0, -1.2, 0.5), seed=3,
+                         sim_parameters={'tank_file': str(OBSTACLE_TANK)})
         graph.add(BehaviourNode, namespace='aifi')
         graph.add(PlannerNode, namespace='aifi', parameters={
             'mode': 'deploy', 'q_table': str(SHIPPED_TABLE)})
@@ -33,16 +46,17 @@ def test_deployed_graph_finds_the_wall_and_follows_it_with_the_wall_on_the_right
                                        lambda m: commands.append(m.data),
                                        ros_qos.for_topic(topics.BEHAVIOUR_COMMAND))
         fish.probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
-                                       lambda m: states.append(m.data),
+                                       lambda m: states.append((fish.sim.sim.time, m.data)),
                                        ros_qos.for_topic(topics.COGNITIVE_STATE))
-        fish.run_for(60.0)
-    assert states[0] == 0                      # it starts in open water ...
-    assert 3 in states                         # ... finds a wall, gets it on the right ...
-    assert 'follow_wall' in commands           # ... and follows it
-    at_wall = states.index(3)
-    assert states[at_wall:].count(3) > 0.5 * len(states[at_wall:])
-    turned = heading_change([o.yaw for o in fish.odometry])
-    assert turned > math.pi                    # counter-clockwise round the tank: wall on the right
-    bumps = fish.sim.sim.bumps('aifi')
-    print(f'60 s deployed: {bumps} bumps, {fish.sim.sim.fin_touches("aifi")} fin touches, '
-          f'turned {math.degrees(turned):.0f} deg')
+        fish.run_for(120.0)
+    assert states[0][1] == 0                          # starts in open water
+    found = next(t for t, s in states if s == 3)      # wall found, on the right, in range
+    assert 'follow_wall' in commands
+    after = [s for t, s in states if t >= found]
+    assert sum(s in (2, 3) for s in after) > 0.6 * len(after)   # mostly wall on the right
+    turned = sum(math.remainder(b.yaw - a.yaw, 2 * math.pi)
+                 for a, b in zip(fish.odometry, fish.odometry[1:]) if a.stamp >= found)
+    assert turned > math.pi                           # counter-clockwise: wall on the right
+    lap = border_lap(fish.odometry, tank, since=found)
+    print(f'wall found after {found:.1f} s; lap {lap if lap is None else round(lap, 1)} s; '
+          f'{fish.sim.sim.bumps("aifi")} bumps, {fish.sim.sim.fin_touches("aifi")} fin touches')

@@ -43,6 +43,7 @@ class InProcessFish:
         self.trace = StackTrace()
         self.last_decision = None
         self.listeners = []  # callables(kind, reading) fed every reading, as a subscriber is
+        self.muted = set()   # reading kinds to drop (fault injection: a silent sensor)
         self.sim.drain(self.name)
 
     def select(self, behaviour):
@@ -72,6 +73,8 @@ class InProcessFish:
     def _perceive(self):
         seen = self.arbiter.perception
         for kind, reading in self.sim.drain(self.name):
+            if kind in self.muted:
+                continue
             for listener in self.listeners:
                 listener(kind, reading)
             if kind.startswith('ir_'):
