@@ -412,3 +412,17 @@ def test_core_modules_do_not_import_rclpy():
     code = ('import sys; import aifi_cognitive.events, aifi_cognitive.mdp, '
             'aifi_cognitive.q_learning; sys.exit("rclpy" in sys.modules)')
     assert subprocess.run([sys.executable, '-c', code]).returncode == 0
+
+
+def test_a_wall_handed_over_at_a_corner_is_not_a_lost_wall():
+    from aifi_cognitive.mdp import level_reward
+    from aifi_msgs_py.enums import LevelAction
+    assert level_reward(LevelAction.FLW, 3, 0, False) == -1.0
+    assert level_reward(LevelAction.FLW, 3, 0, False, cornering=True) == 0.0
+    assert level_reward(LevelAction.FLW, 3, 0, True, cornering=True) == -3.0
+    extractor = EventExtractor()
+    for _ in range(10):
+        extractor.add_ir(0.4, 0.4, 0.2)
+    assert not extractor.wall_ahead()
+    extractor.add_ir(0.3, 0.4, 0.4)
+    assert extractor.wall_ahead()

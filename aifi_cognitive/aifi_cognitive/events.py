@@ -289,6 +289,16 @@ class EventExtractor:
         """The level state cs_l (Table 6.1) of :meth:`events`."""
         return level_state(*self.events())
 
+    def wall_ahead(self):
+        """Whether the front IR saw a wall in any sample of the history.
+
+        Not an event of Table 6.1: the reward uses it to tell a wall *lost*
+        from a wall *handed over* at an inside corner, where the right IR
+        leaves one wall because the fish turns to follow the next one, which
+        the front IR sees.
+        """
+        return any(f < self._config.max_range for f in self._front)
+
 
 # --- vertical events ------------------------------------------------------------
 

@@ -68,7 +68,7 @@ def _level_action(action):
         raise ValueError(f'action = {action!r} is not a level action ({known})') from None
 
 
-def level_reward(action, previous_state, state, bumped):
+def level_reward(action, previous_state, state, bumped, cornering=False):
     """The reward r_{t+1} of section 6.5.2 for taking ``action`` in ``previous_state``.
 
     * r = -3 "when there is a bumping between the wall and Aifi", whatever
@@ -90,6 +90,15 @@ def level_reward(action, previous_state, state, bumped):
 
     ``bumped`` is the bump event since the previous decision
     (:meth:`aifi_cognitive.events.EventExtractor.bumped`).
+
+    ``cornering`` (the front IR saw a wall in the recent history,
+    :meth:`~aifi_cognitive.events.EventExtractor.wall_ahead`): at an inside
+    corner follow-wall turns to the next wall and the right IR leaves the
+    old one for a moment. That is the wall handed over, not lost, so it is
+    not punished (r = 0). Without this, every corner of every lap costs the
+    one action that follows walls a -1, and with alpha = 0.5 and
+    epsilon = 0.01 one such corner is enough to make the planner stop
+    choosing follow-wall for good.
     """
     action = _level_action(action)
     check_state('previous_state', previous_state, N_LEVEL_STATES)
@@ -101,6 +110,7 @@ def level_reward(action, previous_state, state, bumped):
     if action is LevelAction.FLW:
         if state == 3:
             return REWARD_KEEPS_FOLLOWING
-        if state_has_wall_right(previous_state) and not state_has_wall_right(state):
+        if (state_has_wall_right(previous_state) and not state_has_wall_right(state)
+                and not cornering):
             return REWARD_LOSES_WALL
     return REWARD_OTHER

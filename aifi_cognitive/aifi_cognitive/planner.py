@@ -55,7 +55,8 @@ class LevelPlanner:
         reward = td_error = None
         if self._previous is not None:
             previous_state, previous_action = self._previous
-            reward = level_reward(previous_action, previous_state, state, bumped)
+            reward = level_reward(previous_action, previous_state, state, bumped,
+                                  cornering=self.events.wall_ahead())
             if self.learn:
                 td_error = self.learner.update(previous_state, int(previous_action), reward, state)
         index = self.learner.select(state) if self.learn else self.learner.greedy(state)
