@@ -63,7 +63,8 @@ def test_follow_wall_steers_on_distance_and_its_rate():
     d = p.appointed_distance
     assert behaviours.follow_wall(seen(right=d), p) is P.CRUISE_STRAIGHT
     assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_TURN_RIGHT
-    assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_TURN_LEFT
+    # Too close but not closing in: veer off (a tight turn would pivot the tail in).
+    assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_VEER_LEFT
     assert behaviours.follow_wall(seen(), p) is P.CRUISE_TURN_RIGHT  # lost: the wall is right
     closing = Perception()
     for i in range(8):  # at the appointed distance but closing in fast

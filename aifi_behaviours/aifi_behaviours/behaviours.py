@@ -74,7 +74,10 @@ def follow_wall(seen, p):
     if u > p.gain * p.tolerance:
         return P.CRUISE_TURN_RIGHT
     if u < -p.gain * p.tolerance:
-        return P.CRUISE_TURN_LEFT
+        # Closer than the appointed distance. Closing in: turn away now. Holding
+        # or easing off: veer, since a tight turn away would pivot the tail into
+        # the wall.
+        return P.CRUISE_TURN_LEFT if seen.rate('right') < 0.0 else P.CRUISE_VEER_LEFT
     return P.CRUISE_STRAIGHT
 
 

@@ -11,13 +11,18 @@ import enum
 class SwimPattern(str, enum.Enum):
     """Primary swim patterns of the swim-pattern layer (chapter section 6.1).
 
-    ``level`` is ours: the neutral vertical set-point (pump and CoG centred),
-    which keep_level needs between ascents and descents.
+    Ours, beside the chapter's: ``level``, the neutral vertical set-point
+    (pump and CoG centred) keep_level needs between ascents and descents; and
+    ``cruise_veer_left/right``, cruise-in-turning with a small offset: a wide
+    turn that keeps the tail near the centre line, for easing off a wall
+    the fish is too close to, where the tight turn would pivot the tail into it.
     """
 
     CRUISE_STRAIGHT = 'cruise_straight'
     CRUISE_TURN_LEFT = 'cruise_turn_left'
     CRUISE_TURN_RIGHT = 'cruise_turn_right'
+    CRUISE_VEER_LEFT = 'cruise_veer_left'
+    CRUISE_VEER_RIGHT = 'cruise_veer_right'
     SHARP_TURN_LEFT = 'sharp_turn_left'
     SHARP_TURN_RIGHT = 'sharp_turn_right'
     ASCENT = 'ascent'

@@ -1,4 +1,4 @@
-"""cruise_straight, cruise_turn_left, cruise_turn_right: the travelling body wave.
+"""cruise_straight, cruise_turn_left/right, cruise_veer_left/right: the travelling body wave.
 
 The tail's midline follows the carangiform body wave (Lighthill; the form
 used for Aifi's patterns in Liu and Hu's robotic-fish work)
@@ -45,10 +45,11 @@ def body_wave_angles(t, params, links=TAIL_LINKS, ramp=True):
     return angles
 
 
-def cruise_angles(t, params, turn=0, turn_params=None, ramp=True):
-    """The cruise wave, with ``turn`` -1 (left), 0 (straight) or +1 (right)."""
+def cruise_angles(t, params, turn=0, turn_params=None, ramp=True, veer=False):
+    """The cruise wave, with ``turn`` -1 (left), 0 (straight) or +1 (right);
+    ``veer`` takes the small ``veer_offset`` instead of ``offset``."""
     angles = body_wave_angles(t, params, ramp=ramp)
     if turn:
-        offset = turn * turn_params.offset
+        offset = turn * (turn_params.veer_offset if veer else turn_params.offset)
         angles = [a + offset for a in angles]
     return angles

@@ -2,8 +2,8 @@
 
 Two channels run side by side:
 
-* the **tail** channel runs one of cruise_straight, cruise_turn_left,
-  cruise_turn_right, sharp_turn_left, sharp_turn_right or stop;
+* the **tail** channel runs one of cruise_straight, cruise_turn_left/right,
+  cruise_veer_left/right, sharp_turn_left/right or stop;
 * the **vertical** channel holds one of ascent, descent or level (pump and
   CoG set-points, :mod:`aifi_swim_patterns.depth`).
 
@@ -35,7 +35,9 @@ from aifi_msgs_py.enums import SwimPattern
 from aifi_swim_patterns import cruise, depth, params as swim_params, sharp_turn
 
 _TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
-              SwimPattern.CRUISE_TURN_RIGHT: +1}
+              SwimPattern.CRUISE_TURN_RIGHT: +1, SwimPattern.CRUISE_VEER_LEFT: -1,
+              SwimPattern.CRUISE_VEER_RIGHT: +1}
+_VEER = (SwimPattern.CRUISE_VEER_LEFT, SwimPattern.CRUISE_VEER_RIGHT)
 _SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1}
 
 
@@ -165,4 +167,4 @@ class SwimPatternGenerator:
         if self.tail.is_finite:
             return sharp_turn.sharp_turn_angles(t, p['sharp_turn'], _SHARP_SIDE[self.tail])
         return cruise.cruise_angles(t, p['cruise'], _TURN_SIDE[self.tail], p['cruise_turn'],
-                                    ramp=self._ramp)
+                                    ramp=self._ramp, veer=self.tail in _VEER)

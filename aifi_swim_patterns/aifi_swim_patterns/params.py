@@ -35,6 +35,8 @@ class TurnParams:
     """cruise_turn_left/right: the cruise wave plus a joint offset toward the turn."""
 
     offset: float = setting(0.45, 0.0, 0.6, 'offset added to every joint, toward the turn (rad)')
+    veer_offset: float = setting(
+        0.15, 0.0, 0.6, 'offset of cruise_veer_left/right: a wide turn, tail near the centre line')
 
 
 @dataclasses.dataclass(frozen=True)

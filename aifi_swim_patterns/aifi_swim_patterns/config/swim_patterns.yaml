@@ -17,6 +17,7 @@
       wave_number: 8.0     # rad/m
     cruise_turn:
       offset: 0.45         # rad on every joint, toward the turn (radius ~0.1 m)
+      veer_offset: 0.15    # rad, cruise_veer_left/right: a wide turn
     sharp_turn:
       bend_1: 0.5          # rad, toward the turn
       bend_2: 0.8
