@@ -60,3 +60,26 @@ def test_deployed_graph_finds_the_wall_and_follows_it_with_the_wall_on_the_right
     lap = border_lap(fish.odometry, tank, since=found)
     print(f'wall found after {found:.1f} s; lap {lap if lap is None else round(lap, 1)} s; '
           f'{fish.sim.sim.bumps("aifi")} bumps, {fish.sim.sim.fin_touches("aifi")} fin touches')
+
+
+@pytest.mark.ros
+def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_id, tmp_path):
+    from rcl_interfaces.srv import SetParameters
+    from rostest_utils import double_parameter
+    tank_file = tmp_path / 'long.yaml'
+    tank_file.write_text('tank: {length: 8.0, width: 2.0, depth: 1.0}\n')
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        fish = SwimGraph(graph, start=(0.5, 0.26, 0.0, 0.5), seed=3,
+                         sim_parameters={'tank_file': str(tank_file)})
+        graph.add(BehaviourNode, namespace='aifi',
+                  parameters={'initial_behaviour': 'follow_wall'})
+        fish.run_for(15.0)
+        near = [o.y for o in fish.odometry if o.stamp > 7.0]
+        client = fish.probe.create_client(SetParameters, '/aifi/behaviour_node/set_parameters')
+        assert client.wait_for_service(timeout_sec=5.0)
+        result = graph.spin_future(client.call_async(SetParameters.Request(
+            parameters=[double_parameter('follow_wall.appointed_distance', 0.30)])))
+        assert result.results[0].successful
+        fish.run_for(15.0)
+        far = [o.y for o in fish.odometry if o.stamp > fish.odometry[-1].stamp - 6.0]
+    assert sum(far) / len(far) - sum(near) / len(near) > 0.06
