@@ -62,7 +62,7 @@ def test_follow_wall_steers_on_distance_and_its_rate():
     p = default_params()['follow_wall']
     d = p.appointed_distance
     assert behaviours.follow_wall(seen(right=d), p) is P.CRUISE_STRAIGHT
-    assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_TURN_RIGHT
+    assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_VEER_RIGHT
     # Too close but not closing in: veer off (a tight turn would pivot the tail in).
     assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_VEER_LEFT
     assert behaviours.follow_wall(seen(), p) is P.CRUISE_TURN_RIGHT  # lost: the wall is right
@@ -167,14 +167,15 @@ def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointe
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():
     tank = tank_from_dict({'tank': {'length': 8.0, 'width': 2.0, 'depth': 1.0}})
-    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=0.2 + SHOULDER, yaw=0.0), seed=2)
+    default = default_params()['follow_wall'].appointed_distance
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=default + SHOULDER, yaw=0.0), seed=2)
     fish.select('follow_wall')
-    fish.run(15.0)
-    near = _right_distance_along_wall(fish, since=7.0)
+    fish.run(20.0)
+    far = _right_distance_along_wall(fish, since=fish.sim.time - 8.0)
     fish.arbiter.set_params({'follow_wall': dataclasses.replace(
-        fish.arbiter.params['follow_wall'], appointed_distance=0.30)})
-    fish.run(15.0)
-    far = _right_distance_along_wall(fish, since=fish.sim.time - 6.0)
+        fish.arbiter.params['follow_wall'], appointed_distance=default - 0.10)})
+    fish.run(20.0)
+    near = _right_distance_along_wall(fish, since=fish.sim.time - 8.0)
     assert sum(far) / len(far) - sum(near) / len(near) > 0.06
 
 

@@ -25,15 +25,14 @@ OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
 def test_the_shipped_table_says_how_it_was_made_and_follows_walls_at_range():
     learner, meta = load_q_table(SHIPPED_TABLE, expect_shape=(4, 4))
     assert meta['command'] == 'aifi learn-border --trips 300 --seed 0' and meta['trips'] == 300
-    assert learner.greedy(3) == 1  # FLW with the wall on the right at the appointed distance
+    # Follow-wall wherever the wall is on the right (states 2 and 3 of Table 6.1).
+    assert learner.greedy(2) == 1 and learner.greedy(3) == 1
 
 
 @pytest.mark.ros
-def test_deployed_graph_finds_the_wall_and_follows_it_with_the_wall_on_the_right(ros_domain_id):
-    """What the deployed graph does today (issue 4's bump-free lap is still open): it
-    leaves open water, finds a wall, puts it on its right and follows it, and the
-    camera sees it go counter-clockwise round the tank. Bumps and laps are reported."""
+def test_deployed_graph_finds_the_wall_and_laps_the_border_without_a_bump(ros_domain_id):
     tank = load_tank(OBSTACLE_TANK)
+    post = tank.static_obstacles[0]
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         # Open water: the middle of the tank, every wall beyond the IR's 0.40 m.
         fish = SwimGraph(graph, start=(1.5, 1.0, -1.2, 0.5), seed=3,
@@ -48,18 +47,17 @@ def test_deployed_graph_finds_the_wall_and_follows_it_with_the_wall_on_the_right
         fish.probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
                                        lambda m: states.append((fish.sim.sim.time, m.data)),
                                        ros_qos.for_topic(topics.COGNITIVE_STATE))
-        fish.run_for(120.0)
+        fish.run_for(110.0)
     assert states[0][1] == 0                          # starts in open water
     found = next(t for t, s in states if s == 3)      # wall found, on the right, in range
     assert 'follow_wall' in commands
-    after = [s for t, s in states if t >= found]
-    assert sum(s in (2, 3) for s in after) > 0.6 * len(after)   # mostly wall on the right
-    turned = sum(math.remainder(b.yaw - a.yaw, 2 * math.pi)
-                 for a, b in zip(fish.odometry, fish.odometry[1:]) if a.stamp >= found)
-    assert turned > math.pi                           # counter-clockwise: wall on the right
-    lap = border_lap(fish.odometry, tank, since=found)
-    print(f'wall found after {found:.1f} s; lap {lap if lap is None else round(lap, 1)} s; '
-          f'{fish.sim.sim.bumps("aifi")} bumps, {fish.sim.sim.fin_touches("aifi")} fin touches')
+    lap = border_lap(fish.odometry, tank, since=found)  # counter-clockwise: wall on the right
+    assert lap is not None, 'no full lap of the border'
+    assert fish.sim.sim.bumps('aifi') == 0
+    closest = min(math.hypot(o.x - post.x, o.y - post.y) for o in fish.odometry)
+    assert closest > post.radius + 0.06               # passed the post by the wall, clear of it
+    print(f'wall found after {found:.1f} s; one lap of the border in {lap:.1f} s of simulated '
+          f'time (the real Aifi: 105 s); {fish.sim.sim.fin_touches("aifi")} fin touches')
 
 
 @pytest.mark.ros
@@ -69,17 +67,17 @@ def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_i
     tank_file = tmp_path / 'long.yaml'
     tank_file.write_text('tank: {length: 8.0, width: 2.0, depth: 1.0}\n')
     with ComposedGraph(domain_id=ros_domain_id) as graph:
-        fish = SwimGraph(graph, start=(0.5, 0.26, 0.0, 0.5), seed=3,
+        fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
                          sim_parameters={'tank_file': str(tank_file)})
         graph.add(BehaviourNode, namespace='aifi',
                   parameters={'initial_behaviour': 'follow_wall'})
         fish.run_for(15.0)
-        near = [o.y for o in fish.odometry if o.stamp > 7.0]
+        far = [o.y for o in fish.odometry if o.stamp > 7.0]
         client = fish.probe.create_client(SetParameters, '/aifi/behaviour_node/set_parameters')
         assert client.wait_for_service(timeout_sec=5.0)
         result = graph.spin_future(client.call_async(SetParameters.Request(
-            parameters=[double_parameter('follow_wall.appointed_distance', 0.30)])))
+            parameters=[double_parameter('follow_wall.appointed_distance', 0.15)])))
         assert result.results[0].successful
-        fish.run_for(15.0)
-        far = [o.y for o in fish.odometry if o.stamp > fish.odometry[-1].stamp - 6.0]
+        fish.run_for(25.0)
+        near = [o.y for o in fish.odometry if o.stamp > fish.odometry[-1].stamp - 6.0]
     assert sum(far) / len(far) - sum(near) / len(near) > 0.06

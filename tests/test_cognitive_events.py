@@ -77,13 +77,13 @@ def test_event_config_defaults_are_ranged_settings():
     fields = {name: (default, bounds) for name, default, bounds, _ in ranged_fields(EventConfig)}
     assert fields['history'][0] == 10
     assert fields['max_range'][0] == 0.40
-    assert fields['appointed_distance'] == (0.20, (0.08, 0.35))
+    assert fields['appointed_distance'] == (0.25, (0.08, 0.35))
     assert fields['distance_tolerance'][0] == 0.07
     assert fields['seen_fraction'][0] == 0.6
     assert fields['in_range_fraction'][0] == 0.8
     assert fields['bump_range'][0] == 0.05
     assert fields['bump_side_range'][0] == 0.03
-    assert fields['bump_deceleration'][0] == 3.0
+    assert fields['bump_deceleration'][0] == 4.5
     assert set(fields) == {f.name for f in dataclasses.fields(EventConfig)}
 
 
@@ -93,7 +93,7 @@ def test_out_of_range_config_is_refused():
     extractor = EventExtractor()
     with pytest.raises(ValueError, match='appointed_distance'):
         extractor.set_appointed_distance(0.01)
-    assert extractor.config.appointed_distance == 0.20  # unchanged
+    assert extractor.config.appointed_distance == 0.25  # unchanged
     with pytest.raises(ValueError, match='history'):
         extractor.config = EventConfig(history=2.5)
 
@@ -224,9 +224,9 @@ def test_readings_beyond_max_range_mean_nothing_seen():
 
 def test_appointed_distance_change_takes_effect_on_the_next_call():
     extractor = EventExtractor()
-    feed(extractor, 10, right=0.30)
+    feed(extractor, 10, right=0.34)
     assert extractor.state() == 2
-    extractor.set_appointed_distance(0.30)
+    extractor.set_appointed_distance(0.34)
     assert extractor.state() == 3
     extractor.config = dataclasses.replace(extractor.config, appointed_distance=0.12)
     assert extractor.state() == 2
@@ -279,10 +279,10 @@ def test_side_bump():
 
 def test_deceleration_spike_is_a_bump():
     extractor = EventExtractor()
-    assert extractor.add_accel(-2.9)
+    assert extractor.add_accel(-3.3)  # the tail beat's surge at its strongest: not a bump
     assert extractor.add_accel(5.0)  # speeding up is not an impact
     assert not extractor.bumped()
-    assert extractor.add_accel(-3.5)
+    assert extractor.add_accel(-6.0)  # a head-on bump in the simulator
     assert extractor.bumped()
     assert not extractor.add_accel(math.nan)
     assert extractor.rejected == 1 and not extractor.bumped()

@@ -94,12 +94,13 @@ def test_sharp_turn_runs_to_its_end_reports_done_once_and_resumes():
     gen.command('cruise_straight', 0.0)
     run(gen, 1.0)
     gen.command('sharp_turn_left', 1.0)
-    gen.command('cruise_turn_right', 1.2)   # queued: a turn is never cut short
+    gen.command('cruise_turn_right', 1.2)   # queued: the stroke is never cut short ...
     outputs, _ = run(gen, duration + 0.5, start=1.0)
     dones = [(i, o.done) for i, o in enumerate(outputs) if o.done is not None]
     assert [d for _, d in dones] == [SwimPattern.SHARP_TURN_LEFT]
     i = dones[0][0]
-    assert i * DT == pytest.approx(duration, abs=DT)
+    stroke = p['sharp_turn'].bend_duration + p['sharp_turn'].return_duration
+    assert i * DT == pytest.approx(stroke, abs=DT)  # ... but the glide after it is
     assert all(o.tail_pattern is SwimPattern.SHARP_TURN_LEFT for o in outputs[:i])
     assert outputs[i].tail_pattern is SwimPattern.CRUISE_TURN_RIGHT
     # Without a queued command it goes back to what ran before the turn.

@@ -63,16 +63,20 @@ def follow_wall(seen, p):
     yaw_rate`` (the gyro: a left yaw rate swings the fish away from the wall
     and its tail toward it, so it counts as drifting away): positive
     means drifting away from the wall (turn right), negative closing in
-    (turn left); inside the dead band swim straight. When the right IR loses
-    the wall (an outside corner, the end of a wall, or it swung away) it
-    turns right: the wall is that way.
+    (turn left); inside the dead band swim straight. The corrections are
+    veers (wide turns that keep the IR on the wall and the tail off it),
+    except a tight left turn when closing in on the wall. When the right IR
+    loses the wall (an outside corner, the end of a wall, or it swung away)
+    it turns right, tight: the wall is that way.
     """
     if not seen.sees('right'):
         return P.CRUISE_TURN_RIGHT
     u = (p.gain * (seen.ranges['right'] - p.appointed_distance) + p.damping * seen.rate('right')
          + p.yaw_damping * seen.yaw_rate)
     if u > p.gain * p.tolerance:
-        return P.CRUISE_TURN_RIGHT
+        # Drifting off: veer back. A tight turn toward the wall would swing the
+        # right IR round to look along the wall, past its range, and lose it.
+        return P.CRUISE_VEER_RIGHT
     if u < -p.gain * p.tolerance:
         # Closer than the appointed distance. Closing in: turn away now. Holding
         # or easing off: veer, since a tight turn away would pivot the tail into

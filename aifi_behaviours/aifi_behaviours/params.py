@@ -15,7 +15,7 @@ from aifi_msgs_py.settings import setting
 @dataclasses.dataclass(frozen=True)
 class FollowWallParams:
     appointed_distance: float = setting(
-        0.20, 0.08, 0.35, 'distance kept between the right IR and the wall (m)')
+        0.25, 0.08, 0.35, 'distance kept between the right IR and the wall (m)')
     tolerance: float = setting(0.025, 0.0, 0.15, 'dead band around the appointed distance (m)')
     gain: float = setting(2.4, 0.0, 10.0, 'weight of the distance error (1/m)')
     damping: float = setting(1.1, 0.0, 10.0, 'weight of the distance rate (s/m)')

@@ -148,7 +148,7 @@ class EventConfig:
     max_range: float = setting(
         0.40, 0.05, 2.0, "the IR reading that means nothing seen, the IR's range (m)")
     appointed_distance: float = setting(
-        0.20, 0.08, 0.35, 'distance to the right wall that follow-wall keeps (m)')
+        0.25, 0.08, 0.35, 'distance to the right wall that follow-wall keeps (m)')
     distance_tolerance: float = setting(
         0.07, 0.005, 0.2, 'how far from appointed_distance still counts as in range, bv2 (m)')
     seen_fraction: float = setting(
@@ -159,8 +159,12 @@ class EventConfig:
         0.05, 0.0, 0.2, 'front IR at or below this is a bump (m)')
     bump_side_range: float = setting(
         0.03, 0.0, 0.2, 'left or right IR at or below this is a bump (m)')
+    # Measured in the simulator: swimming, turning and sharp turns reach about
+    # -3.3 m/s^2 of forward specific force, a head-on bump -6 to -8.5: 4.5 keeps
+    # the tail beat from passing for an impact (3.0 did, and taught the planner
+    # that every behaviour bumps).
     bump_deceleration: float = setting(
-        3.0, 0.1, 100.0, 'forward specific force below minus this is an impact (m/s^2)')
+        4.5, 0.1, 100.0, 'forward specific force below minus this is an impact (m/s^2)')
 
 
 def _reading(value):

@@ -11,8 +11,9 @@ so that keep_level can descend while follow_wall steers. Rules:
 
 * A command for the running continuous pattern changes nothing (its wave
   keeps its phase); a different tail pattern starts at once, except that a
-  sharp turn, once started, runs to its end: a tail command received
-  meanwhile is kept (the latest one) and starts when the turn is done.
+  sharp turn, once started, runs its bend and return stroke to the end: a
+  tail command received meanwhile is kept (the latest one) and starts when
+  the stroke is over, cutting short the glide that otherwise follows it.
 * When a sharp turn ends the generator reports it once (``done``) and goes
   on with the queued command, else with the continuous pattern that ran
   before the turn, else stop.
@@ -133,7 +134,11 @@ class SwimPatternGenerator:
         t = now - self._start
         if self.tail.is_finite:
             settle = p['generator'].turn_settle_time
-            if t >= sharp_turn.sharp_turn_duration(p['sharp_turn'], settle):
+            moving = sharp_turn.sharp_turn_duration(p['sharp_turn'], 0.0)
+            # Done after the glide; or as soon as the stroke is over if another
+            # tail command is waiting (the glide is for reading the payoff, and a
+            # fish that must turn again should not coast into the wall meanwhile).
+            if t >= moving + settle or (self._queued is not None and t >= moving):
                 done = self.tail
                 following = self._queued or self._resume
                 self._queued = None
