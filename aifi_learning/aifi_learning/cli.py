@@ -72,6 +72,24 @@ def _learn_border(args):
     return 0
 
 
+def _learn_sharp_turn(args):
+    import json
+    from aifi_learning.sharp_turn_learning import NAMES, learn_sharp_turn
+    from aifi_msgs_py.files import atomic_write
+    learner, history, wall = learn_sharp_turn(args.episodes, args.trials, args.repeats, args.seed,
+                                              workers=args.workers)
+    first, best = history.payoffs[0], max(history.payoffs)
+    print(f'{len(history.payoffs)} episodes in {wall:.1f} s ({history.terminated_by}): '
+          f'{first:.1f} -> {history.payoffs[-1]:.1f} deg (best {best:.1f}, '
+          f'{history.payoffs[-1] / first:.2f} x)')
+    print('learned: ' + ', '.join(f'{n} = {v:.3f}' for n, v in zip(NAMES, history.thetas[-1])))
+    if args.out:
+        atomic_write(args.out, json.dumps({'wall_s': wall, 'names': NAMES, **history.to_dict()},
+                                          indent=1) + '\n')
+        print(f'wrote {args.out}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
@@ -104,6 +122,15 @@ def build_parser():
     learn.add_argument('--out', default='runs/border_q_table.json')
     learn.add_argument('--tank', default='')
     learn.set_defaults(func=_learn_border)
+    sharp = sub.add_parser('learn-sharp-turn',
+                           help="Algorithm 6.1 on the sharp turn, the chapter's protocol (in-process)")
+    sharp.add_argument('--episodes', type=int, default=50)
+    sharp.add_argument('--trials', type=int, default=30, help='m (default 30)')
+    sharp.add_argument('--repeats', type=int, default=3, help='k (default 3)')
+    sharp.add_argument('--seed', type=int, default=0)
+    sharp.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
+    sharp.add_argument('--out', default='runs/sharp_turn_learning.json')
+    sharp.set_defaults(func=_learn_sharp_turn)
     return parser
 
 

@@ -1,0 +1,83 @@
+"""The chapter's experiment 6.5.1: policy-gradient learning of the sharp turn, in-process.
+
+Theta is the eight ``sharp_turn.*`` parameters, Theta_0 the hand-tuned
+values (``config/swim_patterns.yaml``), the bounds their declared ranges
+(prior knowledge). The payoff of one run is the chapter's: the final
+turning angle of a left sharp turn from rest, from the head compass
+(:func:`aifi_learning.trials.run_pattern_trial`). Every run gets its own
+seed, so the compass noise differs from run to run as on the real fish.
+Runs are spread over a process pool (every core).
+"""
+
+import dataclasses
+import multiprocessing
+import os
+import time
+
+from aifi_msgs_py.settings import ranged_fields
+from aifi_swim_patterns.generator import default_params
+from aifi_swim_patterns.params import SharpTurnParams
+from aifi_learning.policy_gradient import PolicyGradientLearner
+
+NAMES = [name for name, *_ in ranged_fields(SharpTurnParams)]
+BOUNDS = [bounds for _, _, bounds, _ in ranged_fields(SharpTurnParams)]
+
+
+def theta_of(params):
+    return [getattr(params, name) for name in NAMES]
+
+
+def params_of(theta):
+    return SharpTurnParams(**dict(zip(NAMES, (float(v) for v in theta))))
+
+
+def turn_payoff(job):
+    """One run: (theta, seed) -> final turning angle (deg). Top level, so pools can pickle it."""
+    from aifi_learning.trials import run_pattern_trial
+    theta, seed = job
+    params = dict(default_params(), sharp_turn=params_of(theta))
+    return run_pattern_trial('sharp_turn_left', params, seed=seed).turn_deg
+
+
+class PooledTurns:
+    """Evaluate batches of thetas on ``workers`` processes, a fresh seed per run."""
+
+    def __init__(self, workers=None, seed=0):
+        self.workers = workers or os.cpu_count() or 1
+        self.next_seed = seed * 1_000_003
+        self.pool = multiprocessing.get_context('fork').Pool(self.workers) \
+            if self.workers > 1 else None
+
+    def __call__(self, thetas):
+        jobs = [(list(t), self.next_seed + i) for i, t in enumerate(thetas)]
+        self.next_seed += len(jobs)
+        if self.pool is None:
+            return [turn_payoff(j) for j in jobs]
+        return self.pool.map(turn_payoff, jobs, chunksize=max(1, len(jobs) // (4 * self.workers)))
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.close()
+            self.pool.join()
+
+
+def learn_sharp_turn(episodes=50, trials=30, repeats=3, seed=0, workers=None, log=print,
+                     **hyper):
+    evaluate = PooledTurns(workers, seed)
+    theta0 = theta_of(default_params()['sharp_turn'])
+    learner = PolicyGradientLearner(
+        lambda t: evaluate([t])[0], theta0, [lo for lo, _ in BOUNDS], [hi for _, hi in BOUNDS],
+        trials=trials, repeats=repeats, max_episodes=episodes, seed=seed, evaluate=evaluate,
+        **hyper)
+    started = time.perf_counter()
+
+    def progress(lrn, payoff):
+        t = len(lrn.history.payoffs)
+        elapsed = time.perf_counter() - started
+        log(f'episode {t}/{episodes}: turning angle {payoff:.1f} deg, alpha {lrn.alpha:.4f}, '
+            f'ETA {elapsed / t * (episodes - t):.0f} s')
+    try:
+        history = learner.run(on_episode=progress)
+    finally:
+        evaluate.close()
+    return learner, history, time.perf_counter() - started
