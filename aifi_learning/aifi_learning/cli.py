@@ -84,9 +84,15 @@ def _learn_sharp_turn(args):
           f'{history.payoffs[-1] / first:.2f} x)')
     print('learned: ' + ', '.join(f'{n} = {v:.3f}' for n, v in zip(NAMES, history.thetas[-1])))
     if args.out:
-        atomic_write(args.out, json.dumps({'wall_s': wall, 'names': NAMES, **history.to_dict()},
-                                          indent=1) + '\n')
-        print(f'wrote {args.out}')
+        from pathlib import Path
+        from aifi_learning.figures import sharp_turn_curve
+        out = Path(args.out)
+        atomic_write(out / 'sharp_turn_learning.json',
+                     json.dumps({'wall_s': wall, 'names': NAMES, **history.to_dict()},
+                                indent=1) + '\n')
+        sharp_turn_curve(history.payoffs, out / 'figure_6_3_sharp_turn.png',
+                         out / 'figure_6_3_sharp_turn.csv')
+        print(f'wrote {out}/sharp_turn_learning.json, figure_6_3_sharp_turn.png and .csv')
     return 0
 
 
@@ -129,7 +135,7 @@ def build_parser():
     sharp.add_argument('--repeats', type=int, default=3, help='k (default 3)')
     sharp.add_argument('--seed', type=int, default=0)
     sharp.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
-    sharp.add_argument('--out', default='runs/sharp_turn_learning.json')
+    sharp.add_argument('--out', default='runs/sharp_turn', help='output folder')
     sharp.set_defaults(func=_learn_sharp_turn)
     return parser
 
