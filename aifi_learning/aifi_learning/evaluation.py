@@ -33,3 +33,29 @@ def border_lap(track, tank, since=None, near=0.5):
         if turned >= 2 * math.pi and len(visited) == 4:
             return o.stamp - t0
     return None
+
+
+def desired_path_error(o, tank, offset):
+    """Position (m) and heading (rad) error of one camera sample against the desired path.
+
+    The desired path (the chapter's dashed line, Figure 6.5) is the border
+    inset by ``offset`` (the appointed distance plus the IR's offset from the
+    head's centre line), swum counter-clockwise (wall on the right). The
+    nearest side gives both the distance and the direction to swim.
+    """
+    x0, y0, x1, y1 = offset, offset, tank.length - offset, tank.width - offset
+    sides = (  # (distance to the side's line, direction along it)
+        (abs(o.y - y0), 0.0), (abs(x1 - o.x), math.pi / 2),
+        (abs(y1 - o.y), math.pi), (abs(o.x - x0), -math.pi / 2))
+    # Nearest side first; at a corner (two sides equally near) the one swum along.
+    return min((distance, abs(wrap(o.yaw - heading))) for distance, heading in sides)
+
+
+def trip_rms_error(track, tank, offset):
+    """RMS error of one trip (Figure 6.6): RMS position error (m) + RMS heading error (rad)."""
+    if not track:
+        return math.nan
+    errors = [desired_path_error(o, tank, offset) for o in track]
+    position = math.sqrt(sum(p * p for p, _ in errors) / len(errors))
+    heading = math.sqrt(sum(h * h for _, h in errors) / len(errors))
+    return position + heading

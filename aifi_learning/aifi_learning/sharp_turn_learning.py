@@ -45,7 +45,9 @@ class PooledTurns:
     def __init__(self, workers=None, seed=0):
         self.workers = workers or os.cpu_count() or 1
         self.next_seed = seed * 1_000_003
-        self.pool = multiprocessing.get_context('fork').Pool(self.workers) \
+        # spawn, not fork: forking a process that runs rclpy (DDS threads, locks)
+        # can leave a child deadlocked on a lock another thread held.
+        self.pool = multiprocessing.get_context('spawn').Pool(self.workers) \
             if self.workers > 1 else None
 
     def __call__(self, thetas):
