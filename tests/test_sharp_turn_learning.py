@@ -21,3 +21,33 @@ def test_the_chapters_protocol_raises_the_turn_1_8_times_and_levels_off():
     for theta in history.thetas:
         assert all(lo <= v <= hi for v, (lo, hi) in zip(theta, BOUNDS))
     print(f'{payoffs[0]:.1f} -> {late:.1f} deg in {len(payoffs)} episodes, {wall:.1f} s')
+
+
+def test_an_interrupted_run_resumes_from_its_checkpoint_with_the_same_result(tmp_path):
+    small = dict(episodes=6, trials=6, repeats=1, seed=5, workers=1, log=lambda *a: None)
+    _, straight, _ = learn_sharp_turn(**small)
+    checkpoint = tmp_path / 'pg.json'
+
+    class Killed(Exception):
+        pass
+
+    def kill_after_three(learner, payoff):
+        if len(learner.history.payoffs) == 3:
+            raise Killed
+
+    with pytest.raises(Killed):
+        learn_sharp_turn(checkpoint=checkpoint, on_episode=kill_after_three, **small)
+    _, resumed, _ = learn_sharp_turn(checkpoint=checkpoint, **small)
+    assert resumed.payoffs == straight.payoffs            # every episode, exactly once
+    assert resumed.thetas == straight.thetas and resumed.alphas == straight.alphas
+
+
+def test_a_corrupt_checkpoint_is_named_and_left_alone(tmp_path):
+    from aifi_learning.sharp_turn_learning import CheckpointError
+    checkpoint = tmp_path / 'pg.json'
+    checkpoint.write_text('{"format": "aifi-sharp-turn-checkpoint", "learner": {"theta": [1, ')
+    before = checkpoint.read_bytes()
+    with pytest.raises(CheckpointError, match='pg.json'):
+        learn_sharp_turn(episodes=2, trials=2, repeats=1, workers=1, checkpoint=checkpoint,
+                         log=lambda *a: None)
+    assert checkpoint.read_bytes() == before

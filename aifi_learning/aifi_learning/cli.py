@@ -76,15 +76,16 @@ def _learn_sharp_turn(args):
     import json
     from aifi_learning.sharp_turn_learning import NAMES, learn_sharp_turn
     from aifi_msgs_py.files import atomic_write
+    from pathlib import Path
+    checkpoint = Path(args.out) / 'checkpoint.json' if args.out else None
     learner, history, wall = learn_sharp_turn(args.episodes, args.trials, args.repeats, args.seed,
-                                              workers=args.workers)
+                                              workers=args.workers, checkpoint=checkpoint)
     first, best = history.payoffs[0], max(history.payoffs)
     print(f'{len(history.payoffs)} episodes in {wall:.1f} s ({history.terminated_by}): '
           f'{first:.1f} -> {history.payoffs[-1]:.1f} deg (best {best:.1f}, '
           f'{history.payoffs[-1] / first:.2f} x)')
     print('learned: ' + ', '.join(f'{n} = {v:.3f}' for n, v in zip(NAMES, history.thetas[-1])))
     if args.out:
-        from pathlib import Path
         from aifi_learning.figures import sharp_turn_curve
         out = Path(args.out)
         atomic_write(out / 'sharp_turn_learning.json',
@@ -135,7 +136,8 @@ def build_parser():
     sharp.add_argument('--repeats', type=int, default=3, help='k (default 3)')
     sharp.add_argument('--seed', type=int, default=0)
     sharp.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
-    sharp.add_argument('--out', default='runs/sharp_turn', help='output folder')
+    sharp.add_argument('--out', default='runs/sharp_turn',
+                       help='output folder; its checkpoint.json is resumed if present')
     sharp.set_defaults(func=_learn_sharp_turn)
     return parser
 
@@ -146,7 +148,13 @@ def main(argv=None):
     if getattr(args, 'duration', 1.0) <= 0:
         print('aifi: --duration must be positive', file=sys.stderr)
         return 2
-    return args.func(args)
+    try:
+        return args.func(args)
+    except (ValueError, OSError) as exc:
+        # Bad input (a corrupt checkpoint or table, a bad tank file, ...): say what and where,
+        # change nothing, and leave the user's files as they are.
+        print(f'aifi {args.command}: {exc}', file=sys.stderr)
+        return 2
 
 
 if __name__ == '__main__':

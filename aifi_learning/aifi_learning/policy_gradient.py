@@ -47,6 +47,7 @@ Where the chapter is ambiguous, these are the choices (each tested):
 """
 
 import dataclasses
+import json
 import math
 from typing import List
 
@@ -98,6 +99,11 @@ class PGHistory:
 
     def to_dict(self):
         return dataclasses.asdict(self)
+
+
+def _plain(value):
+    """``value`` as it comes back from JSON (tuples become lists)."""
+    return json.loads(json.dumps(value))
 
 
 def virtual_payoffs(a_plus, a_zero, a_minus):
@@ -218,6 +224,30 @@ class PolicyGradientLearner:
         factor = {l - 2: lam1, l - 3: lam2, l - 4: lam3}.get(h, 1.0)
         self.alpha *= factor
         return False
+
+    # -- checkpoints -------------------------------------------------------------------
+
+    def state_dict(self):
+        """Everything the learning needs to go on exactly where it stopped (JSON-able)."""
+        return {'theta': self.theta.tolist(), 'alpha': self.alpha, 'D': self.D.tolist(),
+                'rng': self.rng.bit_generator.state, 'history': self.history.to_dict(),
+                'config': _plain(dataclasses.asdict(self.config)),
+                'lower': self.lower.tolist(), 'upper': self.upper.tolist()}
+
+    def load_state_dict(self, state):
+        """Restore :meth:`state_dict`; ``ValueError`` if it belongs to another problem."""
+        if state.get('lower') != self.lower.tolist() or state.get('upper') != self.upper.tolist():
+            raise ValueError('checkpoint bounds differ from this learner\'s')
+        if state.get('config') != _plain(dataclasses.asdict(self.config)):
+            raise ValueError('checkpoint hyperparameters differ from this learner\'s')
+        theta = np.asarray(state['theta'], dtype=float)
+        D = np.asarray(state['D'], dtype=float)
+        if theta.shape != self.theta.shape or D.shape != self.D.shape or \
+                not (np.all(np.isfinite(theta)) and np.all(np.isfinite(D))):
+            raise ValueError('checkpoint theta or D has the wrong shape or is not finite')
+        self.theta, self.D, self.alpha = theta, D, float(state['alpha'])
+        self.rng.bit_generator.state = state['rng']
+        self.history = PGHistory(**state['history'])
 
     def run(self, on_episode=None):
         """Lines 2-14: episodes until T_E or (6.9) holds over the last l; the history."""

@@ -9,10 +9,13 @@ seed, so the compass noise differs from run to run as on the real fish.
 Runs are spread over a process pool (every core).
 """
 
-import dataclasses
+import json
 import multiprocessing
 import os
 import time
+from pathlib import Path
+
+from aifi_msgs_py.files import atomic_write
 
 from aifi_msgs_py.settings import ranged_fields
 from aifi_swim_patterns.generator import default_params
@@ -63,21 +66,59 @@ class PooledTurns:
             self.pool.join()
 
 
+def load_checkpoint(path):
+    """The checkpoint at ``path``; ``CheckpointError`` naming the file if it is unusable."""
+    try:
+        with open(path) as handle:
+            state = json.load(handle)
+        if state.get('format') != CHECKPOINT_FORMAT:
+            raise ValueError(f'not a {CHECKPOINT_FORMAT} file')
+        return state
+    except (OSError, ValueError) as exc:
+        raise CheckpointError(f'checkpoint {path}: {exc}') from None
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be resumed; the message names the file."""
+
+
+CHECKPOINT_FORMAT = 'aifi-sharp-turn-checkpoint'
+
+
 def learn_sharp_turn(episodes=50, trials=30, repeats=3, seed=0, workers=None, log=print,
-                     **hyper):
+                     checkpoint=None, on_episode=None, **hyper):
+    """Algorithm 6.1 on the sharp turn. With ``checkpoint`` (a path), the state is written
+    atomically after every episode and an existing checkpoint is resumed: a run stopped at
+    any point and started again ends with the same result as one never stopped."""
     evaluate = PooledTurns(workers, seed)
     theta0 = theta_of(default_params()['sharp_turn'])
     learner = PolicyGradientLearner(
         lambda t: evaluate([t])[0], theta0, [lo for lo, _ in BOUNDS], [hi for _, hi in BOUNDS],
         trials=trials, repeats=repeats, max_episodes=episodes, seed=seed, evaluate=evaluate,
         **hyper)
+    if checkpoint is not None and Path(checkpoint).exists():
+        state = load_checkpoint(checkpoint)
+        try:
+            learner.load_state_dict(state['learner'])
+        except (KeyError, ValueError) as exc:
+            raise CheckpointError(f'checkpoint {checkpoint}: {exc} (resume with the same '
+                                  'settings, or move the checkpoint away)') from None
+        evaluate.next_seed = int(state['next_seed'])
+        log(f'resumed from {checkpoint} after episode {len(learner.history.payoffs)}')
     started = time.perf_counter()
+    done_before = len(learner.history.payoffs)
 
     def progress(lrn, payoff):
         t = len(lrn.history.payoffs)
+        if checkpoint is not None:
+            atomic_write(checkpoint, json.dumps({
+                'format': CHECKPOINT_FORMAT, 'next_seed': evaluate.next_seed,
+                'learner': lrn.state_dict()}) + '\n')
         elapsed = time.perf_counter() - started
         log(f'episode {t}/{episodes}: turning angle {payoff:.1f} deg, alpha {lrn.alpha:.4f}, '
-            f'ETA {elapsed / t * (episodes - t):.0f} s')
+            f'ETA {elapsed / max(1, t - done_before) * (episodes - t):.0f} s')
+        if on_episode is not None:
+            on_episode(lrn, payoff)
     try:
         history = learner.run(on_episode=progress)
     finally:
