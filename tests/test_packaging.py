@@ -43,6 +43,9 @@ WORKSPACE_DEPENDS = {
 # console scripts each distribution must declare (others may be added)
 CONSOLE_SCRIPTS = {
     'aifi_sim': {'sim_node', 'tail_beat'},
+    'aifi_swim_patterns': {'swim_pattern_node'},
+    'aifi_behaviours': {'behaviour_node'},
+    'aifi_cognitive': {'planner_node'},
     'aifi_learning': {'aifi'},
 }
 
