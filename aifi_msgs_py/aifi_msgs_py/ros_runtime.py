@@ -9,6 +9,7 @@ executor in one process.
 
 import argparse
 import sys
+from pathlib import Path
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -56,7 +57,13 @@ def run_nodes(factories, argv=None, description=''):
     rclpy.init(args=argv)
     nodes = []
     try:
-        nodes = [factory() for factory in factories]
+        try:
+            nodes = [factory() for factory in factories]
+        except (ValueError, OSError) as exc:
+            # A node that cannot start on the input it was given (a missing or corrupt
+            # file, a bad parameter) says so and exits non-zero, without a traceback.
+            print(f'{Path(argv[0]).name}: cannot start: {exc}', file=sys.stderr)
+            return 1
         executor = make_executor(options.executor)
         for node in nodes:
             executor.add_node(node)
