@@ -9,7 +9,6 @@ import math
 import pytest
 from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import SetParametersAtomically
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64, String, UInt8
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
                                      refuse_non_finite, settings_from_parameters)

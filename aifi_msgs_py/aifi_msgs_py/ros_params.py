@@ -84,7 +84,8 @@ def load_params_file(path, node_name):
     """
     import yaml
     try:
-        data = yaml.safe_load(open(path).read())
+        with open(path) as handle:
+            data = yaml.safe_load(handle)
     except (OSError, yaml.YAMLError) as exc:
         raise ValueError(f'parameters file {path}: {exc}') from None
     if not isinstance(data, dict):
