@@ -1,0 +1,106 @@
+"""policy_gradient_tuner: Algorithm 6.1 as a ROS client of the swim-pattern layer.
+
+For every trial run it does what a person with ``ros2 param`` and
+``ros2 service`` would do, through the standard interfaces only:
+
+1. ``set_parameters_atomically`` on ``<ns>/swim_pattern_node`` with the
+   eight ``sharp_turn.*`` values of the trial (refused sets are errors);
+2. ``<ns>/reset`` (std_srvs/Trigger) on the simulator: the fish back at
+   its start, at rest;
+3. ``sharp_turn_left`` on ``<ns>/swim_pattern/command``;
+4. it waits for ``<ns>/swim_pattern/done`` on simulated time and measures
+   the payoff as the chapter did: the final turning angle from the head
+   compass (``<ns>/imu`` yaw), :func:`aifi_swim_patterns.payoff.turning_angle`.
+
+Because it only talks ROS, the pair (sim_node + swim_pattern_node) it
+drives can run in this process, in others, or on other machines of the
+same ROS domain. This module holds :class:`TurnTrialClient` (the trial
+protocol over a node and an executor); the learner is
+:class:`aifi_learning.policy_gradient.PolicyGradientLearner`.
+"""
+
+import time
+
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParametersAtomically
+from sensor_msgs.msg import Imu
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_swim_patterns import payoff
+from aifi_learning.sharp_turn_learning import NAMES
+
+
+class TrialError(RuntimeError):
+    """A trial that could not be run (a refused parameter set, no answer in time)."""
+
+
+class TurnTrialClient:
+    """Runs sharp-turn trials on the fish under ``namespace`` through ROS interfaces."""
+
+    def __init__(self, node, executor, namespace='/aifi', timeout=30.0):
+        ns = namespace.rstrip('/') + '/'
+        self.node, self.executor, self.timeout = node, executor, timeout
+        self.set_params = node.create_client(
+            SetParametersAtomically, ns + 'swim_pattern_node/set_parameters_atomically')
+        self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
+        self.command = node.create_publisher(String, ns + topics.SWIM_PATTERN_COMMAND,
+                                             ros_qos.for_topic(topics.SWIM_PATTERN_COMMAND))
+        self.yaws, self.done = [], []
+        self._recording = False
+        node.create_subscription(Imu, ns + topics.IMU, self._on_imu, ros_qos.for_topic(topics.IMU))
+        node.create_subscription(String, ns + topics.SWIM_PATTERN_DONE,
+                                 lambda m: self.done.append(m.data),
+                                 ros_qos.for_topic(topics.SWIM_PATTERN_DONE))
+
+    def _on_imu(self, msg):
+        if self._recording:
+            self.yaws.append(convert.imu_from_msg(msg).yaw)
+
+    def _call(self, client, request, what):
+        if not client.wait_for_service(timeout_sec=self.timeout):
+            raise TrialError(f'{what}: {client.srv_name} is not available')
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
+        if not future.done():
+            raise TrialError(f'{what}: no answer from {client.srv_name} in {self.timeout} s')
+        return future.result()
+
+    def wait_until_ready(self):
+        """Spin until the swim-pattern node listens to our commands."""
+        deadline = time.monotonic() + self.timeout
+        while self.command.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise TrialError('no swim_pattern_node subscribes to swim_pattern/command')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def run_trial(self, theta):
+        """One run of ``theta`` (the eight sharp_turn values): the final turning angle (deg)."""
+        parameters = [ParameterMsg(name=f'sharp_turn.{name}', value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
+            for name, value in zip(NAMES, theta)]
+        result = self._call(self.set_params, SetParametersAtomically.Request(
+            parameters=parameters), 'set sharp_turn parameters').result
+        if not result.successful:
+            raise TrialError(f'swim_pattern_node refused {list(theta)}: {result.reason}')
+        reset = self._call(self.reset, Trigger.Request(), 'reset the simulator')
+        if not reset.success:
+            raise TrialError(f'reset refused: {reset.message}')
+        self.yaws.clear()
+        self.done.clear()
+        self._recording = True
+        self.command.publish(String(data='sharp_turn_left'))
+        deadline = time.monotonic() + self.timeout
+        while not self.done:
+            if time.monotonic() > deadline:
+                self._recording = False
+                raise TrialError(f'no swim_pattern/done within {self.timeout} s of wall time')
+            self.executor.spin_once(timeout_sec=0.05)
+        self._recording = False
+        return payoff.turning_angle(self.yaws, side=-1.0)
+
+    def evaluate(self, thetas):
+        """A batch, one after the other (the learner's ``evaluate``)."""
+        return [self.run_trial(theta) for theta in thetas]
