@@ -39,6 +39,7 @@ setup(
     entry_points={
         'console_scripts': [
             'aifi = aifi_learning.cli:main',
+            'policy_gradient_tuner = aifi_learning.policy_gradient_tuner:main',
         ],
     },
 )

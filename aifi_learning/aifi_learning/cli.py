@@ -72,8 +72,37 @@ def _learn_border(args):
     return 0
 
 
+def _learn_sharp_turn_via_ros(args):
+    """sim_node + swim_pattern_node composed in this process, tuned by the ROS client."""
+    import json
+    from pathlib import Path
+    from aifi_learning.figures import sharp_turn_curve
+    from aifi_learning.launch_composed import ComposedGraph
+    from aifi_learning.policy_gradient_tuner import TurnTrialClient, tune_via_ros
+    from aifi_msgs_py.files import atomic_write
+    from aifi_sim.sim_node import SimNode
+    from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
+    with ComposedGraph() as graph:
+        graph.add(SimNode, namespace='aifi', parameters={'lockstep': True, 'seed': args.seed})
+        graph.add(SwimPatternNode, namespace='aifi')
+        client = TurnTrialClient(graph.node('policy_gradient_tuner'), graph.executor)
+        client.wait_until_ready()
+        _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
+                                        args.seed)
+    out = Path(args.out)
+    atomic_write(out / 'sharp_turn_learning.json',
+                 json.dumps({'wall_s': wall, 'via': 'ros', **history.to_dict()}) + '\n')
+    sharp_turn_curve(history.payoffs, out / 'figure_6_3_sharp_turn.png',
+                     out / 'figure_6_3_sharp_turn.csv')
+    print(f'{len(history.payoffs)} episodes through ROS in {wall:.1f} s: '
+          f'{history.payoffs[0]:.1f} -> {history.payoffs[-1]:.1f} deg; wrote {out}')
+    return 0
+
+
 def _learn_sharp_turn(args):
     import json
+    if args.via_ros:
+        return _learn_sharp_turn_via_ros(args)
     from aifi_learning.sharp_turn_learning import NAMES, learn_sharp_turn
     from aifi_msgs_py.files import atomic_write
     from pathlib import Path
@@ -138,6 +167,9 @@ def build_parser():
     sharp.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
     sharp.add_argument('--out', default='runs/sharp_turn',
                        help='output folder; its checkpoint.json is resumed if present')
+    sharp.add_argument('--via-ros', action='store_true',
+                       help='through the node graph: sim_node + swim_pattern_node, tuned by '
+                            'the policy_gradient_tuner client (no checkpoints yet)')
     sharp.set_defaults(func=_learn_sharp_turn)
     return parser
 

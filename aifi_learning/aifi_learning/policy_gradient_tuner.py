@@ -104,3 +104,69 @@ class TurnTrialClient:
     def evaluate(self, thetas):
         """A batch, one after the other (the learner's ``evaluate``)."""
         return [self.run_trial(theta) for theta in thetas]
+
+
+def tune_via_ros(client, episodes=50, trials=30, repeats=3, seed=0, log=print):
+    """Algorithm 6.1 over ``client`` (a :class:`TurnTrialClient`); returns (learner, history, s)."""
+    from aifi_learning.policy_gradient import PolicyGradientLearner
+    from aifi_learning.sharp_turn_learning import BOUNDS, theta_of
+    from aifi_swim_patterns.generator import default_params
+    learner = PolicyGradientLearner(
+        client.run_trial, theta_of(default_params()['sharp_turn']), [lo for lo, _ in BOUNDS],
+        [hi for _, hi in BOUNDS], trials=trials, repeats=repeats, max_episodes=episodes,
+        seed=seed, evaluate=client.evaluate)
+    started = time.perf_counter()
+
+    def progress(lrn, payoff_value):
+        t = len(lrn.history.payoffs)
+        elapsed = time.perf_counter() - started
+        log(f'episode {t}/{episodes}: turning angle {payoff_value:.1f} deg, '
+            f'ETA {elapsed / t * (episodes - t):.0f} s')
+    history = learner.run(on_episode=progress)
+    return learner, history, time.perf_counter() - started
+
+
+def main(argv=None):
+    """The ``policy_gradient_tuner`` executable: tune the fish under ``--namespace``."""
+    import argparse
+    import json
+    import sys
+    from pathlib import Path
+
+    import rclpy
+    from aifi_msgs_py.env import confine_dds
+    from aifi_msgs_py.files import atomic_write
+    from aifi_msgs_py.ros_runtime import make_executor
+
+    argv = list(sys.argv if argv is None else argv)
+    ours = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    parser = argparse.ArgumentParser(prog='policy_gradient_tuner', description=__doc__.split('\n')[0])
+    parser.add_argument('--namespace', default='/aifi', help='fish to tune (default /aifi)')
+    parser.add_argument('--episodes', type=int, default=50)
+    parser.add_argument('--trials', type=int, default=30)
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--out', default='runs/sharp_turn_ros/sharp_turn_learning.json')
+    options = parser.parse_args(ours)
+    confine_dds()
+    rclpy.init(args=argv)
+    node = rclpy.create_node('policy_gradient_tuner')
+    executor = make_executor('events')
+    executor.add_node(node)
+    try:
+        client = TurnTrialClient(node, executor, options.namespace)
+        client.wait_until_ready()
+        _, history, wall = tune_via_ros(client, options.episodes, options.trials, options.repeats,
+                                        options.seed, log=node.get_logger().info)
+        atomic_write(Path(options.out), json.dumps({'wall_s': wall, **history.to_dict()}) + '\n')
+        node.get_logger().info(f'{history.payoffs[0]:.1f} -> {history.payoffs[-1]:.1f} deg in '
+                               f'{len(history.payoffs)} episodes, {wall:.0f} s; wrote {options.out}')
+        return 0
+    except TrialError as exc:
+        node.get_logger().error(str(exc))
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
