@@ -154,7 +154,8 @@ def test_built_sim_node_starts_and_stops_on_sigint(built_workspace, ros_domain_i
 @pytest.mark.parametrize('package, executable', [
     ('aifi_sim', 'sim_node'), ('aifi_sim', 'tail_beat'),
     ('aifi_swim_patterns', 'swim_pattern_node'), ('aifi_behaviours', 'behaviour_node'),
-    ('aifi_cognitive', 'planner_node'), ('aifi_learning', 'aifi')])
+    ('aifi_cognitive', 'planner_node'), ('aifi_learning', 'aifi'),
+    ('aifi_learning', 'policy_gradient_tuner')])
 def test_every_executable_is_where_ros2_run_looks(built_workspace, package, executable):
     path = built_workspace / 'install' / package / 'lib' / package / executable
     assert path.is_file() and os.access(path, os.X_OK), path
