@@ -5,8 +5,9 @@ For every trial run it does what a person with ``ros2 param`` and
 
 1. ``set_parameters_atomically`` on ``<ns>/swim_pattern_node`` with the
    eight ``sharp_turn.*`` values of the trial (refused sets are errors);
-2. ``<ns>/reset`` (std_srvs/Trigger) on the simulator: the fish back at
-   its start, at rest;
+2. a fresh ``seed`` on ``<ns>/sim_node`` (so the compass noise differs from
+   run to run, as on the real fish) and ``<ns>/reset`` (std_srvs/Trigger):
+   the fish back at its start, at rest;
 3. ``sharp_turn_left`` on ``<ns>/swim_pattern/command``;
 4. it waits for ``<ns>/swim_pattern/done`` on simulated time and measures
    the payoff as the chapter did: the final turning angle from the head
@@ -40,9 +41,12 @@ class TrialError(RuntimeError):
 class TurnTrialClient:
     """Runs sharp-turn trials on the fish under ``namespace`` through ROS interfaces."""
 
-    def __init__(self, node, executor, namespace='/aifi', timeout=30.0):
+    def __init__(self, node, executor, namespace='/aifi', timeout=30.0, seed=0):
         ns = namespace.rstrip('/') + '/'
         self.node, self.executor, self.timeout = node, executor, timeout
+        self.next_seed = seed * 1_000_003
+        self.sim_params = node.create_client(
+            SetParametersAtomically, ns + 'sim_node/set_parameters_atomically')
         self.set_params = node.create_client(
             SetParametersAtomically, ns + 'swim_pattern_node/set_parameters_atomically')
         self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
@@ -85,6 +89,13 @@ class TurnTrialClient:
             parameters=parameters), 'set sharp_turn parameters').result
         if not result.successful:
             raise TrialError(f'swim_pattern_node refused {list(theta)}: {result.reason}')
+        self.next_seed += 1
+        seeded = self._call(self.sim_params, SetParametersAtomically.Request(parameters=[
+            ParameterMsg(name='seed', value=ParameterValue(
+                type=ParameterType.PARAMETER_INTEGER, integer_value=self.next_seed % 2**31))]),
+            'seed the simulator').result
+        if not seeded.successful:
+            raise TrialError(f'sim_node refused a new seed: {seeded.reason}')
         reset = self._call(self.reset, Trigger.Request(), 'reset the simulator')
         if not reset.success:
             raise TrialError(f'reset refused: {reset.message}')
