@@ -24,8 +24,7 @@ from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import String
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import (check_setting_groups, declare_settings, default_to_sim_time,
-                                     float_range, read_setting_groups)
+from aifi_msgs_py.ros_params import default_to_sim_time, float_range, serve_setting_groups
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import PARAMETER_GROUPS
 
@@ -37,8 +36,6 @@ class BehaviourNode(Node):
     def __init__(self, **kwargs):
         super().__init__('behaviour_node', **kwargs)
         default_to_sim_time(self)
-        for group, cls in PARAMETER_GROUPS.items():
-            declare_settings(self, group, cls)
         self.declare_parameter('decision_rate', 10.0, ParameterDescriptor(
             description='arbiter decisions per simulated second (Hz)',
             floating_point_range=float_range(1.0, 50.0), read_only=True))
@@ -46,9 +43,9 @@ class BehaviourNode(Node):
             description='behaviour run before the cognitive layer chooses one', read_only=True))
         self.declare_parameter('seed', 0, ParameterDescriptor(
             description='seed of wander', read_only=True))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-        self.arbiter = Arbiter(self._read_params(), seed=self.get_parameter('seed').value)
+        settings = serve_setting_groups(self, PARAMETER_GROUPS,
+                                        lambda new: self.arbiter.set_params(new))
+        self.arbiter = Arbiter(settings, seed=self.get_parameter('seed').value)
         self.arbiter.select(self.get_parameter('initial_behaviour').value)
         qos = ros_qos.for_topic
         seen = self.arbiter.perception
@@ -71,16 +68,6 @@ class BehaviourNode(Node):
         self.timer = self.create_timer(1.0 / self.get_parameter('decision_rate').value,
                                        self._decide)
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
-
-    def _read_params(self):
-        return read_setting_groups(self, PARAMETER_GROUPS)
-
-    def _check_parameters(self, params):
-        return check_setting_groups(self, PARAMETER_GROUPS, params)
-
-    def _apply_parameters(self, params):
-        if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):
-            self.arbiter.set_params(self._read_params())
 
     def _check(self, accepted, topic):
         if not accepted:

@@ -72,14 +72,10 @@ def _learn_border(args):
     return 0
 
 
-def _learn_sharp_turn_via_ros(args):
+def _sharp_turn_via_ros(args):
     """sim_node + swim_pattern_node composed in this process, tuned by the ROS client."""
-    import json
-    from pathlib import Path
-    from aifi_learning.figures import sharp_turn_curve
     from aifi_learning.launch_composed import ComposedGraph
     from aifi_learning.policy_gradient_tuner import TurnTrialClient, tune_via_ros
-    from aifi_msgs_py.files import atomic_write
     from aifi_sim.sim_node import SimNode
     from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
     with ComposedGraph() as graph:
@@ -89,37 +85,32 @@ def _learn_sharp_turn_via_ros(args):
         client.wait_until_ready()
         _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
                                         args.seed)
-    out = Path(args.out)
-    atomic_write(out / 'sharp_turn_learning.json',
-                 json.dumps({'wall_s': wall, 'via': 'ros', **history.to_dict()}) + '\n')
-    sharp_turn_curve(history.payoffs, out / 'figure_6_3_sharp_turn.png',
-                     out / 'figure_6_3_sharp_turn.csv')
-    print(f'{len(history.payoffs)} episodes through ROS in {wall:.1f} s: '
-          f'{history.payoffs[0]:.1f} -> {history.payoffs[-1]:.1f} deg; wrote {out}')
-    return 0
+    return history, wall
 
 
 def _learn_sharp_turn(args):
     import json
-    if args.via_ros:
-        return _learn_sharp_turn_via_ros(args)
+    from pathlib import Path
+    from aifi_learning.figures import sharp_turn_curve
     from aifi_learning.sharp_turn_learning import NAMES, learn_sharp_turn
     from aifi_msgs_py.files import atomic_write
-    from pathlib import Path
-    checkpoint = Path(args.out) / 'checkpoint.json' if args.out else None
-    learner, history, wall = learn_sharp_turn(args.episodes, args.trials, args.repeats, args.seed,
-                                              workers=args.workers, checkpoint=checkpoint)
+    out = Path(args.out) if args.out else None
+    if args.via_ros:
+        history, wall = _sharp_turn_via_ros(args)
+    else:
+        _, history, wall = learn_sharp_turn(
+            args.episodes, args.trials, args.repeats, args.seed, workers=args.workers,
+            checkpoint=out / 'checkpoint.json' if out else None)
     first, best = history.payoffs[0], max(history.payoffs)
-    print(f'{len(history.payoffs)} episodes in {wall:.1f} s ({history.terminated_by}): '
+    via = 'ros' if args.via_ros else 'in-process'
+    print(f'{len(history.payoffs)} episodes ({via}) in {wall:.1f} s ({history.terminated_by}): '
           f'{first:.1f} -> {history.payoffs[-1]:.1f} deg (best {best:.1f}, '
           f'{history.payoffs[-1] / first:.2f} x)')
     print('learned: ' + ', '.join(f'{n} = {v:.3f}' for n, v in zip(NAMES, history.thetas[-1])))
-    if args.out:
-        from aifi_learning.figures import sharp_turn_curve
-        out = Path(args.out)
+    if out:
         atomic_write(out / 'sharp_turn_learning.json',
-                     json.dumps({'wall_s': wall, 'names': NAMES, **history.to_dict()},
-                                indent=1) + '\n')
+                     json.dumps({'wall_s': wall, 'via': via, 'names': NAMES,
+                                 **history.to_dict()}, indent=1) + '\n')
         sharp_turn_curve(history.payoffs, out / 'figure_6_3_sharp_turn.png',
                          out / 'figure_6_3_sharp_turn.csv')
         print(f'wrote {out}/sharp_turn_learning.json, figure_6_3_sharp_turn.png and .csv')

@@ -127,3 +127,26 @@ def check_setting_groups(node, groups, params):
     except (ValueError, TypeError) as exc:
         return SetParametersResult(successful=False, reason=str(exc))
     return SetParametersResult(successful=True)
+
+
+def serve_setting_groups(node, groups, on_change, defaults=None):
+    """Declare every group of ``groups`` {prefix: cls} on ``node`` and keep it served.
+
+    Sets are checked with :func:`check_setting_groups` (refused with the reason,
+    nothing changed); after an accepted set that touches a group,
+    ``on_change(settings)`` gets the new {prefix: dataclass}. ``defaults``
+    {'prefix.name': value} overrides the dataclass defaults (a shipped params
+    file). Returns the settings in force now.
+    """
+    defaults = defaults or {}
+    for group, cls in groups.items():
+        prefix = group + '.'
+        declare_settings(node, group, cls, {k[len(prefix):]: v for k, v in defaults.items()
+                                            if k.startswith(prefix)})
+    node.add_on_set_parameters_callback(lambda params: check_setting_groups(node, groups, params))
+
+    def apply(params):
+        if any(p.name.split('.', 1)[0] in groups for p in params):
+            on_change(read_setting_groups(node, groups))
+    node.add_post_set_parameters_callback(apply)
+    return read_setting_groups(node, groups)

@@ -26,8 +26,8 @@ from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import (check_setting_groups, declare_settings, default_to_sim_time,
-                                     float_range, load_params_file, read_setting_groups)
+from aifi_msgs_py.ros_params import (default_to_sim_time, float_range, load_params_file,
+                                     serve_setting_groups)
 from aifi_swim_patterns.generator import SwimPatternGenerator
 from aifi_swim_patterns.params import PARAMETER_GROUPS
 
@@ -46,18 +46,14 @@ class SwimPatternNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         default_to_sim_time(self)
-        tuned = hand_tuned_parameters()
-        for group, cls in PARAMETER_GROUPS.items():
-            prefix = group + '.'
-            declare_settings(self, group, cls, {k[len(prefix):]: v for k, v in tuned.items()
-                                                if k.startswith(prefix)})
         self.declare_parameter('control_rate', 50.0, ParameterDescriptor(
             description='joint-target rate on simulated time (Hz); the lockstep tick',
             floating_point_range=float_range(5.0, 500.0), read_only=True))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        settings = serve_setting_groups(self, PARAMETER_GROUPS,
+                                        lambda new: self.generator.set_params(new),
+                                        defaults=hand_tuned_parameters())
         self.generator = SwimPatternGenerator(
-            self._read_params(), control_period=1.0 / self.get_parameter('control_rate').value)
+            settings, control_period=1.0 / self.get_parameter('control_rate').value)
         qos = ros_qos.for_topic
         self.tail_pub = self.create_publisher(Float64MultiArray, topics.TAIL_COMMANDS,
                                               qos(topics.TAIL_COMMANDS))
@@ -76,18 +72,6 @@ class SwimPatternNode(Node):
         self._last_repeat = None
         self.timer = self.create_timer(1.0 / self.get_parameter('control_rate').value, self._tick)
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
-
-    # -- parameters -----------------------------------------------------------
-
-    def _read_params(self):
-        return read_setting_groups(self, PARAMETER_GROUPS)
-
-    def _check_parameters(self, params):
-        return check_setting_groups(self, PARAMETER_GROUPS, params)
-
-    def _apply_parameters(self, params):
-        if any(p.name.split('.', 1)[0] in PARAMETER_GROUPS for p in params):
-            self.generator.set_params(self._read_params())
 
     # -- patterns -------------------------------------------------------------------
 
