@@ -117,6 +117,29 @@ def _learn_sharp_turn(args):
     return 0
 
 
+def _tune_follow_wall(args):
+    """Algorithm 6.1 on the follow-wall gains (beyond the chapter); CSV + PNG + JSON."""
+    from aifi_learning.behaviour_tuning import (NAMES, check_counts, tune_follow_wall,
+                                                write_outputs)
+    check_counts(args.episodes, args.trials, args.repeats, args.workers, args.seed)
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f'--out {args.out} is a file, not a folder')
+    result = tune_follow_wall(args.episodes, args.trials, args.repeats, args.seed,
+                              workers=args.workers)
+    held = result['held_out']
+    before, after, gain = held['default']['rms'], held['learned']['rms'], held['rms_gain']
+    print(f'{result["episodes"]} episodes in {result["wall_s"]:.1f} s '
+          f'({result["terminated_by"]})')
+    print(f'held-out RMS error ({held["starts"]} fresh starts): default '
+          f'{before["mean"]:.4f} +- {before["std"]:.4f}, learned {after["mean"]:.4f} +- '
+          f'{after["std"]:.4f}; gain {gain["mean"]:+.4f} +- {gain["std"]:.4f} '
+          f'(better on {gain["improved_starts"]}/{held["starts"]} starts)')
+    print('learned: ' + ', '.join(f'{n} = {result["learned"][n]:.4f}' for n in NAMES))
+    paths = write_outputs(result, args.out)
+    print('wrote ' + ', '.join(str(p) for p in paths))
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
@@ -162,6 +185,16 @@ def build_parser():
                        help='through the node graph: sim_node + swim_pattern_node, tuned by '
                             'the policy_gradient_tuner client (no checkpoints yet)')
     sharp.set_defaults(func=_learn_sharp_turn)
+    tune = sub.add_parser('tune-follow-wall',
+                          help='Algorithm 6.1 on the follow-wall gains, beyond the chapter '
+                               '(in-process)')
+    tune.add_argument('--episodes', type=int, default=25)
+    tune.add_argument('--trials', type=int, default=30, help='m (default 30)')
+    tune.add_argument('--repeats', type=int, default=3, help='k (default 3)')
+    tune.add_argument('--seed', type=int, default=0)
+    tune.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
+    tune.add_argument('--out', default='runs/follow_wall_tuning', help='output folder')
+    tune.set_defaults(func=_tune_follow_wall)
     return parser
 
 
