@@ -87,9 +87,22 @@ def test_epsilon_zero_is_greedy_and_epsilon_one_is_uniform():
     assert {learner.select(0) for _ in range(200)} == {0, 1, 2}
 
 
-def test_select_breaks_ties_at_random_greedy_takes_the_lowest():
-    draws = 4000
+def test_select_breaks_ties_to_the_lowest_index_by_default():
     learner = QLearner(2, 4, epsilon=0.0, seed=7)
+    assert {learner.select(0) for _ in range(200)} == {0}
+    learner.q[1] = [0.0, 1.0, 0.0, 1.0]
+    assert {learner.select(1) for _ in range(200)} == {1}
+    assert learner.select(1) == learner.greedy(1)
+
+
+def test_unknown_tie_rule_is_refused():
+    with pytest.raises(ValueError, match='ties'):
+        QLearner(2, 4, ties='sometimes')
+
+
+def test_select_breaks_ties_at_random_when_asked_greedy_takes_the_lowest():
+    draws = 4000
+    learner = QLearner(2, 4, epsilon=0.0, seed=7, ties='random')
     counts = np.bincount([learner.select(0) for _ in range(draws)], minlength=4)
     p = 0.25
     assert all(abs(c - draws * p) <= 4 * math.sqrt(draws * p * (1 - p)) for c in counts), counts

@@ -53,6 +53,7 @@ from aifi_msgs_py.files import atomic_open
 
 Q_TABLE_FORMAT = 'aifi-q-table'
 Q_TABLE_VERSION = 1
+TIE_RULES = ('first', 'random')   # QLearner.select's ways of breaking ties
 
 
 def _is_int(value):
@@ -82,7 +83,7 @@ class QLearner:
     """
 
     def __init__(self, n_states, n_actions, alpha=0.5, gamma=0.3, epsilon=0.01, seed=None,
-                 initial_q=0.0):
+                 initial_q=0.0, ties='first'):
         for name, value in (('n_states', n_states), ('n_actions', n_actions)):
             if not _is_int(value) or value < 1:
                 raise ValueError(f'QLearner: {name} = {value!r} is not a positive integer')
@@ -92,15 +93,18 @@ class QLearner:
         self.gamma = gamma
         self.epsilon = epsilon
         # Algorithm 6.2 line 1: "Initialize Q(s, a) arbitrarily". Zeros by
-        # default (ties, which select() breaks at random). ``initial_q`` lets a
+        # default (see select() for how ties are broken). ``initial_q`` lets a
         # trainer start optimistic: with epsilon = 0.01 a zero table that meets
         # one penalty on the right action (a lost wall at a corner) settles on
         # untried zero-valued actions and never explores back; a table that
         # starts at the largest possible return, 1 / (1 - gamma) for rewards
         # <= 1, tries every action until its value has come down to the truth.
-        if not _is_number(initial_q):
+        if not _is_number(initial_q) or not math.isfinite(initial_q):
             raise ValueError(f'QLearner: initial_q = {initial_q!r} is not a finite number')
         self.q = np.full((self.n_states, self.n_actions), float(initial_q))
+        if ties not in TIE_RULES:
+            raise ValueError(f'QLearner: ties = {ties!r} is not one of {", ".join(TIE_RULES)}')
+        self.ties = ties
         self.updates = 0
         self.rng = np.random.default_rng(seed)
 
@@ -148,15 +152,25 @@ class QLearner:
         actions, the greedy one included (the textbook epsilon-greedy, so
         each non-greedy action has probability epsilon / n_actions and the
         greedy one 1 - epsilon + epsilon / n_actions). Otherwise the greedy
-        action, with ties broken uniformly at random: with a zero-initialised
-        table every action ties at first, and always taking the lowest index
-        would only ever try action 0 (WD) outside the rare exploration steps,
-        biasing what is learned.
+        action. How ties among greedy actions are broken is the one thing the
+        chapter leaves open ("the policy derived from Q"):
+
+        * ``ties='first'`` (default): the lowest index, ``argmax`` as
+          :meth:`greedy` does. With a zero table (Algorithm 6.2 line 1) a fish
+          that knows nothing takes action 0, WD (wander), and only the
+          epsilon steps try the others: with epsilon = 0.01 about one
+          decision in a hundred, so learning takes on the order of a hundred
+          trips of 50 decisions, as the chapter's Figure 6.6 shows it taking.
+        * ``ties='random'``: uniformly at random among the tied actions. The
+          first visits to a state then try every action, so a zero table is
+          learned within a few trips, faster than the chapter's learner.
         """
         state = self._check_state('state', state)
         if self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
         row = self.q[state]
+        if self.ties == 'first':
+            return int(np.argmax(row))
         best = np.flatnonzero(row == row.max())
         return int(best[0]) if best.size == 1 else int(self.rng.choice(best))
 

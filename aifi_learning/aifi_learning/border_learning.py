@@ -1,49 +1,310 @@
-"""Learn the border-exploration Q-table with the planner's learn mode (in-process).
+"""The q_learning_trainer: Q-learning of the tank border exploration task (section 6.5.2).
 
-``aifi learn-border --trips N --out FILE``: N trips of the tank border
-exploration task (:mod:`aifi_learning.border_task`), each from a random
-start in open water, with a :class:`~aifi_cognitive.planner.LevelPlanner`
-in learn mode (Algorithm 6.2, alpha = 0.5, gamma = 0.3, epsilon = 0.01 by
-default, as in Figure 6.5), its table started optimistic (see
-:func:`optimistic_q`). The table is written atomically after every
-trip, so an interrupted run keeps what it learned.
+``aifi learn-border --trips 300 --seed 0 --out DIR`` learns the level
+planner's Q-table online over ``trips`` trips of ``steps`` decisions
+(Algorithm 6.2 in the planner's learn mode,
+:class:`~aifi_cognitive.planner.LevelPlanner`) and records, per trip, the
+RMS error between the trajectory and the desired path from the overhead
+camera (Figure 6.6; :func:`aifi_learning.evaluation.trip_rms_error`).
+
+The task, in the manner of a Gymnasium environment's documentation:
+
+* **Observation** (what the planner sees): the level state cs_l of Table
+  6.1 from the IR triplet history, and the accelerometer for bumps. Never
+  the camera.
+* **Action**: a level behaviour, WD / FLW / AO / FW, held for
+  ``decision_period`` simulated seconds.
+* **Reward** (section 6.5.2, :func:`aifi_cognitive.mdp.level_reward`): +1
+  when follow-wall keeps following the wall, -1 when it loses it, -3 on a
+  bump, 0 otherwise.
+* **Start**: the first trip starts at a random pose in open water (every
+  wall beyond the IR's range, any heading) drawn from ``seed``. With
+  ``starts='continue'`` (default) every later trip starts where the last
+  one left the fish (its pose; the simulator is restarted there, the fish
+  at rest), so the 300 trips are one learning swim in the tank cut into
+  trips of 50 decisions, Algorithm 6.2's single loop "while t < T_E";
+  with ``starts='random'`` each trip starts at a fresh random open-water
+  pose.
+* **End of a trip**: after ``steps`` decisions (Figure 6.6: 50). No
+  update bridges two trips (:meth:`LevelPlanner.end_trip`).
+* **Arguments**: :class:`BorderLearningConfig`.
+
+Why ``continue`` is the default: the RMS error of Figure 6.6 is the
+distance of the *learning trajectory* from the desired path, and the
+chapter says that after learning the fish keeps its distance from the wall
+(Figure 6.5). With a fresh open-water start every trip, the first seconds
+of each trip (swimming to a wall from a random heading) are the same for a
+learned and an unlearned planner and dominate the error; measured over
+300 trips this hid the learning (last/first ratio 0.96 with the previous
+set-up). Restarting the simulator at each trip's end pose (rather than
+running one simulator throughout) makes each trip depend only on its
+start pose, seed and the table, so a run resumed from a checkpoint is the
+same as an uninterrupted one.
+
+Checkpoints: with ``out``, after every trip the trainer writes (atomically)
+``checkpoint.json`` (the configuration, the learner's table, update count
+and random-generator state, the next start pose, the per-trip records),
+``q_table.json`` (the planner's table, deployable with planner_node) and
+``trips.csv``; an existing checkpoint is resumed, refused with a message
+naming the file if it is corrupt or from another configuration.
 """
 
+import dataclasses
+import json
+import math
+import random
 import time
+from pathlib import Path
+from typing import List, Optional
 
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES
 from aifi_cognitive.planner import LevelPlanner
-from aifi_cognitive.q_learning import QLearner, save_q_table
+from aifi_cognitive.q_learning import TIE_RULES, QLearner, save_q_table
 from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py.files import atomic_write
 from aifi_sim.tank import load_tank
-from aifi_learning.border_task import run_trip, trip_starts
+from aifi_sim.world import FishSetup
+from aifi_learning.border_task import random_start, run_trip
+from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
+
+STARTS = ('continue', 'random')
+CHECKPOINT_FORMAT = 'aifi-border-learning-checkpoint'
+# Trips whose camera track is kept for Figure 6.5 (those that exist in a run).
+FIGURE_TRIPS = (1, 10, 50, 100, 200, 300)
 
 
-def optimistic_q(gamma, best_reward=1.0):
-    """The largest discounted return, best_reward / (1 - gamma): an optimistic start
-    (see :class:`~aifi_cognitive.q_learning.QLearner`)."""
-    return best_reward / (1.0 - gamma) if gamma < 1 else best_reward * 100.0
+@dataclasses.dataclass(frozen=True)
+class BorderLearningConfig:
+    """Everything that fixes a border-learning run (with its defaults' reasons)."""
+
+    trips: int = 300              # Figure 6.6: 300 learning trips
+    steps: int = 50               # Figure 6.6: "each trip has 50 steps"
+    decision_period: float = 1.0  # simulated s per decision, planner_node's default
+    alpha: float = 0.5            # eq. 6.15 learning rate (Figure 6.5)
+    gamma: float = 0.3            # eq. 6.15 discount (Figure 6.5)
+    epsilon: float = 0.01         # epsilon-greedy exploration (Figure 6.5)
+    initial_q: float = 0.0        # Algorithm 6.2 line 1; zero: "knows nothing"
+    ties: str = 'first'           # QLearner.select tie rule (see its docstring)
+    starts: str = 'continue'      # see the module docstring
+    seed: int = 0                 # start pose, simulator noise, wander, epsilon-greedy
+    tank_file: str = ''           # '' = the default tank
+
+    def __post_init__(self):
+        for name in ('trips', 'steps'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f'{name} = {value!r} must be a positive whole number')
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'seed = {self.seed!r} must be a whole number >= 0')
+        if not (isinstance(self.decision_period, (int, float))
+                and math.isfinite(self.decision_period) and 0.1 <= self.decision_period <= 10):
+            raise ValueError(f'decision_period = {self.decision_period!r} must be in [0.1, 10] s')
+        if self.starts not in STARTS:
+            raise ValueError(f'starts = {self.starts!r} is not one of {", ".join(STARTS)}')
+        if self.ties not in TIE_RULES:
+            raise ValueError(f'ties = {self.ties!r} is not one of {", ".join(TIE_RULES)}')
+        # alpha, gamma, epsilon, initial_q are checked by QLearner itself.
+        QLearner(1, 1, alpha=self.alpha, gamma=self.gamma, epsilon=self.epsilon,
+                 initial_q=self.initial_q)
+
+    def command(self):
+        """The ``aifi learn-border`` command line that makes this run."""
+        parts = [f'aifi learn-border --trips {self.trips} --seed {self.seed}']
+        defaults = BorderLearningConfig()
+        for field in dataclasses.fields(self):
+            if field.name not in ('trips', 'seed'):
+                value = getattr(self, field.name)
+                if value != getattr(defaults, field.name):
+                    parts.append(f'--{field.name.replace("_", "-")} {value}')
+        return ' '.join(parts)
 
 
-def learn_border(trips=60, seed=0, out=None, tank_file=None, alpha=0.5, gamma=0.3,
-                 epsilon=0.01, steps=50, decision_period=1.0, log=print):
-    tank = load_tank(tank_file)
-    learner = QLearner(N_LEVEL_STATES, len(LevelAction), alpha=alpha, gamma=gamma,
-                       epsilon=epsilon, seed=seed, initial_q=optimistic_q(gamma))
-    planner = LevelPlanner(learner, learn=True)
-    results = []
-    started = time.perf_counter()
-    for i, start in enumerate(trip_starts(tank, trips, seed)):
-        result = run_trip(planner, start, tank=tank, seed=seed + i, steps=steps,
-                          decision_period=decision_period)
-        results.append(result)
-        if out is not None:
-            save_q_table(out, learner, state_names=LEVEL_STATE_NAMES,
-                         action_names=[a.name for a in LevelAction],
-                         meta={'trips': i + 1, 'seed': seed, 'steps': steps,
-                               'decision_period': decision_period,
-                               'command': f'aifi learn-border --trips {trips} --seed {seed}'})
-        elapsed = time.perf_counter() - started
-        log(f'trip {i + 1}/{trips}: reward {result.total_reward:+.0f}, bumps {result.bumps}, '
-            f'ETA {elapsed / (i + 1) * (trips - i - 1):.0f} s')
-    return learner, results
+@dataclasses.dataclass
+class TripRecord:
+    """What the trainer keeps of one trip (the camera track only for FIGURE_TRIPS)."""
+
+    trip: int
+    start: List[float]            # x, y, yaw, depth
+    rms: float                    # Figure 6.6: position part + heading part
+    rms_position: float           # m
+    rms_heading: float            # rad
+    reward: float
+    bumps: int
+    actions: List[int]
+    states: List[int]
+    policy: List[int]             # the greedy action of each state after the trip
+    track: Optional[List[List[float]]] = None   # [t, x, y, yaw] at 5 Hz, FIGURE_TRIPS only
+
+
+class CheckpointError(ValueError):
+    """A border-learning checkpoint that cannot be resumed; the message names the file."""
+
+
+def _setup(pose):
+    return FishSetup(x=pose[0], y=pose[1], yaw=pose[2], depth=pose[3])
+
+
+def _pose(setup):
+    return [setup.x, setup.y, setup.yaw, setup.depth]
+
+
+class BorderTrainer:
+    """Runs the trips one at a time (:meth:`run_trip`), with checkpoints in ``out``."""
+
+    def __init__(self, config=None, out=None, log=print):
+        self.config = config or BorderLearningConfig()
+        self.out = Path(out) if out is not None else None
+        self.log = log
+        c = self.config
+        self.tank = load_tank(c.tank_file or None)
+        self.offset = desired_path_offset()
+        self.learner = QLearner(N_LEVEL_STATES, len(LevelAction), alpha=c.alpha, gamma=c.gamma,
+                                epsilon=c.epsilon, seed=c.seed, initial_q=c.initial_q,
+                                ties=c.ties)
+        self.planner = LevelPlanner(self.learner, learn=True)
+        self._starts = random.Random(c.seed)
+        self.next_start = random_start(self._starts, self.tank)
+        self.records: List[TripRecord] = []
+        self.last_track = None   # the latest trip's camera track (5 Hz), for Figure 6.5
+        if self.out is not None and self.checkpoint_path.exists():
+            self._resume()
+
+    # -- files ---------------------------------------------------------------------
+
+    @property
+    def checkpoint_path(self):
+        return self.out / 'checkpoint.json'
+
+    @property
+    def q_table_path(self):
+        return self.out / 'q_table.json'
+
+    def _resume(self):
+        path = self.checkpoint_path
+        try:
+            state = json.loads(path.read_text())
+            if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
+                raise ValueError(f'not a {CHECKPOINT_FORMAT} file')
+            saved = state['config']
+            ours = dataclasses.asdict(self.config)
+            differ = {k: (saved.get(k), v) for k, v in ours.items()
+                      if k != 'trips' and saved.get(k) != v}
+            if differ:
+                raise ValueError('made with other settings: ' + ', '.join(
+                    f'{k} {a!r} (now {b!r})' for k, (a, b) in differ.items()))
+            learner = state['learner']
+            q = [[float(v) for v in row] for row in learner['q']]
+            if len(q) != N_LEVEL_STATES or any(len(r) != len(LevelAction) for r in q) or \
+                    not all(math.isfinite(v) for r in q for v in r):
+                raise ValueError('"learner.q" is not a finite 4 x 4 table')
+            records = [TripRecord(**r) for r in state['records']]
+            if [r.trip for r in records] != list(range(1, len(records) + 1)):
+                raise ValueError('the trip records are not trips 1, 2, ...')
+            next_start = [float(v) for v in state['next_start']]
+            if len(next_start) != 4 or not all(math.isfinite(v) for v in next_start):
+                raise ValueError('"next_start" is not a finite pose')
+            rng_state = learner['rng']
+            starts_state = state['starts_rng']
+            self.learner.rng.bit_generator.state = rng_state
+            self._starts.setstate((starts_state[0], tuple(starts_state[1]), starts_state[2]))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same settings, '
+                                  'or move the checkpoint away)') from None
+        self.learner.q[:, :] = q
+        self.learner.updates = int(learner['updates'])
+        self.records = records
+        self.next_start = _setup(next_start)
+        self.last_track = state.get('last_track')
+        self.log(f'resumed {path}: {len(records)} trips done')
+
+    def _save(self):
+        if self.out is None:
+            return
+        c = self.config
+        save_q_table(self.q_table_path, self.learner, state_names=LEVEL_STATE_NAMES,
+                     action_names=[a.name for a in LevelAction],
+                     meta={'trips': len(self.records), 'seed': c.seed, 'steps': c.steps,
+                           'decision_period': c.decision_period, 'command': c.command()})
+        starts_state = self._starts.getstate()
+        state = {'format': CHECKPOINT_FORMAT, 'config': dataclasses.asdict(c),
+                 'learner': {'q': self.learner.q.tolist(), 'updates': self.learner.updates,
+                             'rng': self.learner.rng.bit_generator.state},
+                 'starts_rng': [starts_state[0], list(starts_state[1]), starts_state[2]],
+                 'next_start': _pose(self.next_start), 'last_track': self.last_track,
+                 'records': [dataclasses.asdict(r) for r in self.records]}
+        atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
+        from aifi_learning.figures import write_csv
+        write_csv(self.out / 'trips.csv',
+                  ['trip', 'rms', 'rms_position_m', 'rms_heading_rad', 'reward', 'bumps',
+                   'start_x', 'start_y', 'start_yaw', 'policy'],
+                  [(r.trip, f'{r.rms:.4f}', f'{r.rms_position:.4f}', f'{r.rms_heading:.4f}',
+                    f'{r.reward:+.0f}', r.bumps, *(f'{v:.3f}' for v in r.start[:3]),
+                    '/'.join(LevelAction(a).name for a in r.policy)) for r in self.records])
+
+    # -- learning -------------------------------------------------------------------
+
+    @property
+    def done(self):
+        return len(self.records) >= self.config.trips
+
+    def run_trip(self):
+        """One trip from ``next_start``; records it, moves the start on, checkpoints."""
+        c = self.config
+        trip = len(self.records) + 1
+        start = self.next_start
+        # A seed per trip (simulator noise, wander), so a trip depends only on its start,
+        # its number and the table: what makes resuming exact.
+        result = run_trip(self.planner, start, tank=self.tank, seed=c.seed * 100_003 + trip,
+                          steps=c.steps, decision_period=c.decision_period)
+        position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
+        track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
+        self.last_track = track
+        self.records.append(TripRecord(
+            trip=trip, start=_pose(start), rms=position + heading, rms_position=position,
+            rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
+            actions=result.actions, states=result.states, policy=self.learner.policy(),
+            track=track if trip in FIGURE_TRIPS else None))
+        if c.starts == 'continue' and result.truth:
+            end = result.truth[-1]
+            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
+        else:
+            self.next_start = random_start(self._starts, self.tank)
+        self._save()
+        return self.records[-1]
+
+    def run(self):
+        started, first = time.perf_counter(), len(self.records)
+        while not self.done:
+            record = self.run_trip()
+            done = len(self.records) - first
+            eta = (time.perf_counter() - started) / done * (self.config.trips - record.trip)
+            self.log(f'trip {record.trip}/{self.config.trips}: RMS {record.rms:.3f} '
+                     f'({record.rms_position:.3f} m + {record.rms_heading:.3f} rad), '
+                     f'reward {record.reward:+.0f}, bumps {record.bumps}, policy '
+                     f'{"/".join(LevelAction(a).name for a in record.policy)}, ETA {eta:.0f} s')
+        return self.records
+
+
+def figure_trips(trainer):
+    """The records Figure 6.5 shows: FIGURE_TRIPS and the latest trip, with tracks."""
+    shown = [r for r in trainer.records if r.track]
+    latest = trainer.records[-1] if trainer.records else None
+    if latest is not None and not latest.track and trainer.last_track:
+        shown.append(dataclasses.replace(latest, track=trainer.last_track))
+    return shown
+
+
+def rms_ratio(records, window=50):
+    """Mean RMS of the last ``window`` trips over that of the first ``window`` (Figure 6.6)."""
+    if len(records) < 2 * window:
+        raise ValueError(f'{len(records)} trips: the ratio needs at least {2 * window}')
+    first = sum(r.rms for r in records[:window]) / window
+    last = sum(r.rms for r in records[-window:]) / window
+    return last / first, first, last
+
+
+def learn_border(config=None, out=None, log=print):
+    """Run (or resume) a whole border-learning run; returns the trainer."""
+    trainer = BorderTrainer(config, out, log)
+    trainer.run()
+    return trainer

@@ -61,14 +61,47 @@ def _explore(args):
 
 
 def _learn_border(args):
-    from aifi_learning.border_learning import learn_border
+    from aifi_learning import figures
+    from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
+                                               figure_trips, rms_ratio)
+    from aifi_learning.evaluation import desired_path_offset
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
-    learner, _ = learn_border(args.trips, args.seed, out=args.out, tank_file=args.tank or None)
+    config = BorderLearningConfig(trips=args.trips, seed=args.seed, steps=args.steps,
+                                  starts=args.starts, tank_file=args.tank)
+    out = Path(args.out)
+    trainer = BorderTrainer(config, out)
+    trainer.run()
+    records = trainer.records
+    figures.learning_trajectories(figure_trips(trainer), trainer.tank, desired_path_offset(),
+                                  out / 'figure_6_5_trajectories.png',
+                                  out / 'figure_6_5_trajectories.csv')
+    figures.rms_curve(records, out / 'figure_6_6_rms.png', out / 'figure_6_6_rms.csv')
+    learner = trainer.learner
     for state, name in enumerate(LEVEL_STATE_NAMES):
         print(f'{name:>22}: {LevelAction(learner.greedy(state)).name}  '
-              f'Q = {[round(v, 3) for v in learner.q[state]]}')
-    print(f'wrote {args.out}')
+              f'Q = {[round(float(v), 3) for v in learner.q[state]]}')
+    if len(records) >= 100:
+        ratio, first, last = rms_ratio(records)
+        print(f'RMS error: first 50 trips {first:.3f}, last 50 {last:.3f} ({ratio:.0%})')
+    print(f'wrote {trainer.q_table_path}, figure_6_5_trajectories.png/.csv, '
+          f'figure_6_6_rms.png/.csv and trips.csv in {out}')
+    return 0
+
+
+def _lap(args):
+    from aifi_learning.lap import run_lap, write_lap
+    from aifi_sim.tank import load_tank
+    result = run_lap(args.q_table or None, args.tank or None, tuple(args.start), args.duration,
+                     args.seed, via_ros=args.via_ros)
+    png = write_lap(result, load_tank(args.tank or str(__import__(
+        'aifi_learning.lap', fromlist=['OBSTACLE_TANK']).OBSTACLE_TANK)), args.out)
+    found = 'not found' if result.wall_found_s is None else f'found after {result.wall_found_s:.1f} s'
+    lap = 'no full lap' if result.lap_s is None else f'one lap in {result.lap_s:.1f} s'
+    print(f'{result.via}: wall {found}, {lap} (the real Aifi: 105 s), {result.bumps} bumps, '
+          f'RMS {result.rms_position:.3f} m + {result.rms_heading:.3f} rad, '
+          f'{result.wall_s:.1f} s wall time')
+    print(f'wrote {png}, figure_6_7_lap.csv and lap.json in {args.out}')
     return 0
 
 
@@ -166,12 +199,28 @@ def build_parser():
     explore.add_argument('--seed', type=int, default=0)
     explore.set_defaults(func=_explore)
     learn = sub.add_parser('learn-border',
-                           help='Q-learning of the tank border exploration (in-process)')
-    learn.add_argument('--trips', type=int, default=60)
+                           help='the q_learning_trainer: Q-learning of the tank border '
+                                'exploration, Figures 6.5 and 6.6 (in-process)')
+    learn.add_argument('--trips', type=int, default=300, help='trips (default 300)')
+    learn.add_argument('--steps', type=int, default=50, help='decisions per trip (default 50)')
     learn.add_argument('--seed', type=int, default=0)
-    learn.add_argument('--out', default='runs/border_q_table.json')
-    learn.add_argument('--tank', default='')
+    learn.add_argument('--starts', choices=('continue', 'random'), default='continue',
+                       help='continue: each trip where the last ended (default); random: a '
+                            'fresh open-water start every trip')
+    learn.add_argument('--out', default='runs/border',
+                       help='output folder; its checkpoint.json is resumed if present')
+    learn.add_argument('--tank', default='', help='tank YAML file (default: built-in tank)')
     learn.set_defaults(func=_learn_border)
+    lap = sub.add_parser('lap', help='one lap of the tank with a learned Q-table (Figure 6.7)')
+    lap.add_argument('--q-table', default='', help='Q-table (default: the shipped one)')
+    lap.add_argument('--tank', default='', help='tank YAML (default: the tank with a post)')
+    lap.add_argument('--start', type=float, nargs=4, default=[1.5, 1.0, -1.2, 0.5],
+                     metavar=('X', 'Y', 'YAW', 'DEPTH'), help='start pose (default: open water)')
+    lap.add_argument('--duration', type=float, default=110.0, help='simulated s (default 110)')
+    lap.add_argument('--seed', type=int, default=3)
+    lap.add_argument('--via-ros', action='store_true', help='through the four-node graph')
+    lap.add_argument('--out', default='runs/lap', help='output folder (default runs/lap)')
+    lap.set_defaults(func=_lap)
     sharp = sub.add_parser('learn-sharp-turn',
                            help="Algorithm 6.1 on the sharp turn, the chapter's protocol (in-process)")
     sharp.add_argument('--episodes', type=int, default=50)

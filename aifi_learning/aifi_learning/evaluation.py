@@ -51,11 +51,34 @@ def desired_path_error(o, tank, offset):
     return min((distance, abs(wrap(o.yaw - heading))) for distance, heading in sides)
 
 
-def trip_rms_error(track, tank, offset):
-    """RMS error of one trip (Figure 6.6): RMS position error (m) + RMS heading error (rad)."""
+def desired_path_offset(appointed_distance=None):
+    """How far the desired path lies inside the border (m): the appointed distance
+    (follow-wall's, by default) plus the right IR's offset from the head's centre
+    line (half the head's width), since the IR measures from the head's side and the
+    camera tracks its centre."""
+    from aifi_behaviours.params import FollowWallParams
+    from aifi_sim.config import FishConfig
+    if appointed_distance is None:
+        appointed_distance = FollowWallParams().appointed_distance
+    return appointed_distance + FishConfig().head_width / 2
+
+
+def trip_rms_parts(track, tank, offset):
+    """The two parts of a trip's RMS error (Figure 6.6): (RMS position error in m,
+    RMS heading error in rad) over the camera samples of ``track``; NaN for none.
+
+    The chapter sums the two parts without saying in which units; metres and
+    radians make 10 cm off the path weigh as much as 5.7 degrees off its heading.
+    """
     if not track:
-        return math.nan
+        return math.nan, math.nan
     errors = [desired_path_error(o, tank, offset) for o in track]
     position = math.sqrt(sum(p * p for p, _ in errors) / len(errors))
     heading = math.sqrt(sum(h * h for _, h in errors) / len(errors))
+    return position, heading
+
+
+def trip_rms_error(track, tank, offset):
+    """RMS error of one trip (Figure 6.6): RMS position error (m) + RMS heading error (rad)."""
+    position, heading = trip_rms_parts(track, tank, offset)
     return position + heading

@@ -1,0 +1,144 @@
+"""One lap of the tank with a learned planner (the chapter's Figure 6.7).
+
+The real Aifi, put into the water at S in open water, found the left wall
+(find-wall), followed the walls with the wall on its right, avoided an
+obstacle with a sharp left turn, and came round in 105 s; the overhead
+camera recorded its position and heading every 3 s.
+
+:func:`run_lap` does the same with a Q-table in deploy mode (greedy,
+never learning), either on the cores in-process
+(:class:`~aifi_learning.stack.InProcessFish`) or through the full node
+graph (``via_ros``: sim_node in lockstep, swim_pattern_node,
+behaviour_node, planner_node in one executor), and scores it from the
+camera track: when the wall was found (first in-range wall on the right,
+state 3 of Table 6.1, as the planner saw it), the first full lap after
+that (:func:`~aifi_learning.evaluation.border_lap`), bumps, the closest
+pass to each obstacle, and the RMS error to the desired path.
+"""
+
+import dataclasses
+import math
+import time
+from importlib import resources
+from typing import List, Optional
+
+from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
+from aifi_sim.world import FishSetup
+from aifi_learning.evaluation import border_lap, desired_path_offset, trip_rms_parts
+
+SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
+OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
+# Open water in the middle of the tank, heading away from the nearest wall
+# (the chapter's S and B0: the fish first has to find a wall).
+DEFAULT_START = (1.5, 1.0, -1.2, 0.5)
+
+
+@dataclasses.dataclass
+class LapResult:
+    track: list                     # GroundTruth samples (the camera)
+    states: List[tuple]             # (t, level state) as the planner saw them
+    wall_found_s: Optional[float]   # first state 3
+    lap_s: Optional[float]          # first full lap after the wall was found
+    bumps: Optional[int]            # head / rigid-link collisions (None: not observable)
+    closest_obstacle_m: Optional[float]
+    rms_position: float
+    rms_heading: float
+    wall_s: float
+    via: str
+
+    def summary(self):
+        return {k: v for k, v in dataclasses.asdict(self).items()
+                if k not in ('track', 'states')}
+
+
+def _score(track, states, tank, bumps, wall, via):
+    found = next((t for t, s in states if s == 3), None)
+    lap = border_lap(track, tank, since=found) if found is not None else None
+    closest = None
+    for post in tank.static_obstacles:
+        gap = min(math.hypot(o.x - post.x, o.y - post.y) for o in track) - post.radius
+        closest = gap if closest is None else min(closest, gap)
+    position, heading = trip_rms_parts(track, tank, desired_path_offset())
+    return LapResult(track=track, states=states, wall_found_s=found, lap_s=lap, bumps=bumps,
+                     closest_obstacle_m=closest, rms_position=position, rms_heading=heading,
+                     wall_s=wall, via=via)
+
+
+def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, seed=3,
+            via_ros=False, domain_id=None):
+    """Deploy ``q_table`` (default: the shipped table) for ``duration`` simulated s."""
+    from aifi_cognitive.q_learning import load_q_table
+    q_table = str(q_table or SHIPPED_TABLE)
+    tank_file = str(tank_file or OBSTACLE_TANK)
+    tank = load_tank(tank_file)
+    learner, _ = load_q_table(q_table, expect_shape=(4, 4))   # refused here, by name, if bad
+    if duration <= 0 or not math.isfinite(duration):
+        raise ValueError(f'duration = {duration!r} must be a positive number of seconds')
+    started = time.perf_counter()
+    if via_ros:
+        track, states, bumps = _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id)
+    else:
+        track, states, bumps = _lap_in_process(learner, tank, start, duration, seed)
+    return _score(track, states, tank, bumps, time.perf_counter() - started,
+                  'ros' if via_ros else 'in-process')
+
+
+def _lap_in_process(learner, tank, start, duration, seed):
+    from aifi_cognitive.planner import LevelPlanner
+    from aifi_learning.border_task import run_trip
+    planner = LevelPlanner(learner, learn=False)
+    steps = max(1, round(duration))
+    result = run_trip(planner, FishSetup(*start[:2], yaw=start[2], depth=start[3]), tank=tank,
+                      seed=seed, steps=steps, decision_period=duration / steps)
+    period = duration / steps
+    return result.truth, [(i * period, s) for i, s in enumerate(result.states)], result.bumps
+
+
+def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id):
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import UInt8
+
+    from aifi_behaviours.behaviour_node import BehaviourNode
+    from aifi_cognitive.planner_node import PlannerNode
+    from aifi_msgs_py import convert, ros_qos, topics
+    from aifi_sim.sim_node import SimNode
+    from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
+    from aifi_learning.launch_composed import ComposedGraph
+
+    track, states = [], []
+    with ComposedGraph(domain_id=domain_id) as graph:
+        sim = graph.add(SimNode, namespace='aifi', parameters={
+            'lockstep': True, 'seed': int(seed), 'tank_file': tank_file,
+            'start_poses': [float(v) for v in start]})
+        graph.add(SwimPatternNode, namespace='aifi')
+        graph.add(BehaviourNode, namespace='aifi')
+        graph.add(PlannerNode, namespace='aifi', parameters={'mode': 'deploy',
+                                                             'q_table': q_table})
+        probe = graph.node('lap_recorder')
+        probe.create_subscription(
+            Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
+            lambda m: track.append(convert.ground_truth_from_odom(m)),
+            ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
+        probe.create_subscription(
+            UInt8, '/aifi/' + topics.COGNITIVE_STATE,
+            lambda m: states.append((sim.sim.time, m.data)),
+            ros_qos.for_topic(topics.COGNITIVE_STATE))
+        graph.spin_until_sim_time(duration, timeout_sec=max(300.0, 10 * duration))
+        bumps = sim.sim.bumps('aifi')
+    return track, states, bumps
+
+
+def write_lap(result, tank, out):
+    """Figure 6.7 (PNG + CSV) and the lap's summary (JSON) under ``out``."""
+    import json
+    from pathlib import Path
+    from aifi_msgs_py.files import atomic_write
+    from aifi_learning.figures import lap_figure
+    out = Path(out)
+    lap = f'lap {result.lap_s:.0f} s' if result.lap_s is not None else 'no full lap'
+    png = lap_figure(result.track, tank, desired_path_offset(), out / 'figure_6_7_lap.png',
+                     out / 'figure_6_7_lap.csv',
+                     title=f'One lap with the learned planner ({result.via}): {lap}, '
+                           f'{result.bumps} bumps (the real Aifi: 105 s)')
+    atomic_write(out / 'lap.json', json.dumps(result.summary(), indent=1) + '\n')
+    return png

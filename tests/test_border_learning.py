@@ -1,0 +1,127 @@
+"""The q_learning_trainer (aifi learn-border): trips, per-trip RMS, checkpoints, figures."""
+
+import csv
+import dataclasses
+import json
+import math
+
+import pytest
+
+from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
+                                           CheckpointError, rms_ratio)
+from aifi_learning.cli import main as aifi
+
+SMALL = dict(trips=4, steps=8, seed=5)
+
+
+def run(out, log=lambda *_: None, **changes):
+    trainer = BorderTrainer(BorderLearningConfig(**{**SMALL, **changes}), out, log=log)
+    trainer.run()
+    return trainer
+
+
+@pytest.mark.parametrize('field, value', [
+    ('trips', 0), ('trips', 2.5), ('steps', -1), ('seed', -3), ('decision_period', math.nan),
+    ('decision_period', 0.0), ('starts', 'teleport'), ('ties', 'coin'), ('alpha', 1.5),
+    ('gamma', -0.1), ('epsilon', math.inf), ('initial_q', math.nan)])
+def test_bad_settings_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=field):
+        BorderLearningConfig(**{field: value})
+
+
+def test_each_trip_starts_where_the_last_ended_and_records_its_rms(tmp_path):
+    trainer = BorderTrainer(BorderLearningConfig(**SMALL), tmp_path, log=lambda *_: None)
+    while not trainer.done:
+        record = trainer.run_trip()
+        assert len(record.actions) == SMALL['steps']
+        assert record.rms == pytest.approx(record.rms_position + record.rms_heading)
+        assert all(math.isfinite(v) for v in (record.rms, record.rms_position,
+                                              record.rms_heading))
+        # The next start is where the camera last saw the fish (5 Hz track: one step).
+        t, x, y, _ = trainer.last_track[-1]
+        assert t == pytest.approx(SMALL['steps'] * 1.0, abs=0.25)
+        assert math.hypot(trainer.next_start.x - x, trainer.next_start.y - y) < 0.08
+        planned = [trainer.next_start.x, trainer.next_start.y, trainer.next_start.yaw,
+                   trainer.next_start.depth]
+    records = trainer.records
+    assert [r.trip for r in records] == [1, 2, 3, 4]
+    assert len({tuple(r.start) for r in records}) == 4
+    state = json.loads((tmp_path / 'checkpoint.json').read_text())
+    assert state['next_start'] == planned
+
+
+def test_random_starts_give_every_trip_a_fresh_open_water_start(tmp_path):
+    records = run(tmp_path, starts='random').records
+    tank_length, tank_width, margin = 3.0, 2.0, 0.5
+    for r in records:
+        x, y = r.start[:2]
+        assert margin <= x <= tank_length - margin and margin <= y <= tank_width - margin
+    assert len({tuple(r.start) for r in records}) == len(records)
+
+
+def test_a_resumed_run_ends_exactly_as_an_uninterrupted_one(tmp_path):
+    whole = run(tmp_path / 'whole')
+    run(tmp_path / 'split', trips=2)
+    logs = []
+    resumed = run(tmp_path / 'split', log=logs.append)   # same settings, 4 trips
+    assert any('resumed' in line and '2 trips done' in line for line in logs)
+    assert [dataclasses.asdict(r) for r in resumed.records] == \
+        [dataclasses.asdict(r) for r in whole.records]
+    assert (resumed.learner.q == whole.learner.q).all()
+    assert resumed.learner.rng.bit_generator.state == whole.learner.rng.bit_generator.state
+    assert (tmp_path / 'split' / 'q_table.json').read_text() == \
+        (tmp_path / 'whole' / 'q_table.json').read_text()
+
+
+def test_a_corrupt_or_foreign_checkpoint_is_refused_by_name_and_left_alone(tmp_path):
+    run(tmp_path, trips=1)
+    path = tmp_path / 'checkpoint.json'
+    good = path.read_bytes()
+    with pytest.raises(CheckpointError, match='checkpoint.json.*other settings.*seed'):
+        BorderTrainer(BorderLearningConfig(**{**SMALL, 'seed': 6}), tmp_path)
+    path.write_bytes(good[:len(good) // 2])
+    truncated = path.read_bytes()
+    with pytest.raises(CheckpointError, match='checkpoint.json'):
+        BorderTrainer(BorderLearningConfig(**SMALL), tmp_path)
+    assert path.read_bytes() == truncated
+    state = json.loads(good)
+    state['learner']['q'][0][0] = 'NaN'
+    path.write_text(json.dumps(state))
+    with pytest.raises(CheckpointError, match='checkpoint.json'):
+        BorderTrainer(BorderLearningConfig(**SMALL), tmp_path)
+
+
+def test_rms_ratio_compares_the_first_and_last_windows():
+    @dataclasses.dataclass
+    class R:
+        rms: float
+    records = [R(2.0)] * 50 + [R(1.0)] * 20 + [R(0.5)] * 50
+    assert rms_ratio(records) == (0.25, 2.0, 0.5)
+    with pytest.raises(ValueError, match='at least 100'):
+        rms_ratio(records[:99])
+
+
+def test_learn_border_command_writes_figures_6_5_and_6_6(tmp_path, capsys):
+    out = tmp_path / 'border'
+    assert aifi(['learn-border', '--trips', '3', '--steps', '6', '--seed', '2',
+                 '--out', str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert 'wall_right_in_range' in printed and 'trip 3/3' in printed and 'ETA' in printed
+    for name in ('figure_6_5_trajectories.png', 'figure_6_6_rms.png'):
+        assert (out / name).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    with open(out / 'figure_6_6_rms.csv') as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(r['trip']) for r in rows] == [1, 2, 3]
+    assert all(float(r['rms']) == pytest.approx(float(r['rms_position_m']) +
+                                                 float(r['rms_heading_rad']), abs=2e-4)
+               for r in rows)
+    with open(out / 'figure_6_5_trajectories.csv') as handle:
+        assert {int(r['trip']) for r in csv.DictReader(handle)} == {1, 3}
+    table = json.loads((out / 'q_table.json').read_text())
+    assert table['meta']['command'] == 'aifi learn-border --trips 3 --seed 2 --steps 6'
+
+
+def test_learn_border_command_refuses_bad_input(tmp_path, capsys):
+    assert aifi(['learn-border', '--trips', '0', '--out', str(tmp_path)]) == 2
+    assert 'trips' in capsys.readouterr().err
+    assert not (tmp_path / 'checkpoint.json').exists()

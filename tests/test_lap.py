@@ -1,0 +1,39 @@
+"""Figure 6.7: one lap of the tank with a learned table (aifi lap)."""
+
+import csv
+import json
+
+import pytest
+
+from aifi_learning.cli import main as aifi
+from aifi_learning.lap import run_lap
+
+
+def test_an_in_process_lap_finds_the_wall_and_goes_round_counter_clockwise():
+    result = run_lap(duration=80.0)
+    assert result.states[0][1] == 0                  # starts in open water
+    assert result.wall_found_s is not None and result.wall_found_s < 20.0
+    assert result.lap_s is not None and result.lap_s < 80.0
+    assert result.closest_obstacle_m > 0.0           # never touched the post
+    assert result.rms_position < 0.3
+
+
+def test_lap_command_writes_figure_6_7_with_a_point_every_3_s(tmp_path, capsys):
+    assert aifi(['lap', '--duration', '30', '--out', str(tmp_path)]) == 0
+    assert 'in-process' in capsys.readouterr().out
+    assert (tmp_path / 'figure_6_7_lap.png').read_bytes()[:4] == b'\x89PNG'
+    with open(tmp_path / 'figure_6_7_lap.csv') as handle:
+        times = [float(r['t']) for r in csv.DictReader(handle)]
+    assert times[0] == 0.0 and len(times) == 10
+    assert all(b - a == pytest.approx(3.0, abs=0.05) for a, b in zip(times, times[1:]))
+    summary = json.loads((tmp_path / 'lap.json').read_text())
+    assert summary['via'] == 'in-process' and 'lap_s' in summary
+
+
+def test_lap_command_refuses_a_corrupt_table_by_name(tmp_path, capsys):
+    table = tmp_path / 'table.json'
+    table.write_text('{"format": "aifi-q-table", "version": 1, "q": [[0, ')
+    assert aifi(['lap', '--q-table', str(table), '--out', str(tmp_path / 'out')]) == 2
+    assert 'table.json' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+    assert table.read_text().endswith('[[0, ')
