@@ -358,7 +358,7 @@ def write_outputs(result, out):
     ax.set_ylabel('RMS error (position m + heading rad)')
     ax.set_title(f'Follow-wall tuning (Algorithm 6.1, m = {result["trials"]}, '
                  f'k = {result["repeats"]})')
-    ax.legend(fontsize=8, loc='upper right')
+    ax.legend(fontsize=8, loc='best')
     png_path = out / 'follow_wall_tuning.png'
     with atomic_open(png_path, 'wb') as handle:
         fig.savefig(handle, format='png')

@@ -1,0 +1,128 @@
+"""Policy-gradient tuning of the follow-wall gains (beyond the chapter)."""
+
+import csv
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from aifi_behaviours.params import FollowWallParams
+from aifi_learning import behaviour_tuning as bt
+from aifi_learning.cli import main
+from aifi_learning.policy_gradient import PolicyGradientLearner
+
+SHORT = bt.FollowWallTuning(duration=30.0, held_out=2)
+
+
+def _mean_payoff(theta, seeds, tuning=bt.FollowWallTuning()):
+    return float(np.mean([bt.follow_wall_run((theta, s, tuning))['payoff'] for s in seeds]))
+
+
+def test_the_gains_are_the_ranged_fields_but_the_set_point():
+    assert bt.NAMES == ['tolerance', 'gain', 'damping', 'yaw_damping']
+    assert 'appointed_distance' not in bt.NAMES
+    params = bt.params_of([0.05, 3.0, 2.0, 0.1])
+    assert params.appointed_distance == FollowWallParams().appointed_distance
+    assert bt.theta_of(params) == [0.05, 3.0, 2.0, 0.1]
+
+
+def test_the_objective_is_finite_and_worse_for_an_obviously_bad_controller():
+    default = bt.theta_of(FollowWallParams())
+    # The widest dead band: the fish drifts to and from the wall and scrapes it. (The gain
+    # at its lower bound, 0, is not obviously bad by this measure: the dead band scales
+    # with the gain, so the fish steers on the rates alone; it holds the distance worse
+    # but its heading error, the larger part, is no worse than the default's.)
+    sloppy = bt.theta_of(dataclasses.replace(FollowWallParams(), tolerance=0.15))
+    seeds = [11, 12, 13]
+    runs = [bt.follow_wall_run((default, s, bt.FollowWallTuning())) for s in seeds]
+    for r in runs:
+        assert all(math.isfinite(r[k]) for k in ('payoff', 'rms', 'position', 'heading'))
+        assert r['payoff'] == pytest.approx(-r['rms'] - 0.1 * r['bumps'])
+        assert 0 < r['position'] < 0.3 and 0 < r['heading'] < 1.0
+    assert _mean_payoff(sloppy, seeds) < np.mean([r['payoff'] for r in runs]) - 0.05
+
+
+def test_a_run_is_fixed_by_its_seed_and_starts_on_the_wall_task():
+    job = (bt.theta_of(FollowWallParams()), 5, SHORT)
+    assert bt.follow_wall_run(job) == bt.follow_wall_run(job)
+    start = bt.start_of(5, SHORT, 0.25)
+    assert 0.6 <= start.x <= 1.4 and abs(start.y - 0.31) <= 0.03 + 1e-9
+    assert abs(start.yaw) <= 0.15
+
+
+def test_common_seeds_share_an_episode_s_seeds_across_trials():
+    pooled = bt.PooledRuns(SHORT, repeats=2, workers=1, seed=3)
+    seen = []
+    pooled.map = lambda jobs: seen.extend(s for _, s, _ in jobs) or \
+        [{'payoff': 0.0} for _ in jobs]
+    pooled([[0.0]] * 6)
+    pooled([[0.0]] * 6)
+    assert seen[:6] == [3_000_000, 3_000_001] * 3
+    assert seen[6:] == [3_000_002, 3_000_003] * 3
+    assert max(seen) < bt.HELD_OUT_BASE
+
+
+def test_the_tuner_keeps_to_the_ranges():
+    lower, upper = [lo for lo, _ in bt.BOUNDS], [hi for _, hi in bt.BOUNDS]
+    # A payoff that pulls every gain past its bound: the learner must stop at the bounds.
+    learner = PolicyGradientLearner(lambda t: float(np.sum(t)) * 100, bt.theta_of(
+        FollowWallParams()), lower, upper, trials=24, repeats=1, alpha=0.3, tau=1e-9,
+        max_episodes=10, seed=0)
+    history = learner.run()
+    for theta in history.thetas + [learner.theta.tolist()]:
+        assert all(lo <= v <= hi for v, lo, hi in zip(theta, lower, upper))
+    assert learner.theta.tolist() == pytest.approx(upper)
+
+
+def test_a_tiny_tuning_writes_csv_png_and_json(tmp_path):
+    lines = []
+    result = bt.tune_follow_wall(episodes=2, trials=3, repeats=2, seed=1, workers=2,
+                                 tuning=SHORT, log=lines.append)
+    csv_path, png_path, json_path = bt.write_outputs(result, tmp_path / 'out')
+    assert any(line.startswith('episode 2/2: payoff') and 'ETA' in line for line in lines)
+    with open(csv_path) as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r['episode'] for r in rows] == ['1', '2']
+    assert all(math.isfinite(float(r['rms_error'])) for r in rows)
+    assert set(bt.NAMES) <= set(rows[0])
+    assert png_path.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    saved = json.loads(json_path.read_text())
+    assert saved['default'] == dataclasses.asdict(FollowWallParams())
+    assert saved['learned']['appointed_distance'] == FollowWallParams().appointed_distance
+    for name, (lo, hi) in zip(bt.NAMES, bt.BOUNDS):
+        assert lo <= saved['learned'][name] <= hi
+    held = saved['held_out']
+    assert held['starts'] == 2 and len(held['default_runs']) == 2
+    for key in ('default', 'learned'):
+        assert math.isfinite(held[key]['rms']['mean']) and held[key]['rms']['std'] >= 0
+    assert held['rms_gain']['mean'] == pytest.approx(
+        held['default']['rms']['mean'] - held['learned']['rms']['mean'])
+    assert not list((tmp_path / 'out').glob('.*.tmp'))
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--episodes', '-1'], '--episodes must be'),
+    (['--trials', '0'], '--trials must be'),
+    (['--repeats', '0'], '--repeats must be'),
+    (['--workers', '0'], '--workers must be'),
+    (['--seed', '-3'], '--seed must be'),
+])
+def test_bad_input_is_refused_with_exit_2(argv, message, tmp_path, capsys):
+    assert main(['tune-follow-wall', *argv, '--out', str(tmp_path / 'o')]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / 'o').exists()
+
+
+def test_an_out_that_is_a_file_is_refused_before_any_run(tmp_path, capsys):
+    target = tmp_path / 'file'
+    target.write_text('keep me')
+    assert main(['tune-follow-wall', '--episodes', '1', '--out', str(target)]) == 2
+    assert 'is a file' in capsys.readouterr().err and target.read_text() == 'keep me'
+
+
+def test_a_non_number_is_refused_by_the_parser(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(['tune-follow-wall', '--episodes', 'many'])
+    assert exit_.value.code == 2
