@@ -145,19 +145,14 @@ def params_of(theta, base=None):
                                **dict(zip(NAMES, (float(v) for v in theta))))
 
 
-def shoulder():
-    """Half the head width: the right IR's offset from the head's centre line (m)."""
-    from aifi_sim.config import FishConfig
-    return FishConfig().head_width / 2
-
-
 def start_of(seed, tuning, appointed):
     """The run's start pose on the wall task (from its seed)."""
+    from aifi_learning.evaluation import desired_path_offset
     from aifi_sim.world import FishSetup
     rng = random.Random(seed)
     return FishSetup(x=rng.uniform(*tuning.start_x),
-                     y=appointed + shoulder() + rng.uniform(-tuning.start_jitter_y,
-                                                            tuning.start_jitter_y),
+                     y=desired_path_offset(appointed) + rng.uniform(-tuning.start_jitter_y,
+                                                                    tuning.start_jitter_y),
                      yaw=rng.uniform(-tuning.start_jitter_yaw, tuning.start_jitter_yaw),
                      depth=0.5)
 
@@ -168,7 +163,7 @@ def follow_wall_run(job):
     Top level, so spawn pools can pickle it.
     """
     from aifi_behaviours.arbiter import default_params
-    from aifi_learning.evaluation import desired_path_error
+    from aifi_learning.evaluation import desired_path_error, desired_path_offset
     from aifi_learning.stack import InProcessFish
     from aifi_sim.tank import load_tank
     theta, seed, tuning = job
@@ -180,7 +175,7 @@ def follow_wall_run(job):
                          behaviour_params=params)
     fish.select('follow_wall')
     fish.run(tuning.duration)
-    offset = appointed + shoulder()
+    offset = desired_path_offset(appointed)
     errors = [desired_path_error(o, tank, offset) for o in fish.trace.truth]
     position = math.sqrt(sum(p * p for p, _ in errors) / len(errors))
     heading = math.sqrt(sum(h * h for _, h in errors) / len(errors))
