@@ -67,8 +67,10 @@ def test_sharp_turns_turn_their_way_by_the_default_angle_and_report_done(graph, 
     core = run_pattern_trial(pattern, seed=3, start=FishSetup(x=1.5, y=1.0))
     # Positive: turned toward its own side; the default tuning turns 40-70 deg.
     assert 40.0 <= angle <= 70.0, angle
-    # The in-process core path gives the same angle within compass noise.
-    assert angle == pytest.approx(core.turn_deg, abs=3.0)
+    # The in-process core path gives the same angle within compass noise. Through ROS a
+    # command takes effect from the next control tick (swim_pattern_node's docstring), so
+    # the turn runs one tick later against the noise than in-process: up to about 4 deg.
+    assert angle == pytest.approx(core.turn_deg, abs=4.0)
     graph.spin_until(lambda: False, 0.2)
     assert fish.active[-1] == 'stop'  # back to what ran before the turn
 

@@ -105,20 +105,40 @@ def _lap(args):
     return 0
 
 
-def _sharp_turn_via_ros(args):
-    """sim_node + swim_pattern_node composed in this process, tuned by the ROS client."""
-    from aifi_learning.launch_composed import ComposedGraph
+def _sharp_turn_via_ros(args, checkpoint):
+    """The learning as a ROS client: sim_node + swim_pattern_node composed in this process
+    (default), or ``--fish N`` pairs as separate processes (respawned if they die)."""
     from aifi_learning.policy_gradient_tuner import TurnTrialClient, tune_via_ros
-    from aifi_sim.sim_node import SimNode
-    from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
-    with ComposedGraph() as graph:
-        graph.add(SimNode, namespace='aifi', parameters={'lockstep': True, 'seed': args.seed})
-        graph.add(SwimPatternNode, namespace='aifi')
-        client = TurnTrialClient(graph.node('policy_gradient_tuner'), graph.executor)
+
+    def tune(graph_node, executor, namespaces):
+        client = TurnTrialClient(graph_node, executor, namespaces=namespaces,
+                                 timeout=args.timeout, give_up=args.give_up)
         client.wait_until_ready()
         _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
-                                        args.seed)
-    return history, wall
+                                        args.seed, checkpoint=checkpoint)
+        if len(namespaces) > 1 or client.interruptions:
+            print(f'runs per fish: {dict(client.runs_by_pair)}; '
+                  f'{client.interruptions} interrupted run(s) repeated')
+        return history, wall
+
+    if not args.fish:
+        from aifi_learning.launch_composed import ComposedGraph
+        from aifi_sim.sim_node import SimNode
+        from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
+        with ComposedGraph() as graph:
+            graph.add(SimNode, namespace='aifi', parameters={'lockstep': True, 'seed': args.seed})
+            graph.add(SwimPatternNode, namespace='aifi')
+            return tune(graph.node('policy_gradient_tuner'), graph.executor, ['/aifi'])
+    from aifi_learning.launch_composed import ComposedGraph
+    from aifi_learning.pair_processes import PairProcesses, pair_namespaces
+    namespaces = pair_namespaces(args.fish)
+    log_path = Path(args.out or '.') / 'nodes.log'
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    print(f'starting {args.fish} pair(s) of sim_node + swim_pattern_node under '
+          f'{", ".join(namespaces)} (their output: {log_path})', flush=True)
+    with open(log_path, 'a') as output, PairProcesses(namespaces, seed=args.seed, output=output), \
+            ComposedGraph() as graph:
+        return tune(graph.node('policy_gradient_tuner'), graph.executor, namespaces)
 
 
 def _learn_sharp_turn(args):
@@ -129,7 +149,7 @@ def _learn_sharp_turn(args):
     from aifi_msgs_py.files import atomic_write
     out = Path(args.out) if args.out else None
     if args.via_ros:
-        history, wall = _sharp_turn_via_ros(args)
+        history, wall = _sharp_turn_via_ros(args, out / 'checkpoint_ros.json' if out else None)
     else:
         _, history, wall = learn_sharp_turn(
             args.episodes, args.trials, args.repeats, args.seed, workers=args.workers,
@@ -232,7 +252,18 @@ def build_parser():
                        help='output folder; its checkpoint.json is resumed if present')
     sharp.add_argument('--via-ros', action='store_true',
                        help='through the node graph: sim_node + swim_pattern_node, tuned by '
-                            'the policy_gradient_tuner client (no checkpoints yet)')
+                            'the policy_gradient_tuner client (checkpoint: checkpoint_ros.json)')
+    sharp.add_argument('--fish', type=int, default=0, metavar='N',
+                       help='with --via-ros: N pairs as separate processes under /aifi0.. '
+                            '(respawned if they die), the runs spread over them (default: '
+                            'one pair composed in this process)')
+    # policy_gradient_tuner's DEFAULT_TIMEOUT and DEFAULT_GIVE_UP (not imported: it loads rclpy)
+    sharp.add_argument('--timeout', type=float, default=10.0,
+                       help='with --via-ros: wall seconds a step may take before its run '
+                            'counts as interrupted and is repeated (default 10)')
+    sharp.add_argument('--give-up', type=float, default=600.0,
+                       help='with --via-ros: wall seconds to wait for a fish that went away '
+                            '(default 600)')
     sharp.set_defaults(func=_learn_sharp_turn)
     tune = sub.add_parser('tune-follow-wall',
                           help='Algorithm 6.1 on the follow-wall gains, beyond the chapter '

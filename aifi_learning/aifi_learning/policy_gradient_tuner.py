@@ -5,26 +5,55 @@ For every trial run it does what a person with ``ros2 param`` and
 
 1. ``set_parameters_atomically`` on ``<ns>/swim_pattern_node`` with the
    eight ``sharp_turn.*`` values of the trial (refused sets are errors);
-2. a fresh ``seed`` on ``<ns>/sim_node`` (so the compass noise differs from
-   run to run, as on the real fish) and ``<ns>/reset`` (std_srvs/Trigger):
-   the fish back at its start, at rest;
-3. ``sharp_turn_left`` on ``<ns>/swim_pattern/command``;
-4. it waits for ``<ns>/swim_pattern/done`` on simulated time and measures
-   the payoff as the chapter did: the final turning angle from the head
-   compass (``<ns>/imu`` yaw), :func:`aifi_swim_patterns.payoff.turning_angle`.
+2. the run's own ``seed`` and ``paused`` on ``<ns>/sim_node`` (so the compass
+   noise differs from run to run, as on the real fish) and ``<ns>/reset``
+   (std_srvs/Trigger): the fish back at its start, at rest, the world held;
+3. ``sharp_turn_left`` on ``<ns>/swim_pattern/command``, acknowledged on
+   ``<ns>/swim_pattern/active``; then ``paused`` false;
+4. it waits for ``<ns>/swim_pattern/done`` and measures the payoff as the
+   chapter did: the final turning angle from the head compass (``<ns>/imu``
+   yaw), :func:`aifi_swim_patterns.payoff.turning_angle`, over the turn's
+   ticks on simulated time.
 
-Because it only talks ROS, the pair (sim_node + swim_pattern_node) it
+Holding the world from the reset to the acknowledgement makes a run
+exact: the turn starts on the first tick after the reset whatever the
+message timing, so a run with a seed measures the same angle to the last
+bit, on any pair, in any process (before this, the few ticks between the
+reset and the command's arrival varied and the angle with them, by ±1.5°).
+
+Because it only talks ROS, the pairs (sim_node + swim_pattern_node) it
 drives can run in this process, in others, or on other machines of the
-same ROS domain. This module holds :class:`TurnTrialClient` (the trial
-protocol over a node and an executor); the learner is
-:class:`aifi_learning.policy_gradient.PolicyGradientLearner`.
+same ROS domain. With several pairs (``namespaces``), the runs of a batch
+are spread over them and run concurrently, each on the first free pair;
+run j of the whole learning gets seed ``seed * 1_000_003 + j`` whichever
+pair runs it (as :class:`aifi_learning.sharp_turn_learning.PooledTurns`
+gives it in-process), so the results do not depend on the pairs.
+
+Faults. A run that cannot finish because its pair is gone or stuck (a
+service no longer offered or not answering within ``timeout`` wall
+seconds, the swim-pattern node no longer subscribed to its commands, no
+``done`` within ``timeout``) is *interrupted*: the tuner logs what
+happened, puts the run back at the head of the queue, waits until the
+pair's services and command subscriber are there again (a restarted node
+counts), and runs it again from scratch (parameters, seed, reset); its
+partial result is never used. Other pairs go on meanwhile. After
+``give_up`` wall seconds with every pair down it raises
+:class:`TrialError`. A refused parameter set, seed or reset is bad input,
+not a fault: :class:`TrialError` at once.
+
+The ``policy_gradient_tuner`` executable (:func:`main`) and ``aifi
+learn-sharp-turn --via-ros`` checkpoint after every episode with
+:mod:`aifi_learning.sharp_turn_learning`'s checkpoint, and resume it.
 """
 
+import collections
+import math
+import re
 import time
 
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParametersAtomically
+from rcl_interfaces.srv import GetParameters, SetParametersAtomically
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -33,108 +62,442 @@ from aifi_msgs_py import convert, ros_qos, topics
 from aifi_swim_patterns import payoff
 from aifi_learning.sharp_turn_learning import NAMES
 
+DEFAULT_TIMEOUT = 10.0     # wall s: a step (service answer, done) that takes longer is a fault
+DEFAULT_GIVE_UP = 600.0    # wall s with every pair down before the tuner gives up
+RETRY_PAUSE = 0.5          # wall s between a fault and the next attempt on that pair
+STILL_WAITING_EVERY = 60.0  # wall s between "still waiting" reminders
+IMU_QUEUE = 2000           # compass samples the subscription holds (40 s of simulated time)
+
 
 class TrialError(RuntimeError):
-    """A trial that could not be run (a refused parameter set, no answer in time)."""
+    """A trial that cannot be run: refused input, or every pair down for ``give_up`` s."""
 
 
-class TurnTrialClient:
-    """Runs sharp-turn trials on the fish under ``namespace`` through ROS interfaces."""
+def _double(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
 
-    def __init__(self, node, executor, namespace='/aifi', timeout=30.0, seed=0):
-        ns = namespace.rstrip('/') + '/'
-        self.node, self.executor, self.timeout = node, executor, timeout
-        self.next_seed = seed * 1_000_003
+
+def _bool(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_BOOL, bool_value=bool(value)))
+
+
+def _integer(name, value):
+    return ParameterMsg(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_INTEGER, integer_value=int(value)))
+
+
+def normalise_namespace(namespace):
+    return '/' + namespace.strip('/')
+
+
+class _Run:
+    """One run of a batch: its index in the batch, theta and seed."""
+
+    def __init__(self, index, theta, seed):
+        self.index, self.theta, self.seed = index, list(theta), seed
+        self.interrupted_at = None  # wall time of its first interruption
+
+
+class FishPair:
+    """The clients, publisher and subscriptions for the pair under one namespace, and the
+    state of the run it is doing (a small state machine polled by :class:`TurnTrialClient`)."""
+
+    def __init__(self, node, namespace):
+        self.namespace = normalise_namespace(namespace)
+        ns = self.namespace.rstrip('/') + '/'
+        self.swim_params = node.create_client(
+            SetParametersAtomically, ns + 'swim_pattern_node/set_parameters_atomically')
+        self.swim_get = node.create_client(GetParameters, ns + 'swim_pattern_node/get_parameters')
         self.sim_params = node.create_client(
             SetParametersAtomically, ns + 'sim_node/set_parameters_atomically')
-        self.set_params = node.create_client(
-            SetParametersAtomically, ns + 'swim_pattern_node/set_parameters_atomically')
         self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
         self.command = node.create_publisher(String, ns + topics.SWIM_PATTERN_COMMAND,
                                              ros_qos.for_topic(topics.SWIM_PATTERN_COMMAND))
-        self.yaws, self.done = [], []
-        self._recording = False
-        node.create_subscription(Imu, ns + topics.IMU, self._on_imu, ros_qos.for_topic(topics.IMU))
+        self.samples, self.done, self.active = [], [], []
+        # A deep queue: the world runs as fast as the pair can go, and a tuner that falls
+        # behind for a moment must not lose the compass samples the payoff is read from.
+        imu_qos = ros_qos.for_topic(topics.IMU)
+        imu_qos.depth = IMU_QUEUE
+        node.create_subscription(Imu, ns + topics.IMU, self._on_imu, imu_qos)
         node.create_subscription(String, ns + topics.SWIM_PATTERN_DONE,
                                  lambda m: self.done.append(m.data),
                                  ros_qos.for_topic(topics.SWIM_PATTERN_DONE))
+        node.create_subscription(String, ns + topics.SWIM_PATTERN_ACTIVE,
+                                 lambda m: self.active.append(m.data),
+                                 ros_qos.for_topic(topics.SWIM_PATTERN_ACTIVE))
+        self.run = None           # the _Run in progress
+        self.step = None          # see TurnTrialClient._poll
+        self.future = None
+        self.step_started = 0.0
+        self.fresh = True         # not yet (or no longer) known to be idle and unpaused
+        self.settle_time = self.dt = None   # the swim node's generator.turn_settle_time, tick
+        self.t0 = self.t_end = None
+        self.down_since = None    # wall time of the fault that took it down; None when up
+        self.retry_at = 0.0
+        self.reminded_at = 0.0
 
     def _on_imu(self, msg):
-        if self._recording:
-            self.yaws.append(convert.imu_from_msg(msg).yaw)
+        stamp = msg.header.stamp
+        self.samples.append((stamp.sec + stamp.nanosec * 1e-9, convert.imu_from_msg(msg).yaw))
+        if len(self.samples) > 2 * IMU_QUEUE:   # between runs nobody reads them
+            del self.samples[:IMU_QUEUE]
 
-    def _call(self, client, request, what):
-        if not client.wait_for_service(timeout_sec=self.timeout):
-            raise TrialError(f'{what}: {client.srv_name} is not available')
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
-        if not future.done():
-            raise TrialError(f'{what}: no answer from {client.srv_name} in {self.timeout} s')
-        return future.result()
+    @property
+    def yaws(self):
+        """The compass yaws of the last finished run (the window it was measured on)."""
+        return [yaw for _, yaw in self.window()]
 
-    def wait_until_ready(self):
-        """Spin until the swim-pattern node listens to our commands."""
-        deadline = time.monotonic() + self.timeout
-        while self.command.get_subscription_count() == 0:
+    def window(self):
+        """(stamp, yaw) from the first tick after the reset to the tick the turn ended."""
+        if self.t0 is None:
+            return []
+        half = 0.5 * self.dt
+        return sorted((s, y) for s, y in self.samples
+                      if self.t0 + half < s <= self.t_end + half)
+
+    def lost_samples(self):
+        """Why the window is incomplete (a sample lost on the way), or None if it is whole."""
+        window = self.window()
+        if len(window) < 2:
+            return f'{len(window)} compass sample(s) of the turn arrived'
+        stamps = [stamp for stamp, _ in window]
+        gaps = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+        period = gaps[len(gaps) // 2]
+        if stamps[0] - self.t0 > 1.5 * period or gaps[-1] > 1.5 * period:
+            return (f'compass samples of the turn were lost on the way (the largest gap is '
+                    f'{gaps[-1]:.3f} s, the sampling period {period:.3f} s)')
+        return None
+
+    def missing(self):
+        """What of the pair is not there (empty when it is all there)."""
+        what = [c.srv_name for c in (self.swim_params, self.swim_get, self.sim_params,
+                                     self.reset) if not c.service_is_ready()]
+        if self.command.get_subscription_count() == 0:
+            what.append(f'a subscriber of {self.command.topic_name}')
+        return what
+
+    def who(self):
+        """Which node the current step waits for."""
+        if self.step in ('idle', 'turn'):
+            return 'swim_pattern_node or sim_node'
+        if self.step in ('settings', 'parameters', 'command'):
+            return 'swim_pattern_node'
+        return 'sim_node'
+
+
+class TurnTrialClient:
+    """Runs sharp-turn trials on the fish under ``namespace`` (or every one of
+    ``namespaces``) through ROS interfaces. See the module docstring.
+
+    ``log`` has ``info(str)`` and ``warning(str)`` (default: the node's logger).
+    ``next_seed`` is the seed of the next run; ``episode`` the number of episodes
+    done (both kept by :func:`aifi_learning.sharp_turn_learning.learn_sharp_turn`).
+    """
+
+    def __init__(self, node, executor, namespace='/aifi', timeout=DEFAULT_TIMEOUT, seed=0,
+                 namespaces=None, give_up=DEFAULT_GIVE_UP, log=None):
+        self.node, self.executor = node, executor
+        self.timeout, self.give_up = float(timeout), float(give_up)
+        self.log = log or node.get_logger()
+        self.next_seed = seed * 1_000_003
+        self.episode = 0
+        names = [normalise_namespace(n) for n in (namespaces or [namespace])]
+        if len(set(names)) != len(names):
+            raise ValueError(f'namespaces must be distinct: {names}')
+        self.pairs = [FishPair(node, n) for n in names]
+        self.runs_by_pair = collections.Counter()   # namespace -> runs finished there
+        self.interruptions = 0
+
+    # -- the old single-pair interface (tests, scripts) ----------------------------------
+
+    @property
+    def yaws(self):
+        return self.pairs[0].yaws
+
+    def wait_until_ready(self, timeout=None):
+        """Spin until every pair's services and command subscriber are there
+        (``timeout`` wall seconds, default the client's)."""
+        timeout = self.timeout if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = [m for pair in self.pairs for m in pair.missing()]
+            if not missing:
+                return
             if time.monotonic() > deadline:
-                raise TrialError('no swim_pattern_node subscribes to swim_pattern/command')
+                raise TrialError(f'not there after {timeout:g} s: {", ".join(missing)}')
             self.executor.spin_once(timeout_sec=0.05)
 
-    def run_trial(self, theta):
+    def run_trial(self, theta, seed=None):
         """One run of ``theta`` (the eight sharp_turn values): the final turning angle (deg)."""
-        parameters = [ParameterMsg(name=f'sharp_turn.{name}', value=ParameterValue(
-            type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
-            for name, value in zip(NAMES, theta)]
-        result = self._call(self.set_params, SetParametersAtomically.Request(
-            parameters=parameters), 'set sharp_turn parameters').result
-        if not result.successful:
-            raise TrialError(f'swim_pattern_node refused {list(theta)}: {result.reason}')
-        self.next_seed += 1
-        seeded = self._call(self.sim_params, SetParametersAtomically.Request(parameters=[
-            ParameterMsg(name='seed', value=ParameterValue(
-                type=ParameterType.PARAMETER_INTEGER, integer_value=self.next_seed % 2**31))]),
-            'seed the simulator').result
-        if not seeded.successful:
-            raise TrialError(f'sim_node refused a new seed: {seeded.reason}')
-        reset = self._call(self.reset, Trigger.Request(), 'reset the simulator')
-        if not reset.success:
-            raise TrialError(f'reset refused: {reset.message}')
-        self.yaws.clear()
-        self.done.clear()
-        self._recording = True
-        self.command.publish(String(data='sharp_turn_left'))
-        deadline = time.monotonic() + self.timeout
-        while not self.done:
-            if time.monotonic() > deadline:
-                self._recording = False
-                raise TrialError(f'no swim_pattern/done within {self.timeout} s of wall time')
-            self.executor.spin_once(timeout_sec=0.05)
-        self._recording = False
-        return payoff.turning_angle(self.yaws, side=-1.0)
+        if seed is None:
+            seed = self.next_seed
+            self.next_seed += 1
+        return self._run_batch([_Run(0, theta, seed)])[0]
 
     def evaluate(self, thetas):
-        """A batch, one after the other (the learner's ``evaluate``)."""
-        return [self.run_trial(theta) for theta in thetas]
+        """A batch (the learner's ``evaluate``): run j gets seed ``next_seed + j``."""
+        runs = [_Run(i, theta, self.next_seed + i) for i, theta in enumerate(thetas)]
+        results = self._run_batch(runs)
+        self.next_seed += len(runs)
+        return results
+
+    __call__ = evaluate
+
+    def close(self):
+        """Nothing to release: the node and executor belong to the caller."""
+
+    # -- the batch loop ----------------------------------------------------------------
+
+    def _run_batch(self, runs):
+        self._batch_size = len(runs)
+        queue = collections.deque(runs)
+        results = [None] * len(runs)
+        remaining = len(runs)
+        while remaining:
+            now = time.monotonic()
+            for pair in self.pairs:
+                if pair.run is None and queue and self._usable(pair, now):
+                    self._start(pair, queue.popleft(), now)
+            self.executor.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            for pair in self.pairs:
+                if pair.run is None:
+                    continue
+                try:
+                    value = self._poll(pair, now)
+                except _Fault as fault:
+                    queue.appendleft(self._interrupt(pair, fault, now))
+                    continue
+                if value is not None:
+                    run = pair.run
+                    self._finish(pair, run, now)
+                    results[run.index] = value
+                    remaining -= 1
+            if queue and all(p.down_since is not None for p in self.pairs):
+                self._check_give_up(now)
+        return results
+
+    def _usable(self, pair, now):
+        """Up, or down but due for another attempt and all there again."""
+        if pair.down_since is None:
+            return True
+        if now < pair.retry_at:
+            return False
+        missing = pair.missing()
+        if missing:
+            if now - pair.reminded_at >= STILL_WAITING_EVERY:
+                pair.reminded_at = now
+                self.log.warning(f'{pair.namespace}: still waiting ({now - pair.down_since:.0f} s)'
+                                 f' for {", ".join(missing)}')
+            pair.retry_at = now + RETRY_PAUSE
+            return False
+        return True
+
+    def _check_give_up(self, now):
+        longest = min(now - p.down_since for p in self.pairs)
+        if longest > self.give_up:
+            raise TrialError(
+                f'gave up: no pair answered for {self.give_up:g} s '
+                f'({", ".join(p.namespace for p in self.pairs)}); the checkpoint has every '
+                'finished episode: start the tuner again to go on')
+
+    def _label(self, run):
+        return f'trial {run.index + 1}/{self._batch_size} of episode {self.episode + 1}'
+
+    def _interrupt(self, pair, fault, now):
+        run, what = pair.run, str(fault)
+        pair.run, pair.step, pair.future = None, None, None
+        self.interruptions += 1
+        if not fault.down:
+            self.log.warning(f'{what} during {self._label(run)}; repeating it')
+            return run
+        pair.fresh = True
+        if run.interrupted_at is None:
+            run.interrupted_at = now
+        if pair.down_since is None:
+            pair.down_since = pair.reminded_at = now
+            self.log.warning(f'{what} during {self._label(run)}; waiting for it to come back '
+                             f'(giving up after {self.give_up:g} s); the trial will be repeated '
+                             'from scratch')
+        pair.retry_at = now + RETRY_PAUSE
+        return run
+
+    def _finish(self, pair, run, now):
+        self.runs_by_pair[pair.namespace] += 1
+        pair.run, pair.step, pair.future = None, None, None
+        if pair.down_since is not None:
+            self.log.info(f'{pair.namespace} is back after {now - pair.down_since:.1f} s: '
+                          f'{self._label(run)} repeated from scratch, resumed')
+            pair.down_since = None
+        elif run.interrupted_at is not None:
+            self.log.info(f'{self._label(run)}, interrupted on another pair, repeated on '
+                          f'{pair.namespace}')
+
+    # -- one run on one pair: a state machine ----------------------------------------------
+    #
+    # A pair not known to be ready (at the start, after a fault) first goes through
+    #   unpause   sim_node paused := false (a tuner killed mid-trial may have left it paused)
+    #   idle      'level', then until swim_pattern/active names no sharp turn (one left
+    #             running by a tuner killed mid-trial ends)
+    #   settings  generator.turn_settle_time and control_rate of swim_pattern_node
+    # then every run is
+    #   parameters  the eight sharp_turn.* on swim_pattern_node
+    #   pause       seed := the run's seed, paused := true on sim_node
+    #   reset       the world rebuilt and held at its tick 0, at simulated time t0
+    #   command     sharp_turn_left, until swim_pattern/active acknowledges it (at t0)
+    #   go          paused := false
+    #   turn        until swim_pattern/done and the compass sample of the turn's last tick
+    # so the turn starts on the first tick after the reset whatever the timing of the
+    # messages, and the payoff is read on simulated time from t0 to the end of the turn
+    # (bend, return stroke and glide): a run with a seed measures the same angle every time.
+
+    def _call(self, pair, client, request, step, now):
+        pair.step, pair.step_started = step, now
+        pair.future = client.call_async(request)
+
+    def _wait(self, pair, step, now):
+        pair.step, pair.step_started, pair.future = step, now, None
+
+    def _sim_set(self, pair, step, now, **values):
+        parameters = [_integer(k, v) if isinstance(v, int) and not isinstance(v, bool)
+                      else _bool(k, v) for k, v in values.items()]
+        self._call(pair, pair.sim_params, SetParametersAtomically.Request(parameters=parameters),
+                   step, now)
+
+    def _start(self, pair, run, now):
+        pair.run = run
+        if pair.fresh:
+            self._sim_set(pair, 'unpause', now, paused=False)
+        else:
+            self._set_parameters(pair, now)
+
+    def _set_parameters(self, pair, now):
+        self._call(pair, pair.swim_params, SetParametersAtomically.Request(parameters=[
+            _double(f'sharp_turn.{name}', value) for name, value in zip(NAMES, pair.run.theta)]),
+            'parameters', now)
+
+    _CLIENT_OF_STEP = {'unpause': 'sim_params', 'settings': 'swim_get', 'parameters': 'swim_params',
+                       'pause': 'sim_params', 'reset': 'reset', 'go': 'sim_params'}
+
+    def _poll(self, pair, now):
+        """Advance ``pair``'s run; its payoff once finished, else None. Raises _Fault."""
+        run = pair.run
+        if pair.step in ('idle', 'command', 'turn'):
+            if pair.command.get_subscription_count() == 0:
+                raise _Fault(f'swim_pattern_node under {pair.namespace} is gone')
+            if now - pair.step_started > self.timeout:
+                what = {'idle': 'no swim_pattern/active', 'command': 'no acknowledgement of '
+                        'sharp_turn_left on swim_pattern/active', 'turn': 'no swim_pattern/done'}
+                raise _Fault(f'{what[pair.step]} from {pair.namespace} within {self.timeout:g} s '
+                             '(swim_pattern_node or sim_node stopped answering)')
+            if pair.step == 'idle':
+                if any(not a.startswith('sharp_turn') for a in pair.active):
+                    self._call(pair, pair.swim_get, GetParameters.Request(
+                        names=['generator.turn_settle_time', 'control_rate']), 'settings', now)
+            elif pair.step == 'command':
+                if 'sharp_turn_left' in pair.active:
+                    self._sim_set(pair, 'go', now, paused=False)
+            elif pair.done and pair.samples and pair.samples[-1][0] >= pair.t_end - 0.5 * pair.dt:
+                lost = pair.lost_samples()
+                if lost is not None:
+                    raise _Fault(f'{pair.namespace}: {lost}', down=False)
+                return payoff.turning_angle(pair.yaws, side=-1.0)
+            elif pair.samples and pair.samples[-1][0] > pair.t_end + 5.0:
+                raise TrialError(
+                    f'swim_pattern_node under {pair.namespace} did not report done 5 s of '
+                    f'simulated time after the turn should have ended (t = {pair.t_end:.2f} s)')
+            return None
+        future = pair.future
+        client = getattr(pair, self._CLIENT_OF_STEP[pair.step])
+        if not future.done():
+            if not client.service_is_ready():
+                raise _Fault(f'{pair.who()} under {pair.namespace} is gone ({client.srv_name} '
+                             'no longer offered)')
+            if now - pair.step_started > self.timeout:
+                raise _Fault(f'{pair.who()} under {pair.namespace} stopped answering '
+                             f'({client.srv_name}: no answer within {self.timeout:g} s)')
+            return None
+        response = future.result()
+        if response is None:
+            raise _Fault(f'{pair.who()} under {pair.namespace}: the call failed')
+        step = pair.step
+        if step in ('unpause', 'pause', 'go', 'parameters') and not response.result.successful:
+            what = {'parameters': f'the sharp_turn parameters {run.theta}',
+                    'pause': f'seed {run.seed} and paused := true'}.get(step, 'paused := false')
+            raise TrialError(f'{client.srv_name} refused {what}: {response.result.reason}')
+        if step == 'unpause':
+            pair.active.clear()
+            self._wait(pair, 'idle', now)
+            # 'level' (the vertical channel's neutral, which starts nothing) is acknowledged
+            # on swim_pattern/active at once, naming what runs: no waiting for its repeat.
+            pair.command.publish(String(data='level'))
+        elif step == 'settings':
+            settle, rate = (v.double_value for v in response.values)
+            if not (settle >= 0.0 and rate > 0.0):
+                raise TrialError(f'{client.srv_name}: no usable generator.turn_settle_time '
+                                 f'({settle}) and control_rate ({rate})')
+            pair.settle_time, pair.dt = settle, 1.0 / rate
+            pair.fresh = False
+            self._set_parameters(pair, now)
+        elif step == 'parameters':
+            self._sim_set(pair, 'pause', now, seed=run.seed % 2**31, paused=True)
+        elif step == 'pause':
+            self._call(pair, pair.reset, Trigger.Request(), 'reset', now)
+        elif step == 'reset':
+            match = _RESET_TIME.match(response.message or '')
+            if not response.success or match is None:
+                raise TrialError(f'sim_node under {pair.namespace} refused to reset: '
+                                 f'{response.message}')
+            pair.t0 = float(match.group(1))
+            moving = run.theta[NAMES.index('bend_duration')] + \
+                run.theta[NAMES.index('return_duration')]
+            ticks = math.ceil((moving + pair.settle_time) / pair.dt - 1e-6)
+            pair.t_end = pair.t0 + ticks * pair.dt
+            # (older samples, even from a simulator since restarted at 0, cannot mix in)
+            pair.samples.clear()
+            pair.done.clear()
+            pair.active.clear()
+            self._wait(pair, 'command', now)
+            pair.command.publish(String(data='sharp_turn_left'))
+        elif step == 'go':
+            self._wait(pair, 'turn', now)
+        return None
 
 
-def tune_via_ros(client, episodes=50, trials=30, repeats=3, seed=0, log=print):
-    """Algorithm 6.1 over ``client`` (a :class:`TurnTrialClient`); returns (learner, history, s)."""
-    from aifi_learning.policy_gradient import PolicyGradientLearner
-    from aifi_learning.sharp_turn_learning import BOUNDS, theta_of
-    from aifi_swim_patterns.generator import default_params
-    learner = PolicyGradientLearner(
-        client.run_trial, theta_of(default_params()['sharp_turn']), [lo for lo, _ in BOUNDS],
-        [hi for _, hi in BOUNDS], trials=trials, repeats=repeats, max_episodes=episodes,
-        seed=seed, evaluate=client.evaluate)
-    started = time.perf_counter()
+_RESET_TIME = re.compile(r'reset at t = ([0-9.eE+-]+) s')
 
-    def progress(lrn, payoff_value):
-        t = len(lrn.history.payoffs)
-        elapsed = time.perf_counter() - started
-        log(f'episode {t}/{episodes}: turning angle {payoff_value:.1f} deg, '
-            f'ETA {elapsed / t * (episodes - t):.0f} s')
-    history = learner.run(on_episode=progress)
-    return learner, history, time.perf_counter() - started
+
+class _Fault(Exception):
+    """A run interrupted by its pair (gone, stuck: ``down``; repeat it when the pair is
+    back) or by the way (samples lost: repeat it at once)."""
+
+    def __init__(self, message, down=True):
+        super().__init__(message)
+        self.down = down
+
+
+def tune_via_ros(client, episodes=50, trials=30, repeats=3, seed=0, log=print, checkpoint=None,
+                 on_episode=None):
+    """Algorithm 6.1 over ``client`` (a :class:`TurnTrialClient`): the in-process learning
+    (:func:`~aifi_learning.sharp_turn_learning.learn_sharp_turn`) with the client as its
+    evaluator, so the same checkpoint is written after every episode and resumed.
+    Returns (learner, history, wall seconds)."""
+    from aifi_learning.sharp_turn_learning import learn_sharp_turn
+    client.next_seed = seed * 1_000_003
+    return learn_sharp_turn(episodes, trials, repeats, seed, log=log, checkpoint=checkpoint,
+                            on_episode=on_episode, evaluator=client)
+
+
+def _add_tuner_options(parser):
+    """The options the executable and ``aifi learn-sharp-turn --via-ros`` share."""
+    parser.add_argument('--timeout', type=float, default=DEFAULT_TIMEOUT,
+                        help='wall seconds a step may take before its run counts as '
+                             f'interrupted (default {DEFAULT_TIMEOUT:g})')
+    parser.add_argument('--give-up', type=float, default=DEFAULT_GIVE_UP,
+                        help='wall seconds to wait for a pair that went away before giving '
+                             f'up (default {DEFAULT_GIVE_UP:g})')
 
 
 def main(argv=None):
@@ -148,36 +511,59 @@ def main(argv=None):
     from aifi_msgs_py.env import confine_dds
     from aifi_msgs_py.files import atomic_write
     from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_learning.sharp_turn_learning import CheckpointError
 
     argv = list(sys.argv if argv is None else argv)
     ours = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
-    parser = argparse.ArgumentParser(prog='policy_gradient_tuner', description=__doc__.split('\n')[0])
-    parser.add_argument('--namespace', default='/aifi', help='fish to tune (default /aifi)')
+    parser = argparse.ArgumentParser(
+        prog='policy_gradient_tuner', description=__doc__.split('\n')[0],
+        epilog='Several fish: --namespace /aifi0 --namespace /aifi1 (each pair with its own '
+               '/clock, e.g. -r /clock:=/aifi0/clock on both of its nodes).')
+    parser.add_argument('--namespace', action='append', default=None,
+                        help='fish to tune (default /aifi); repeat it for several fish')
     parser.add_argument('--episodes', type=int, default=50)
     parser.add_argument('--trials', type=int, default=30)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--out', default='runs/sharp_turn_ros/sharp_turn_learning.json')
+    parser.add_argument('--out', default='runs/sharp_turn_ros/sharp_turn_learning.json',
+                        help='result file (JSON)')
+    parser.add_argument('--checkpoint', default=None,
+                        help='checkpoint written after every episode and resumed if present '
+                             '(default: checkpoint.json beside --out)')
+    _add_tuner_options(parser)
     options = parser.parse_args(ours)
+    out = Path(options.out)
+    checkpoint = Path(options.checkpoint) if options.checkpoint else out.parent / 'checkpoint.json'
     confine_dds()
     rclpy.init(args=argv)
     node = rclpy.create_node('policy_gradient_tuner')
     executor = make_executor('events')
     executor.add_node(node)
+    logger = node.get_logger()
     try:
-        client = TurnTrialClient(node, executor, options.namespace)
+        client = TurnTrialClient(node, executor, namespaces=options.namespace or ['/aifi'],
+                                 timeout=options.timeout, give_up=options.give_up)
         client.wait_until_ready()
-        _, history, wall = tune_via_ros(client, options.episodes, options.trials, options.repeats,
-                                        options.seed, log=node.get_logger().info)
-        atomic_write(Path(options.out), json.dumps({'wall_s': wall, **history.to_dict()}) + '\n')
-        node.get_logger().info(f'{history.payoffs[0]:.1f} -> {history.payoffs[-1]:.1f} deg in '
-                               f'{len(history.payoffs)} episodes, {wall:.0f} s; wrote {options.out}')
+        _, history, wall = tune_via_ros(client, options.episodes, options.trials,
+                                        options.repeats, options.seed, log=logger.info,
+                                        checkpoint=checkpoint)
+        atomic_write(out, json.dumps({'wall_s': wall, 'names': NAMES,
+                                      'runs_by_pair': dict(client.runs_by_pair),
+                                      'interruptions': client.interruptions,
+                                      **history.to_dict()}) + '\n')
+        logger.info(f'{history.payoffs[0]:.1f} -> {history.payoffs[-1]:.1f} deg in '
+                    f'{len(history.payoffs)} episodes, {wall:.0f} s; wrote {out}')
         return 0
-    except TrialError as exc:
-        node.get_logger().error(str(exc))
+    except (TrialError, CheckpointError, ValueError, OSError) as exc:
+        logger.error(str(exc))
         return 1
     except KeyboardInterrupt:
         return 130
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    import sys
+    sys.exit(main())

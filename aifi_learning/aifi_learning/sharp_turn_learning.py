@@ -48,6 +48,7 @@ class PooledTurns:
     def __init__(self, workers=None, seed=0):
         self.workers = workers or os.cpu_count() or 1
         self.next_seed = seed * 1_000_003
+        self.episode = 0
         # spawn, not fork: forking a process that runs rclpy (DDS threads, locks)
         # can leave a child deadlocked on a lock another thread held.
         self.pool = multiprocessing.get_context('spawn').Pool(self.workers) \
@@ -85,35 +86,57 @@ class CheckpointError(ValueError):
 CHECKPOINT_FORMAT = 'aifi-sharp-turn-checkpoint'
 
 
+def write_checkpoint(path, learner, next_seed):
+    """Write ``learner``'s state and the next run's seed to ``path``, atomically."""
+    atomic_write(path, json.dumps({'format': CHECKPOINT_FORMAT, 'next_seed': next_seed,
+                                   'learner': learner.state_dict()}) + '\n')
+
+
+def resume_checkpoint(path, learner):
+    """Load the checkpoint at ``path`` into ``learner``; return its next seed.
+
+    ``CheckpointError`` naming the file if it is unusable or from other settings.
+    """
+    state = load_checkpoint(path)
+    try:
+        learner.load_state_dict(state['learner'])
+        return int(state['next_seed'])
+    except (KeyError, ValueError, TypeError) as exc:
+        raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same '
+                              'settings, or move the checkpoint away)') from None
+
+
 def learn_sharp_turn(episodes=50, trials=30, repeats=3, seed=0, workers=None, log=print,
-                     checkpoint=None, on_episode=None, **hyper):
+                     checkpoint=None, on_episode=None, evaluator=None, **hyper):
     """Algorithm 6.1 on the sharp turn. With ``checkpoint`` (a path), the state is written
     atomically after every episode and an existing checkpoint is resumed: a run stopped at
-    any point and started again ends with the same result as one never stopped."""
-    evaluate = PooledTurns(workers, seed)
+    any point and started again ends with the same result as one never stopped.
+
+    ``evaluator`` runs the batches instead of a :class:`PooledTurns` of ``workers``
+    processes (the ROS client :class:`~aifi_learning.policy_gradient_tuner.TurnTrialClient`
+    is one): a callable on a list of thetas with a ``next_seed`` attribute (the seed of the
+    next run, checkpointed so that a resumed run sees the same seeds), an ``episode``
+    attribute it may use in messages, and ``close()``. Its ``next_seed`` must start at
+    ``seed * 1_000_003`` as :class:`PooledTurns`' does, so both paths give run j the same seed.
+    """
+    evaluate = evaluator if evaluator is not None else PooledTurns(workers, seed)
     theta0 = theta_of(default_params()['sharp_turn'])
     learner = PolicyGradientLearner(
         lambda t: evaluate([t])[0], theta0, [lo for lo, _ in BOUNDS], [hi for _, hi in BOUNDS],
         trials=trials, repeats=repeats, max_episodes=episodes, seed=seed, evaluate=evaluate,
         **hyper)
     if checkpoint is not None and Path(checkpoint).exists():
-        state = load_checkpoint(checkpoint)
-        try:
-            learner.load_state_dict(state['learner'])
-        except (KeyError, ValueError) as exc:
-            raise CheckpointError(f'checkpoint {checkpoint}: {exc} (resume with the same '
-                                  'settings, or move the checkpoint away)') from None
-        evaluate.next_seed = int(state['next_seed'])
+        evaluate.next_seed = resume_checkpoint(checkpoint, learner)
         log(f'resumed from {checkpoint} after episode {len(learner.history.payoffs)}')
     started = time.perf_counter()
     done_before = len(learner.history.payoffs)
+    evaluate.episode = done_before
 
     def progress(lrn, payoff):
         t = len(lrn.history.payoffs)
+        evaluate.episode = t
         if checkpoint is not None:
-            atomic_write(checkpoint, json.dumps({
-                'format': CHECKPOINT_FORMAT, 'next_seed': evaluate.next_seed,
-                'learner': lrn.state_dict()}) + '\n')
+            write_checkpoint(checkpoint, lrn, evaluate.next_seed)
         elapsed = time.perf_counter() - started
         log(f'episode {t}/{episodes}: turning angle {payoff:.1f} deg, alpha {lrn.alpha:.4f}, '
             f'ETA {elapsed / max(1, t - done_before) * (episodes - t):.0f} s')

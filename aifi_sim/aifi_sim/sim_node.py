@@ -22,7 +22,12 @@ so that no controller misses the start. If no answer comes within
 ``lockstep_timeout`` wall seconds it advances anyway and warns, so that a
 lone sim_node still runs (one tick per timeout). ``reset`` rebuilds the tank and fish
 from the current parameters; simulated time keeps counting (it never jumps
-back, which would confuse every sim-time timer in the graph).
+back, which would confuse every sim-time timer in the graph). Its answer's
+message starts ``reset at t = <simulated time> s``. While ``paused`` is
+true no tick is taken, in either mode (``/clock`` stands still); a reset
+while paused rebuilds the world and holds it at its tick 0 until
+``paused`` is set false. That is how a client starts a trial on an exact
+tick: pause, reset, command, unpause.
 
 Bad input never reaches the physics: a command that is malformed (wrong
 length, NaN, inf) is refused with a warning; one beyond the servo, pump or
@@ -64,7 +69,8 @@ _SENSOR_TOPIC = {
 _CONFIG_GROUPS = (('fish', sim_config.FishConfig), ('sensors', sim_config.SensorConfig),
                   ('physics', sim_config.PhysicsConfig))
 # Parameters that take effect at once; every other one at the next reset.
-_TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate'}
+_TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate',
+           'paused'}
 _MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
 
 
@@ -143,10 +149,16 @@ class SimNode(Node):
         d('lockstep_timeout', 2.0, ParameterDescriptor(
             description='wall seconds to wait for a lockstep answer before advancing anyway',
             floating_point_range=float_range(0.001, 3600.0)))
+        d('paused', False, ParameterDescriptor(
+            description='hold simulated time: no tick is taken while true (a reset holds at tick 0)'))
         d('marker_rate', 5.0, ParameterDescriptor(
             description='markers per simulated second (Hz)', floating_point_range=float_range(0.1, 50.0)))
         d('fish_namespaces', [''], ParameterDescriptor(
             description="namespace of each fish in the tank; '' is the node's own namespace",
+            type=ParameterType.PARAMETER_STRING_ARRAY))
+        d('fish_names', [''], ParameterDescriptor(
+            description="name of each fish in the simulator (it keys the fish's noise streams); "
+                        "a missing or '' entry is taken from the fish's namespace",
             type=ParameterType.PARAMETER_STRING_ARRAY))
         d('start_poses', [1.5, 1.0, 0.0, 0.5], ParameterDescriptor(
             description='x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish',
@@ -177,9 +189,14 @@ class SimNode(Node):
         if not all(math.isfinite(v) for v in poses):
             raise ValueError(f'start_poses must be finite: {poses}')
         own = self.get_namespace().strip('/') or 'aifi'
-        setups = [FishSetup(name=(ns.strip('/') or own), x=poses[4 * i], y=poses[4 * i + 1],
+        given = list(self._value('fish_names', overrides))
+        names = [(given[i] if i < len(given) else '') or ns.strip('/') or own
+                 for i, ns in enumerate(namespaces)]
+        if len(set(names)) != len(names):
+            raise ValueError(f'fish names must be distinct: {names}')
+        setups = [FishSetup(name=names[i], x=poses[4 * i], y=poses[4 * i + 1],
                             yaw=poses[4 * i + 2], depth=poses[4 * i + 3])
-                  for i, ns in enumerate(namespaces)]
+                  for i in range(len(namespaces))]
         return Simulator(tank=tank, fish=setups, fish_config=configs['fish'],
                          sensor_config=configs['sensors'], physics=configs['physics'],
                          seed=self._value('seed', overrides), start_time=start_time)
@@ -192,6 +209,9 @@ class SimNode(Node):
         if 'fish_namespaces' in overrides and list(overrides['fish_namespaces']) != self._namespaces():
             return SetParametersResult(
                 successful=False, reason='fish_namespaces is fixed at start-up (it names topics)')
+        if 'fish_names' in overrides and \
+                list(overrides['fish_names']) != list(self.get_parameter('fish_names').value):
+            return SetParametersResult(successful=False, reason='fish_names is fixed at start-up')
         if set(overrides) - _TIMING:
             try:
                 self._build_simulator(overrides)  # a dry run: refuse what would not build
@@ -204,6 +224,7 @@ class SimNode(Node):
         self.lockstep = self.get_parameter('lockstep').value
         self.real_time_factor = self.get_parameter('real_time_factor').value
         self.lockstep_timeout = self.get_parameter('lockstep_timeout').value
+        self.paused = self.get_parameter('paused').value
         self.steps_per_tick = max(1, round(self.sim.physics.physics_rate / self.control_rate))
         marker_rate = self.get_parameter('marker_rate').value
         self.marker_every = max(1, round(self.control_rate / marker_rate))
@@ -212,6 +233,8 @@ class SimNode(Node):
         if {p.name for p in params} & _TIMING:
             self._apply_timing()
             self._restart_timer()
+            if self._lockstep_ready():
+                self._advance()  # unpaused with every answer in: don't wait a timer period
 
     def _restart_timer(self):
         if getattr(self, '_timer', None) is not None:
@@ -229,14 +252,19 @@ class SimNode(Node):
 
     def _on_timer(self):
         now = time.monotonic()
+        if self.paused:
+            self._waiting_since = now
+            return
         if self.lockstep:
             if all(p.answered for p in self.ports) and self._controllers_matched():
                 self._advance()
             elif now - self._waiting_since >= self.lockstep_timeout:
                 missing = [p.name for p in self.ports if not p.answered]
+                what = (f'no tail command from {missing}' if missing else
+                        'no controller subscribed to /clock and publishing tail commands')
                 self.get_logger().warn(
-                    f'lockstep: no tail command from {missing} within {self.lockstep_timeout:g} s; '
-                    'advancing anyway', throttle_duration_sec=10.0)
+                    f'lockstep: {what} within {self.lockstep_timeout:g} s; advancing anyway',
+                    throttle_duration_sec=10.0)
                 self._advance()
             return
         if self._wall_start is None:
@@ -251,6 +279,10 @@ class SimNode(Node):
         while self._ticks_run < due:
             self._advance()
             self._ticks_run += 1
+
+    def _lockstep_ready(self):
+        return (self.lockstep and not self.paused and all(p.answered for p in self.ports)
+                and self._controllers_matched())
 
     def _controllers_matched(self):
         return (self.clock_pub.get_subscription_count() > 0 and
@@ -314,7 +346,7 @@ class SimNode(Node):
                 f'{port.name}: tail targets {list(command.angles)} clamped to the joint limit '
                 f'+-{self.sim.fish_config.joint_limit:.3f} rad', throttle_duration_sec=2.0)
         port.answered = True
-        if self.lockstep and all(p.answered for p in self.ports):
+        if self.lockstep and not self.paused and all(p.answered for p in self.ports):
             self._advance()
 
     def on_scalar_command(self, port, msg, which):
@@ -340,7 +372,7 @@ class SimNode(Node):
         self._apply_timing()
         self._last_marker_tick = None
         self._publish_tick()
-        if self.lockstep and self._controllers_matched():
+        if self._lockstep_ready():
             self._advance()  # tick 0 needs no answer; don't wait a timer period for it
         response.success = True
         response.message = f'reset at t = {self.sim.time:.3f} s (seed {sim.seed})'

@@ -26,6 +26,11 @@ so that keep_level can descend while follow_wall steers. Rules:
   the tail does not jump).
 * Every joint target moves at most ``servo_rate_limit * dt`` per update, so
   no pattern change asks the servos for a jump they cannot make.
+* Time differences (since the pattern start, since the last update) are
+  rounded to the nanosecond, the resolution of ``/clock``: ``(t0 + 0.6) - t0``
+  is not exactly 0.6 in floating point, and a phase boundary on a tick would
+  otherwise fall on one side or the other depending on the absolute time the
+  run started at. So a run gives the same targets whenever it starts.
 """
 
 import dataclasses
@@ -40,6 +45,11 @@ _TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
               SwimPattern.CRUISE_VEER_RIGHT: +1}
 _VEER = (SwimPattern.CRUISE_VEER_LEFT, SwimPattern.CRUISE_VEER_RIGHT)
 _SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1}
+
+
+def _since(start, now):
+    """``now - start`` (s), rounded to the nanosecond (see the module docstring)."""
+    return round(now - start, 9)
 
 
 def default_params():
@@ -127,11 +137,12 @@ class SwimPatternGenerator:
 
     def update(self, now):
         """Targets at simulated time ``now`` (s); call once per control tick."""
-        dt = self._control_period if self._last_time is None else max(0.0, now - self._last_time)
+        dt = self._control_period if self._last_time is None else \
+            max(0.0, _since(self._last_time, now))
         self._last_time = now
         done = None
         p = self._tail_params
-        t = now - self._start
+        t = _since(self._start, now)
         if self.tail.is_finite:
             settle = p['generator'].turn_settle_time
             moving = sharp_turn.sharp_turn_duration(p['sharp_turn'], 0.0)
@@ -155,7 +166,7 @@ class SwimPatternGenerator:
                 self._params, self._pending = self._pending, None
                 self._tail_params = p = self._params
                 self._ramp = False
-                t = now - self._start
+                t = _since(self._start, now)
                 beat = math.floor(t * p['cruise'].frequency)
             self._beat = beat
         wanted = self._tail_targets(p, t)

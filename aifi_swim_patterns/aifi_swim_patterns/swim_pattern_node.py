@@ -5,8 +5,10 @@ On a timer of ``1/control_rate`` on simulated time it publishes the three
 joint targets on ``tail_controller/commands`` (so in lockstep every tick is
 answered), and ``buoyancy/command`` / ``cog/command`` when they change and
 once a second. It takes pattern names on ``swim_pattern/command``, says
-what runs on ``swim_pattern/active`` (on change and once a second) and
-names each finished sharp turn on ``swim_pattern/done``.
+what runs on ``swim_pattern/active`` (on change, once a second, and right
+after each accepted command, which tells a client its command is in even
+while simulated time stands still) and names each finished sharp turn on
+``swim_pattern/done``.
 
 Parameters: every kinematic parameter of :mod:`aifi_swim_patterns.params`
 as ``<group>.<name>`` (``cruise.frequency``, the eight ``sharp_turn.*``,
@@ -17,6 +19,17 @@ reason and changes nothing; a valid one takes effect from the next pattern
 start (a running sharp turn is never changed; a running wave changes at its
 next beat). An unknown pattern name is refused with a warning and the fish
 keeps its pattern. The node runs on ``/clock`` unless told otherwise.
+
+A command takes effect from the next control tick: if the tick of the
+current simulated time has not been answered yet when a command arrives,
+it is answered first, with what ran before (and not again when its timer
+fires). So the first tick of a new pattern does not depend on whether the
+command or that tick's timer came first.
+
+If simulated time jumps back (a simulator restarted: its ``/clock`` starts
+again from 0) the node says so and starts afresh from stop, with its
+current parameters: a turn begun on the old clock would otherwise run
+until the new clock caught up with it.
 """
 
 from importlib import resources
@@ -28,7 +41,7 @@ from std_msgs.msg import Float64, Float64MultiArray, String
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import (default_to_sim_time, float_range, load_params_file,
                                      serve_setting_groups)
-from aifi_swim_patterns.generator import SwimPatternGenerator
+from aifi_swim_patterns.generator import SwimOutput, SwimPatternGenerator
 from aifi_swim_patterns.params import PARAMETER_GROUPS
 
 NODE_NAME = 'swim_pattern_node'
@@ -70,6 +83,8 @@ class SwimPatternNode(Node):
         self._last_vertical = None
         self._last_active = None
         self._last_repeat = None
+        self._last_now = None
+        self._last_tick = None
         self.timer = self.create_timer(1.0 / self.get_parameter('control_rate').value, self._tick)
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
 
@@ -78,15 +93,41 @@ class SwimPatternNode(Node):
     def _now(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _check_time(self, now):
+        """Start afresh if simulated time went back (a restarted simulator)."""
+        if self._last_now is not None and now < self._last_now - 1e-9:
+            self.get_logger().warn(
+                f'simulated time jumped back from {self._last_now:.3f} s to {now:.3f} s '
+                '(simulator restarted?): starting afresh from stop')
+            self.generator = SwimPatternGenerator(
+                self.generator.params,
+                control_period=1.0 / self.get_parameter('control_rate').value)
+            self._last_vertical = self._last_active = self._last_repeat = None
+            self._last_tick = None
+        self._last_now = now
+
     def _on_command(self, msg):
+        now = self._now()
+        self._check_time(now)
+        if self._last_tick is None or now > self._last_tick:
+            self._tick()   # answer this tick with what ran before: see the module docstring
         try:
-            self.generator.command(msg.data, self._now())
+            self.generator.command(msg.data, now)
         except ValueError as exc:
             self.get_logger().warn(f'{topics.SWIM_PATTERN_COMMAND}: refused: {exc}; keeping '
                                    f'{self.generator.tail.value}', throttle_duration_sec=2.0)
+            return
+        g = self.generator
+        self._last_active = SwimOutput(joints=(0.0, 0.0, 0.0), pump=0.0, cog=0.0,
+                                       tail_pattern=g.tail, vertical_pattern=g.vertical).active
+        self.active_pub.publish(String(data=self._last_active))
 
     def _tick(self):
         now = self._now()
+        self._check_time(now)
+        if self._last_tick is not None and now <= self._last_tick:
+            return   # this tick was answered already (when a command came first)
+        self._last_tick = now
         out = self.generator.update(now)
         self._tail_msg.data = list(out.joints)
         self.tail_pub.publish(self._tail_msg)
