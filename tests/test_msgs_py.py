@@ -18,7 +18,7 @@ def test_confine_dds_defaults_to_localhost_and_a_user_setting_wins():
 
 def test_topic_names_are_relative_except_clock_and_every_topic_has_a_qos():
     names = [v for k, v in vars(topics).items() if k.isupper() and isinstance(v, str)
-             and k not in ('DEFAULT_NAMESPACE', 'RESET_SERVICE')]
+             and k != 'DEFAULT_NAMESPACE' and not k.endswith('_SERVICE')]
     for name in names:
         assert name.startswith('/') == (name == topics.CLOCK), name
         assert name in topics.TOPIC_QOS, name

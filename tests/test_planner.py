@@ -111,3 +111,59 @@ def test_planner_node_in_learn_mode_saves_its_table(ros_context, tmp_path):
     node.destroy_node()
     learner, meta = load_q_table(table)
     assert learner.q[0, 0] == 0.25 and meta['decisions'] == 0
+
+
+def test_planner_node_end_trip_forgets_saves_and_restarts_the_decisions(graph, tmp_path):
+    from std_msgs.msg import Float64
+    from std_srvs.srv import Trigger
+    table = tmp_path / 'learned.json'
+    node = graph.add(PlannerNode, namespace='aifi', parameters={
+        'mode': 'learn', 'q_table': str(table), 'decision_period': 1.0, 'save_every': 0,
+        'initial_q': 0.5, 'ties': 'random'})
+    assert node.planner.learner.ties == 'random' and (node.planner.learner.q == 0.5).all()
+    probe = graph.node('probe')
+    clock = probe.create_publisher(Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
+    now = [0.0]
+    states, rewards = [], []
+    probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
+                              lambda m: states.append(now[0]),
+                              ros_qos.for_topic(topics.COGNITIVE_STATE))
+    probe.create_subscription(Float64, '/aifi/' + topics.COGNITIVE_REWARD,
+                              lambda m: rewards.append(now[0]),
+                              ros_qos.for_topic(topics.COGNITIVE_REWARD))
+    client = probe.create_client(Trigger, '/aifi/' + topics.COGNITIVE_END_TRIP_SERVICE)
+    assert client.wait_for_service(timeout_sec=5.0)
+
+    def advance_to(t_end):
+        while now[0] < t_end - 1e-9:  # simulated time by hand, 0.05 s steps, no IR
+            now[0] = round(now[0] + 0.05, 6)
+            clock.publish(Clock(clock=convert.stamp_to_time(now[0])))
+            graph.spin_until(lambda: False, 0.02)
+
+    advance_to(2.45)
+    assert states == [1.0, 2.0] and rewards == [2.0] and not table.exists()
+    answer = graph.spin_future(client.call_async(Trigger.Request()))
+    assert answer.success, answer.message
+    assert answer.message.startswith('trip started at t = 2.450 s, decision 3;')
+    assert str(table) in answer.message
+    _, meta = load_q_table(table)
+    assert meta['decisions'] == 2           # saved before the new trip's first decision
+    advance_to(4.6)
+    # The first decision at once, with no reward (the previous step is forgotten), then
+    # one every second from the trip's start, not on the old phase (3.0, 4.0).
+    assert states == [1.0, 2.0, 2.45, 3.45, 4.45]
+    assert rewards == [2.0, 3.45, 4.45]
+
+
+def test_planner_node_end_trip_in_deploy_mode_never_writes(graph, tmp_path):
+    from std_srvs.srv import Trigger
+    table = tmp_path / 'q.json'
+    save_q_table(table, QLearner(4, 4))
+    before = table.read_bytes()
+    graph.add(PlannerNode, namespace='aifi', parameters={'mode': 'deploy', 'q_table': str(table)})
+    probe = graph.node('probe')
+    client = probe.create_client(Trigger, '/aifi/' + topics.COGNITIVE_END_TRIP_SERVICE)
+    assert client.wait_for_service(timeout_sec=5.0)
+    answer = graph.spin_future(client.call_async(Trigger.Request()))
+    assert answer.success and 'not saved (deploy mode)' in answer.message
+    assert table.read_bytes() == before

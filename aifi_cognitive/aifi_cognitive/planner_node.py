@@ -15,7 +15,25 @@ saved table, never writes). The table is ``q_table`` (JSON, see
 missing one in ``deploy`` mode, stops the node at start-up with an error
 naming the file; a corrupt file is never overwritten. Learning
 hyperparameters default to the chapter's alpha = 0.5, gamma = 0.3,
-epsilon = 0.01 (Figure 6.5). The node never reads the overhead camera.
+epsilon = 0.01 (Figure 6.5); ``initial_q`` and ``ties`` are those of
+:class:`~aifi_cognitive.q_learning.QLearner` (``initial_q`` only fills a
+table learned from scratch). The node never reads the overhead camera.
+
+Trips. The service ``cognitive/end_trip`` (std_srvs/Trigger, under the
+fish's namespace like the topics; ``topics.COGNITIVE_END_TRIP_SERVICE``)
+ends the trip in progress and begins the next, as
+:func:`aifi_learning.border_task.run_trip` does in-process:
+:meth:`LevelPlanner.end_trip` (no update bridges the two trips; the event
+history is forgotten, since the fish has been put somewhere else), the
+table saved (learn mode with a file), then the new trip's first decision
+at once and the decision timer restarted, so that later decisions fall
+every ``decision_period`` after the trip's start rather than on the
+node's old phase. Call it right after the simulator's ``reset`` (best with
+the simulator ``paused``, so the first decision is taken on the reset
+world's tick 0). The answer's message starts
+``trip started at t = <simulated time> s, decision <n>`` (n counts every
+decision the node has published, the new trip's first included), then says
+whether and where the table was saved.
 """
 
 from pathlib import Path
@@ -24,6 +42,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64, String, UInt8
+from std_srvs.srv import Trigger
 
 from aifi_msgs_py import ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
@@ -31,7 +50,7 @@ from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, floa
                                      refuse_non_finite, settings_from_parameters)
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES, EventConfig
 from aifi_cognitive.planner import LevelPlanner
-from aifi_cognitive.q_learning import QLearner, load_q_table, save_q_table
+from aifi_cognitive.q_learning import TIE_RULES, QLearner, load_q_table, save_q_table
 
 MODES = ('learn', 'deploy')
 
@@ -59,10 +78,19 @@ class PlannerNode(Node):
                                                floating_point_range=float_range(0.0, 1.0)))
         d('save_every', 50, ParameterDescriptor(description='decisions between saves (learn)'))
         d('seed', 0, ParameterDescriptor(description='seed of epsilon-greedy', read_only=True))
+        d('initial_q', 0.0, ParameterDescriptor(
+            description='value of every entry of a table learned from scratch (Algorithm 6.2 '
+                        'line 1)', read_only=True))
+        d('ties', 'first', ParameterDescriptor(
+            description=f"how the greedy choice breaks ties when learning: {', '.join(TIE_RULES)}",
+            read_only=True))
         declare_settings(self, 'events', EventConfig)
         mode = self.get_parameter('mode').value
         if mode not in MODES:
             raise ValueError(f"planner_node: mode must be one of {MODES}, not {mode!r}")
+        if self.get_parameter('ties').value not in TIE_RULES:
+            raise ValueError(f"planner_node: ties must be one of {TIE_RULES}, "
+                             f"not {self.get_parameter('ties').value!r}")
         self.path = Path(self.get_parameter('q_table').value) if \
             self.get_parameter('q_table').value else None
         learner = self._load_or_create(mode)
@@ -84,6 +112,7 @@ class PlannerNode(Node):
                                                 qos(topics.COGNITIVE_REWARD))
         self.decisions = 0
         self.timer = self.create_timer(self.get_parameter('decision_period').value, self._decide)
+        self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
         self.get_logger().info(f'planner_node ready: {mode}, table '
                                f'{self.path or "in memory"} ({learner.updates} updates so far)')
 
@@ -97,11 +126,13 @@ class PlannerNode(Node):
                                       seed=g('seed').value)  # raises QTableError naming the file
             for name, value in hyper.items():
                 setattr(learner, name, value)
+            learner.ties = g('ties').value
             return learner
         if mode == 'deploy':
             raise FileNotFoundError(f'planner_node: deploy mode needs a Q-table; '
                                     f'{self.path or "(q_table is empty)"} does not exist')
-        return QLearner(N_LEVEL_STATES, len(LevelAction), seed=g('seed').value, **hyper)
+        return QLearner(N_LEVEL_STATES, len(LevelAction), seed=g('seed').value,
+                        initial_q=g('initial_q').value, ties=g('ties').value, **hyper)
 
     def save(self):
         """Write the table (learn mode with a file only); atomic, so never half-written."""
@@ -154,6 +185,25 @@ class PlannerNode(Node):
 
     def _on_imu(self, msg):
         self.planner.observe_accel(msg.linear_acceleration.x)
+
+    def _on_end_trip(self, request, response):
+        self.planner.end_trip()
+        try:
+            saved = self.save()
+        except OSError as exc:
+            response.success = False
+            response.message = f'trip ended, but the table could not be saved: {exc}'
+            self.get_logger().error(response.message)
+            return response
+        self._decide()           # the new trip's first decision, now
+        self.timer.reset()       # the next one decision_period from now
+        now = self.get_clock().now().nanoseconds * 1e-9
+        response.success = True
+        response.message = (f'trip started at t = {now:.3f} s, decision {self.decisions}; '
+                             + (f'table saved to {saved}' if saved is not None else
+                                'table not saved (' + ('deploy mode' if not self.planner.learn
+                                                       else 'no q_table file') + ')'))
+        return response
 
     def _decide(self):
         step = self.planner.decide()

@@ -46,6 +46,9 @@ BEHAVIOUR_COMMAND = 'behaviour/command'
 BEHAVIOUR_ACTIVE = 'behaviour/active'
 COGNITIVE_STATE = 'cognitive/state'
 COGNITIVE_REWARD = 'cognitive/reward'
+# Service of the cognitive layer (std_srvs/Trigger, planner_node): end the trip in
+# progress and begin the next at once (see aifi_cognitive.planner_node).
+COGNITIVE_END_TRIP_SERVICE = 'cognitive/end_trip'
 
 TAIL_JOINT_NAMES = ('tail_joint_1', 'tail_joint_2', 'tail_joint_3')
 

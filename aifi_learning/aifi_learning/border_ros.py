@@ -1,0 +1,449 @@
+"""The q_learning_trainer through ROS: ``aifi learn-border --via-ros``.
+
+The same learning as :mod:`aifi_learning.border_learning` (its reference
+semantics: trips of ``steps`` decisions, ``starts`` 'continue' or 'random',
+the per-trip RMS of Figure 6.6 from the overhead camera, the same
+:class:`~aifi_learning.border_learning.TripRecord` list, ``trips.csv``,
+``q_table.json`` and figures), but the planner is ``planner_node`` in learn
+mode inside the full node graph (sim_node in lockstep, swim_pattern_node,
+behaviour_node, planner_node), composed in this process by
+:func:`run_via_ros` with :class:`~aifi_learning.launch_composed.ComposedGraph`.
+The trainer only talks ROS (:class:`BorderTripClient`), so the same client
+drives a graph in other processes.
+
+One trip, through standard interfaces only:
+
+1. ``<ns>/sim_node/set_parameters_atomically``: ``seed`` (the trip's seed,
+   ``seed * 100_003 + trip`` as in-process), ``start_poses`` (the trip's start)
+   and ``paused`` true; then ``<ns>/reset``: the fish at its start, at rest,
+   held at the reset world's tick 0 (simulated time t0, read from the answer);
+2. ``<ns>/cognitive/end_trip`` (planner_node): no update bridges two trips,
+   the event history is forgotten, the trip's first decision is taken at
+   once (on ``cognitive/state`` and ``behaviour/command``) and the planner's
+   decision timer restarts, so decisions fall at t0, t0 + period, ... as
+   in-process;
+3. ``paused`` false; spin until the planner has published ``steps``
+   decisions on ``<ns>/cognitive/state`` (``steps + 1`` when learning: the
+   last one only takes the reward and update of the trip's last action, as
+   :func:`aifi_learning.border_task.run_trip` does), the simulated time has
+   reached t0 + steps * period and the camera's sample of that tick has
+   arrived on ``<ns>/ground_truth/odom`` (evaluation only: the trip's RMS,
+   its end pose);
+4. ``paused`` true, and ``cognitive/end_trip`` again, which makes the
+   planner save its table (``q_table`` = ``<out>/q_table.json``); the trainer
+   reads the table back for the record's greedy policy.
+
+Differences from the in-process path (why they agree only statistically):
+
+* **bumps**: in-process the simulator's collision count; through ROS
+  nothing reports collisions, so ``bumps`` is the number of bump rewards
+  (-3 on ``cognitive/reward``), i.e. the bumps the fish *felt* (IR at bump
+  range, accelerometer spike), which can differ from the contacts.
+* behaviour_node and swim_pattern_node are not rebuilt per trip (in-process
+  each trip gets a fresh arbiter, seeded with the trip's seed, and a fresh
+  generator): their sensor histories and the tail wave's phase carry over
+  the reset, and the arbiter's 10 Hz timer and the wander randomness keep
+  their own phase and stream (behaviour_node's ``seed`` is the run's seed);
+* message timing moves a command by a tick or so (lockstep waits for the
+  tail controller only), and planner_node draws its epsilon-greedy numbers
+  from its own generator (seeded with ``seed``), which also takes one draw
+  for the throw-away decision of step 4.
+
+Checkpoints: with ``out``, after every trip the trainer writes
+``checkpoint.json`` (format ``aifi-border-learning-ros-checkpoint``: the
+configuration, the records, the next start, the start generator's state,
+and the text of ``q_table.json`` as the planner saved it after the trip),
+and ``trips.csv``. A run interrupted at any point resumes at the first trip
+not in the checkpoint with no trip lost or counted twice: the table is put
+back from the checkpoint first (the planner also saves at shutdown, so the
+file may hold part of the interrupted trip). It is not bit-exact: the
+planner's random generator state is not saved; a resumed planner is seeded
+with ``seed + 1_000_003 * trips_done`` so that it does not replay the first
+random draws. A checkpoint of the in-process trainer (same file name, other
+format) is refused, and vice versa.
+"""
+
+import dataclasses
+import json
+import math
+import random
+import re
+import time
+from pathlib import Path
+from typing import List
+
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParametersAtomically
+from rosgraph_msgs.msg import Clock
+from nav_msgs.msg import Odometry
+from std_msgs.msg import Float64, String, UInt8
+from std_srvs.srv import Trigger
+
+from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py.files import atomic_write
+from aifi_sim.tank import load_tank
+from aifi_sim.world import FishSetup
+from aifi_cognitive.q_learning import load_q_table
+from aifi_learning.border_learning import (FIGURE_TRIPS, BorderLearningConfig, CheckpointError,
+                                           TripRecord)
+from aifi_learning.border_task import TripResult, random_start
+from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
+
+CHECKPOINT_FORMAT = 'aifi-border-learning-ros-checkpoint'
+DEFAULT_TIMEOUT = 30.0   # wall s without an answer or without simulated time moving
+BUMP_REWARD = -3.0
+_RESET_TIME = re.compile(r'reset at t = ([0-9.eE+-]+) s')
+_BEHAVIOUR_ACTION = {a.behaviour.value: a for a in LevelAction}
+
+
+class BorderRosError(RuntimeError):
+    """A trip that cannot be run through ROS: a refusal, or a node that stopped answering."""
+
+
+def _parameter(name, value):
+    if isinstance(value, bool):
+        v = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    elif isinstance(value, int):
+        v = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    else:
+        v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                           double_array_value=[float(x) for x in value])
+    return ParameterMsg(name=name, value=v)
+
+
+def write_trips_csv(path, records):
+    """``trips.csv`` with the in-process trainer's columns (BorderTrainer._save)."""
+    from aifi_learning.figures import write_csv
+    write_csv(path,
+              ['trip', 'rms', 'rms_position_m', 'rms_heading_rad', 'reward', 'bumps',
+               'start_x', 'start_y', 'start_yaw', 'policy'],
+              [(r.trip, f'{r.rms:.4f}', f'{r.rms_position:.4f}', f'{r.rms_heading:.4f}',
+                f'{r.reward:+.0f}', r.bumps, *(f'{v:.3f}' for v in r.start[:3]),
+                '/'.join(LevelAction(a).name for a in r.policy)) for r in records])
+
+
+def trip_seed(seed, trip):
+    """The simulator seed of trip ``trip`` (1-based): the in-process trainer's."""
+    return (seed * 100_003 + trip) % 2**31
+
+
+class BorderTripClient:
+    """Runs border trips on the graph under ``namespace`` through ROS (module docstring)."""
+
+    def __init__(self, node, executor, namespace='/aifi', timeout=DEFAULT_TIMEOUT):
+        self.node, self.executor, self.timeout = node, executor, float(timeout)
+        ns = '/' + namespace.strip('/') + '/'
+        self.namespace = ns.rstrip('/')
+        self.sim_params = node.create_client(SetParametersAtomically,
+                                             ns + 'sim_node/set_parameters_atomically')
+        self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
+        self.end_trip = node.create_client(Trigger, ns + topics.COGNITIVE_END_TRIP_SERVICE)
+        self.clock = None
+        self.states, self.rewards, self.commands, self.odometry = [], [], [], []
+        qos = ros_qos.for_topic
+
+        def on_clock(msg):
+            self.clock = convert.time_to_stamp(msg.clock)
+        node.create_subscription(Clock, topics.CLOCK, on_clock, qos(topics.CLOCK))
+        node.create_subscription(UInt8, ns + topics.COGNITIVE_STATE,
+                                 lambda m: self.states.append((self.clock, m.data)),
+                                 qos(topics.COGNITIVE_STATE))
+        node.create_subscription(Float64, ns + topics.COGNITIVE_REWARD,
+                                 lambda m: self.rewards.append(m.data),
+                                 qos(topics.COGNITIVE_REWARD))
+        node.create_subscription(String, ns + topics.BEHAVIOUR_COMMAND,
+                                 lambda m: self.commands.append(m.data),
+                                 qos(topics.BEHAVIOUR_COMMAND))
+        # The overhead camera: evaluation only (the trip's RMS error and end pose).
+        node.create_subscription(Odometry, ns + topics.GROUND_TRUTH_ODOM,
+                                 lambda m: self.odometry.append(convert.ground_truth_from_odom(m)),
+                                 qos(topics.GROUND_TRUTH_ODOM))
+
+    def wait_until_ready(self):
+        deadline = time.monotonic() + self.timeout
+        while True:
+            missing = [c.srv_name for c in (self.sim_params, self.reset, self.end_trip)
+                       if not c.service_is_ready()]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                raise BorderRosError(f'not there after {self.timeout:g} s: {", ".join(missing)}')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    # -- calls ------------------------------------------------------------------------
+
+    def _call(self, client, request, what):
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
+        if not future.done() or future.result() is None:
+            raise BorderRosError(f'{client.srv_name}: no answer to {what} within '
+                                 f'{self.timeout:g} s')
+        return future.result()
+
+    def _set_sim(self, what, **values):
+        response = self._call(self.sim_params, SetParametersAtomically.Request(
+            parameters=[_parameter(k, v) for k, v in values.items()]), what)
+        if not response.result.successful:
+            raise BorderRosError(f'{self.sim_params.srv_name} refused {what}: '
+                                 f'{response.result.reason}')
+
+    def _end_trip(self):
+        response = self._call(self.end_trip, Trigger.Request(), 'end_trip')
+        if not response.success:
+            raise BorderRosError(f'{self.end_trip.srv_name}: {response.message}')
+        return response.message
+
+    def _spin_until(self, done, what):
+        """Spin until ``done()``; a fault when simulated time stands still for ``timeout``."""
+        last_clock, last_move = self.clock, time.monotonic()
+        while not done():
+            self.executor.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            if self.clock != last_clock:
+                last_clock, last_move = self.clock, now
+            elif now - last_move > self.timeout:
+                raise BorderRosError(f'{what}: simulated time stood at {self.clock} s for '
+                                     f'{self.timeout:g} s (a node of {self.namespace} stopped)')
+
+    # -- one trip -------------------------------------------------------------------------
+
+    def run_trip(self, start, seed, steps=50, decision_period=1.0, learn=True):
+        """One trip from ``start`` (FishSetup) with simulator seed ``seed``: a TripResult.
+
+        ``bumps`` is the number of bump rewards (-3) of the trip (see the module
+        docstring). The world is left paused at the trip's end.
+        """
+        self._set_sim('the trip start', seed=int(seed), paused=True,
+                      start_poses=[start.x, start.y, start.yaw, start.depth])
+        answer = self._call(self.reset, Trigger.Request(), 'reset')
+        match = _RESET_TIME.match(answer.message or '')
+        if not answer.success or match is None:
+            raise BorderRosError(f'{self.reset.srv_name} refused to reset: {answer.message}')
+        t0 = float(match.group(1))
+        t_end = t0 + steps * decision_period
+        self.clock = t0
+        for record in (self.states, self.rewards, self.commands, self.odometry):
+            record.clear()
+        self._end_trip()
+        self._spin_until(lambda: self.states and self.commands, 'the first decision')
+        for _ in range(5):   # let behaviour_node take the command before the world moves
+            self.executor.spin_once(timeout_sec=0.0)
+        self._set_sim('paused := false', paused=False)
+        decisions = steps + (1 if learn else 0)
+        self._spin_until(lambda: (len(self.states) >= decisions and
+                                  len(self.commands) >= decisions and
+                                  len(self.rewards) >= decisions - 1 and
+                                  self.clock >= t_end - 1e-6 and self.odometry and
+                                  self.odometry[-1].stamp >= t_end - 1e-3),
+                         f'trip from t = {t0:.3f} s')
+        self._set_sim('paused := true', paused=True)
+        if learn:
+            self._end_trip()   # saves the table (the new "trip" it begins is thrown away)
+        late = [t - (t0 + i * decision_period) for i, (t, _) in enumerate(self.states[:decisions])]
+        self.lateness = max(late)  # simulated s the decisions came after their due time
+        rewards = list(self.rewards[:decisions - 1])
+        truth = [o for o in self.odometry if t0 + 1e-3 < o.stamp <= t_end + 1e-3]
+        return TripResult(start=start,
+                          actions=[int(_BEHAVIOUR_ACTION[c]) for c in self.commands[:steps]],
+                          states=[s for _, s in self.states[:steps]], rewards=rewards,
+                          bumps=sum(1 for r in rewards if r == BUMP_REWARD), truth=truth)
+
+
+# -- bringing up the graph ------------------------------------------------------------------
+
+def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_file='',
+                     decision_period=1.0, alpha=0.5, gamma=0.3, epsilon=0.01, initial_q=0.0,
+                     ties='first', namespace='aifi'):
+    """Add sim_node (lockstep, paused), swim_pattern_node, behaviour_node and planner_node
+    under ``namespace`` to ``graph`` (a ComposedGraph); returns the nodes."""
+    from aifi_behaviours.behaviour_node import BehaviourNode
+    from aifi_cognitive.planner_node import PlannerNode
+    from aifi_sim.sim_node import SimNode
+    from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
+    start = start or FishSetup()
+    sim = graph.add(SimNode, namespace=namespace, parameters={
+        'lockstep': True, 'paused': True, 'seed': int(seed) % 2**31, 'tank_file': tank_file,
+        'start_poses': [float(start.x), float(start.y), float(start.yaw), float(start.depth)]})
+    swim = graph.add(SwimPatternNode, namespace=namespace)
+    behaviour = graph.add(BehaviourNode, namespace=namespace,
+                          parameters={'seed': int(seed) % 2**31})
+    planner = graph.add(PlannerNode, namespace=namespace, parameters={
+        'mode': mode, 'q_table': str(q_table), 'seed': int(seed) % 2**31,
+        'decision_period': float(decision_period), 'alpha': float(alpha),
+        'gamma': float(gamma), 'epsilon': float(epsilon), 'initial_q': float(initial_q),
+        'ties': ties, 'save_every': 0})
+    return sim, swim, behaviour, planner
+
+
+def run_trips_via_ros(starts, seeds, steps=50, decision_period=1.0, mode='deploy', q_table='',
+                      domain_id=None, tank_file='', **planner):
+    """Trips from ``starts`` (FishSetups) with simulator ``seeds`` on one composed graph:
+    a list of TripResult (the statistical comparison with the in-process path)."""
+    from aifi_learning.launch_composed import ComposedGraph
+    with ComposedGraph(domain_id=domain_id) as graph:
+        add_border_graph(graph, mode=mode, q_table=q_table, seed=seeds[0], start=starts[0],
+                         tank_file=tank_file, decision_period=decision_period, **planner)
+        client = BorderTripClient(graph.node('q_learning_trainer'), graph.executor)
+        client.wait_until_ready()
+        return [client.run_trip(start, seed, steps, decision_period, learn=(mode == 'learn'))
+                for start, seed in zip(starts, seeds)]
+
+
+# -- the trainer ------------------------------------------------------------------------------
+
+def _pose(setup):
+    return [setup.x, setup.y, setup.yaw, setup.depth]
+
+
+def _setup(pose):
+    return FishSetup(x=pose[0], y=pose[1], yaw=pose[2], depth=pose[3])
+
+
+class RosBorderTrainer:
+    """:class:`~aifi_learning.border_learning.BorderTrainer`'s interface (``records``,
+    ``tank``, ``learner`` after :meth:`run`, ``q_table_path``, ``last_track``, ``run``)
+    over the composed node graph. See the module docstring."""
+
+    def __init__(self, config=None, out=None, log=print, domain_id=None,
+                 timeout=DEFAULT_TIMEOUT):
+        self.config = config or BorderLearningConfig()
+        self.out = Path(out) if out is not None else None
+        self.log, self.domain_id, self.timeout = log, domain_id, timeout
+        c = self.config
+        self.tank = load_tank(c.tank_file or None)
+        self.offset = desired_path_offset()
+        self._starts = random.Random(c.seed)
+        self.next_start = random_start(self._starts, self.tank)
+        self.records: List[TripRecord] = []
+        self.last_track = None
+        self.learner = None      # the planner's table, loaded after run()
+        self.table_text = None   # q_table.json as the planner last saved it
+        self.wall = 0.0
+        if self.out is not None:
+            self.out.mkdir(parents=True, exist_ok=True)
+            if self.checkpoint_path.exists():
+                self._resume()
+
+    @property
+    def checkpoint_path(self):
+        return self.out / 'checkpoint.json'
+
+    @property
+    def q_table_path(self):
+        return self.out / 'q_table.json' if self.out is not None else None
+
+    @property
+    def done(self):
+        return len(self.records) >= self.config.trips
+
+    def _resume(self):
+        path = self.checkpoint_path
+        try:
+            state = json.loads(path.read_text())
+            if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
+                raise ValueError(f'not a {CHECKPOINT_FORMAT} file (an in-process run\'s? '
+                                 'resume it without --via-ros)')
+            saved, ours = state['config'], dataclasses.asdict(self.config)
+            differ = {k: (saved.get(k), v) for k, v in ours.items()
+                      if k != 'trips' and saved.get(k) != v}
+            if differ:
+                raise ValueError('made with other settings: ' + ', '.join(
+                    f'{k} {a!r} (now {b!r})' for k, (a, b) in differ.items()))
+            records = [TripRecord(**r) for r in state['records']]
+            if [r.trip for r in records] != list(range(1, len(records) + 1)):
+                raise ValueError('the trip records are not trips 1, 2, ...')
+            next_start = [float(v) for v in state['next_start']]
+            if len(next_start) != 4 or not all(math.isfinite(v) for v in next_start):
+                raise ValueError('"next_start" is not a finite pose')
+            table = state['table']
+            if records and not isinstance(table, str):
+                raise ValueError('"table" is missing')
+            starts_state = state['starts_rng']
+            self._starts.setstate((starts_state[0], tuple(starts_state[1]), starts_state[2]))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same settings, '
+                                  'or move the checkpoint away)') from None
+        self.records, self.next_start = records, _setup(next_start)
+        self.last_track, self.table_text = state.get('last_track'), table
+        if table is not None:
+            atomic_write(self.q_table_path, table)   # the table of the checkpointed trips only
+        self.log(f'resumed {path}: {len(records)} trips done')
+
+    def _save(self):
+        if self.out is None:
+            return
+        starts_state = self._starts.getstate()
+        state = {'format': CHECKPOINT_FORMAT, 'config': dataclasses.asdict(self.config),
+                 'starts_rng': [starts_state[0], list(starts_state[1]), starts_state[2]],
+                 'next_start': _pose(self.next_start), 'last_track': self.last_track,
+                 'table': self.table_text,
+                 'records': [dataclasses.asdict(r) for r in self.records]}
+        atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
+        write_trips_csv(self.out / 'trips.csv', self.records)
+
+    def _record(self, client, planner):
+        c = self.config
+        trip = len(self.records) + 1
+        start = self.next_start
+        result = client.run_trip(start, trip_seed(c.seed, trip), c.steps, c.decision_period)
+        if self.q_table_path is not None:
+            self.table_text = self.q_table_path.read_text()
+            learner, _ = load_q_table(self.q_table_path)
+        else:
+            learner = planner.planner.learner   # in memory only: this process's planner
+        position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
+        track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
+        self.last_track = track
+        self.records.append(TripRecord(
+            trip=trip, start=_pose(start), rms=position + heading, rms_position=position,
+            rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
+            actions=result.actions, states=result.states, policy=learner.policy(),
+            track=track if trip in FIGURE_TRIPS else None))
+        if c.starts == 'continue' and result.truth:
+            end = result.truth[-1]
+            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
+        else:
+            self.next_start = random_start(self._starts, self.tank)
+        self._save()
+        return self.records[-1], client.lateness
+
+    def run(self):
+        """Bring up the composed graph and run the trips left; returns the records."""
+        from aifi_learning.launch_composed import ComposedGraph
+        c = self.config
+        done_before = len(self.records)
+        if not self.done:
+            seed = (c.seed + 1_000_003 * done_before) % 2**31
+            started = time.perf_counter()
+            with ComposedGraph(domain_id=self.domain_id) as graph:
+                _, _, _, planner = add_border_graph(
+                    graph, mode='learn', q_table=self.q_table_path or '', seed=seed,
+                    start=self.next_start, tank_file=c.tank_file,
+                    decision_period=c.decision_period, alpha=c.alpha, gamma=c.gamma,
+                    epsilon=c.epsilon, initial_q=c.initial_q, ties=c.ties)
+                client = BorderTripClient(graph.node('q_learning_trainer'), graph.executor,
+                                          timeout=self.timeout)
+                client.wait_until_ready()
+                while not self.done:
+                    record, late = self._record(client, planner)
+                    n = len(self.records) - done_before
+                    eta = (time.perf_counter() - started) / n * (c.trips - record.trip)
+                    self.log(f'trip {record.trip}/{c.trips} (ROS): RMS {record.rms:.3f} '
+                             f'({record.rms_position:.3f} m + {record.rms_heading:.3f} rad), '
+                             f'reward {record.reward:+.0f}, bump rewards {record.bumps}, policy '
+                             f'{"/".join(LevelAction(a).name for a in record.policy)}, '
+                             f'decisions up to {late * 1000:.0f} ms late, ETA {eta:.0f} s')
+                self.learner = planner.planner.learner.copy()
+            self.wall += time.perf_counter() - started
+        elif self.q_table_path is not None and self.q_table_path.exists():
+            self.learner, _ = load_q_table(self.q_table_path)
+        return self.records
+
+
+def learn_border_via_ros(config=None, out=None, log=print, domain_id=None):
+    """Run (or resume) a whole border-learning run through ROS; returns the trainer."""
+    trainer = RosBorderTrainer(config, out, log, domain_id=domain_id)
+    trainer.run()
+    return trainer

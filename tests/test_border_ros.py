@@ -1,0 +1,114 @@
+"""The q_learning_trainer through ROS (aifi learn-border --via-ros, issue 5): the full node
+graph agrees statistically with the in-process fast path, and a learning run writes the same
+outputs, checkpoints and resumes."""
+
+import csv
+import json
+import statistics
+from importlib import resources
+
+import pytest
+
+from aifi_cognitive.planner import LevelPlanner
+from aifi_cognitive.q_learning import QLearner, load_q_table
+from aifi_learning.border_learning import BorderLearningConfig, BorderTrainer, CheckpointError
+from aifi_learning.border_ros import RosBorderTrainer, run_trips_via_ros, trip_seed
+from aifi_learning.border_task import run_trip, trip_starts
+from aifi_learning.cli import main as aifi
+from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
+from aifi_msgs_py.enums import LevelAction
+from aifi_sim.tank import load_tank
+
+SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
+TRIPS, STEPS, SEED = 8, 20, 0
+# Largest allowed difference of the mean per-trip RMS of the two paths (see the test).
+TOLERANCE = 0.15
+
+
+def in_process(learner, starts, seeds):
+    return [run_trip(LevelPlanner(learner.copy(), learn=False), start, tank=load_tank(None),
+                     seed=seed, steps=STEPS) for start, seed in zip(starts, seeds)]
+
+
+def rms(results):
+    tank, offset = load_tank(None), desired_path_offset()
+    return [sum(trip_rms_parts(r.truth, tank, offset)) for r in results]
+
+
+@pytest.mark.ros
+def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id):
+    """The shipped table deployed from the same 8 open-water starts with the same simulator
+    seeds, 20 decisions a trip, in-process and through the four-node graph.
+
+    Why the tolerance: from one start the per-trip RMS spreads with a standard deviation of
+    about 0.5 (the approach to the wall from a random heading), so two independent sets of 8
+    trips could only be told apart at about 0.5 (an unpaired two-sample test would accept
+    almost anything). The trips are paired instead: same start, same simulator seed, so the
+    two fish differ only by what the transport changes (a command a tick later in lockstep,
+    behaviour_node's own seed and history). Measured over 12 such pairs the differences had
+    a standard deviation of 0.09 (most under 0.03, a trip that diverged at a wall 0.3), so
+    the mean of 8 differences has a standard error of about 0.03 and 0.15 is about 5 of
+    them. The test can fail: the same starts in-process with the wander-only policy (what
+    a graph whose planner ignored its table would swim) differ from the shipped table by
+    more than twice the tolerance, which is checked too.
+    """
+    tank = load_tank(None)
+    starts = trip_starts(tank, TRIPS, SEED)
+    seeds = [trip_seed(SEED, trip) for trip in range(1, TRIPS + 1)]
+    shipped, _ = load_q_table(SHIPPED_TABLE)
+    local = in_process(shipped, starts, seeds)
+    ros = run_trips_via_ros(starts, seeds, steps=STEPS, mode='deploy',
+                            q_table=str(SHIPPED_TABLE), domain_id=ros_domain_id)
+    for a, b in zip(local, ros):
+        # Decisions aligned to the trip start: as many, the camera over the same window.
+        assert len(b.states) == len(b.actions) == STEPS and len(b.rewards) == STEPS - 1
+        assert len(b.truth) == len(a.truth)
+        assert b.truth[0].stamp - b.truth[-1].stamp == pytest.approx(
+            a.truth[0].stamp - a.truth[-1].stamp, abs=1e-6)
+        assert b.actions[0] == a.actions[0] == shipped.greedy(0)   # the first decision at t0
+    a, b = rms(local), rms(ros)
+    diffs = [y - x for x, y in zip(a, b)]
+    print(f'mean trip RMS in-process {statistics.mean(a):.3f} (sd {statistics.stdev(a):.3f}), '
+          f'via ROS {statistics.mean(b):.3f} (sd {statistics.stdev(b):.3f}); paired '
+          f'differences mean {statistics.mean(diffs):+.3f}, sd {statistics.stdev(diffs):.3f}')
+    assert abs(statistics.mean(b) - statistics.mean(a)) <= TOLERANCE
+    wander = QLearner(4, 4)
+    wander.q[:, LevelAction.WD] = 1.0
+    other = rms(in_process(wander, starts, seeds))
+    print(f'wander-only in-process: {statistics.mean(other):.3f}')
+    assert abs(statistics.mean(other) - statistics.mean(a)) > 2 * TOLERANCE
+
+
+@pytest.mark.ros
+def test_a_via_ros_learning_run_writes_the_outputs_and_resumes(ros_domain_id, tmp_path,
+                                                               monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain_id))
+    out = tmp_path / 'run'
+    # An in-process checkpoint in the folder is refused by name, and left alone.
+    BorderTrainer(BorderLearningConfig(trips=1, steps=3, seed=2), out, log=lambda *_: None).run()
+    foreign = (out / 'checkpoint.json').read_bytes()
+    with pytest.raises(CheckpointError, match='checkpoint.json.*not a aifi-border-learning-ros'):
+        RosBorderTrainer(BorderLearningConfig(trips=2, steps=3, seed=2), out)
+    assert (out / 'checkpoint.json').read_bytes() == foreign
+    for name in ('checkpoint.json', 'q_table.json', 'trips.csv'):
+        (out / name).unlink()
+
+    args = ['learn-border', '--via-ros', '--trips', '1', '--steps', '6', '--seed', '2',
+            '--out', str(out)]
+    assert aifi(args) == 0
+    first = json.loads((out / 'checkpoint.json').read_text())
+    assert len(first['records']) == 1
+    args[3] = '2'
+    assert aifi(args) == 0   # resumes: one trip done, one to go
+    with open(out / 'trips.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert [row['trip'] for row in rows] == ['1', '2']
+    state = json.loads((out / 'checkpoint.json').read_text())
+    assert state['records'][0] == first['records'][0]       # the first trip was not redone
+    assert state['next_start'] != first['next_start']
+    assert state['records'][1]['start'] == first['next_start']   # 'continue' starts
+    learner, meta = load_q_table(out / 'q_table.json')
+    assert learner.updates == 2 * 6                         # every step of both trips learned
+    assert meta['node'] == '/aifi/planner_node'
+    for name in ('figure_6_5_trajectories.png', 'figure_6_6_rms.png', 'figure_6_6_rms.csv'):
+        assert (out / name).stat().st_size > 0
