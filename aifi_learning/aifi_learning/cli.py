@@ -70,6 +70,8 @@ def _learn_border(args):
     config = BorderLearningConfig(trips=args.trips, seed=args.seed, steps=args.steps,
                                   starts=args.starts, tank_file=args.tank)
     out = Path(args.out)
+    if args.via_ros:  # the same learning and outputs over the composed node graph
+        from aifi_learning.border_ros import RosBorderTrainer as BorderTrainer
     trainer = BorderTrainer(config, out)
     trainer.run()
     records = trainer.records
@@ -220,7 +222,7 @@ def build_parser():
     explore.set_defaults(func=_explore)
     learn = sub.add_parser('learn-border',
                            help='the q_learning_trainer: Q-learning of the tank border '
-                                'exploration, Figures 6.5 and 6.6 (in-process)')
+                                'exploration, Figures 6.5 and 6.6 (in-process or --via-ros)')
     learn.add_argument('--trips', type=int, default=300, help='trips (default 300)')
     learn.add_argument('--steps', type=int, default=50, help='decisions per trip (default 50)')
     learn.add_argument('--seed', type=int, default=0)
@@ -230,6 +232,9 @@ def build_parser():
     learn.add_argument('--out', default='runs/border',
                        help='output folder; its checkpoint.json is resumed if present')
     learn.add_argument('--tank', default='', help='tank YAML file (default: built-in tank)')
+    learn.add_argument('--via-ros', action='store_true',
+                       help='learn through ROS: sim_node, swim_pattern_node, behaviour_node and '
+                            'planner_node composed in this process (aifi_learning.border_ros)')
     learn.set_defaults(func=_learn_border)
     lap = sub.add_parser('lap', help='one lap of the tank with a learned Q-table (Figure 6.7)')
     lap.add_argument('--q-table', default='', help='Q-table (default: the shipped one)')
