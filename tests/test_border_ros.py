@@ -12,7 +12,8 @@ import pytest
 from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.q_learning import QLearner, load_q_table
 from aifi_learning.border_learning import BorderLearningConfig, BorderTrainer, CheckpointError
-from aifi_learning.border_ros import RosBorderTrainer, run_trips_via_ros, trip_seed
+from aifi_learning.border_learning import trip_seed
+from aifi_learning.border_ros import RosBorderTrainer, run_trips_via_ros
 from aifi_learning.border_task import run_trip, trip_starts
 from aifi_learning.cli import main as aifi
 from aifi_learning.evaluation import desired_path_offset, trip_rms_parts

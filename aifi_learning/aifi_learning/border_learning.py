@@ -136,6 +136,23 @@ class TripRecord:
     track: Optional[List[List[float]]] = None   # [t, x, y, yaw] at 5 Hz, FIGURE_TRIPS only
 
 
+def trip_seed(seed, trip):
+    """The simulator (and wander) seed of trip ``trip`` (1-based) of a run seeded ``seed``:
+    the same in-process and through ROS (an int ROS parameter, hence the modulus)."""
+    return (seed * 100_003 + trip) % 2**31
+
+
+def write_trips_csv(path, records):
+    """``trips.csv``: one row per trip (RMS and its parts, reward, bumps, start, policy)."""
+    from aifi_learning.figures import write_csv
+    write_csv(path,
+              ['trip', 'rms', 'rms_position_m', 'rms_heading_rad', 'reward', 'bumps',
+               'start_x', 'start_y', 'start_yaw', 'policy'],
+              [(r.trip, f'{r.rms:.4f}', f'{r.rms_position:.4f}', f'{r.rms_heading:.4f}',
+                f'{r.reward:+.0f}', r.bumps, *(f'{v:.3f}' for v in r.start[:3]),
+                '/'.join(LevelAction(a).name for a in r.policy)) for r in records])
+
+
 class CheckpointError(ValueError):
     """A border-learning checkpoint that cannot be resumed; the message names the file."""
 
@@ -233,13 +250,7 @@ class BorderTrainer:
                  'next_start': _pose(self.next_start), 'last_track': self.last_track,
                  'records': [dataclasses.asdict(r) for r in self.records]}
         atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
-        from aifi_learning.figures import write_csv
-        write_csv(self.out / 'trips.csv',
-                  ['trip', 'rms', 'rms_position_m', 'rms_heading_rad', 'reward', 'bumps',
-                   'start_x', 'start_y', 'start_yaw', 'policy'],
-                  [(r.trip, f'{r.rms:.4f}', f'{r.rms_position:.4f}', f'{r.rms_heading:.4f}',
-                    f'{r.reward:+.0f}', r.bumps, *(f'{v:.3f}' for v in r.start[:3]),
-                    '/'.join(LevelAction(a).name for a in r.policy)) for r in self.records])
+        write_trips_csv(self.out / 'trips.csv', self.records)
 
     # -- learning -------------------------------------------------------------------
 
@@ -254,7 +265,7 @@ class BorderTrainer:
         start = self.next_start
         # A seed per trip (simulator noise, wander), so a trip depends only on its start,
         # its number and the table: what makes resuming exact.
-        result = run_trip(self.planner, start, tank=self.tank, seed=c.seed * 100_003 + trip,
+        result = run_trip(self.planner, start, tank=self.tank, seed=trip_seed(c.seed, trip),
                           steps=c.steps, decision_period=c.decision_period)
         position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
         track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]

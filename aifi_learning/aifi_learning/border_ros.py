@@ -87,7 +87,7 @@ from aifi_sim.tank import load_tank
 from aifi_sim.world import FishSetup
 from aifi_cognitive.q_learning import load_q_table
 from aifi_learning.border_learning import (FIGURE_TRIPS, BorderLearningConfig, CheckpointError,
-                                           TripRecord)
+                                           TripRecord, trip_seed, write_trips_csv)
 from aifi_learning.border_task import TripResult, random_start
 from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
 
@@ -111,22 +111,6 @@ def _parameter(name, value):
         v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                            double_array_value=[float(x) for x in value])
     return ParameterMsg(name=name, value=v)
-
-
-def write_trips_csv(path, records):
-    """``trips.csv`` with the in-process trainer's columns (BorderTrainer._save)."""
-    from aifi_learning.figures import write_csv
-    write_csv(path,
-              ['trip', 'rms', 'rms_position_m', 'rms_heading_rad', 'reward', 'bumps',
-               'start_x', 'start_y', 'start_yaw', 'policy'],
-              [(r.trip, f'{r.rms:.4f}', f'{r.rms_position:.4f}', f'{r.rms_heading:.4f}',
-                f'{r.reward:+.0f}', r.bumps, *(f'{v:.3f}' for v in r.start[:3]),
-                '/'.join(LevelAction(a).name for a in r.policy)) for r in records])
-
-
-def trip_seed(seed, trip):
-    """The simulator seed of trip ``trip`` (1-based): the in-process trainer's."""
-    return (seed * 100_003 + trip) % 2**31
 
 
 class BorderTripClient:
