@@ -9,6 +9,7 @@ process (its own rclpy context) unless the test is about killing it.
 """
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -71,6 +72,14 @@ def tuner_graph(ros_domain_id):
         rclpy.try_shutdown(context=context)
 
 
+def same(a, b):
+    """Equal, to 1e-9 (deg, or theta units). A run with a seed is exact through ROS; what is
+    left differs in the last bits between processes (pymunk's collision bookkeeping)."""
+    import numpy as np
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= 1e-9))
+
+
 def pairs(namespaces, tmp_path, **options):
     from aifi_learning.pair_processes import PairProcesses
     output = open(tmp_path / 'nodes.log', 'a')
@@ -113,13 +122,15 @@ def test_a_killed_simulator_is_waited_for_and_the_interrupted_trial_repeated(
         killer.join(timeout=30)
         text = log.text()
         assert client.interruptions >= 1
-        assert 'sim_node under /aifi stopped answering' in text or \
-            'no swim_pattern/done from /aifi' in text, text
-        assert 'waiting for it to come back' in text and 'repeated from scratch, resumed' in text
+        # what happened, that it waits, and that it resumed (the wording depends on where in
+        # the run the kill fell: a service gone or silent, the world stopped, no done)
+        assert re.search(r'(sim_node under /aifi (is gone|stopped answering)|no swim_pattern/'
+                         r'done from /aifi).*waiting for it to come back', text), text
+        assert re.search(r'/aifi is back after .* repeated from scratch, resumed', text), text
         # every episode exactly once, each run counted once, and nothing of the interrupted
         # run used: the history is the one of the run that was never disturbed
         assert sum(client.runs_by_pair.values()) == 2 * 9
-        assert history.payoffs == straight.payoffs and history.thetas == straight.thetas
+        assert same(history.payoffs, straight.payoffs) and same(history.thetas, straight.thetas)
         state = json.loads(checkpoint.read_text())
         assert len(state['learner']['history']['payoffs']) == 3
 
@@ -176,8 +187,8 @@ def test_a_killed_tuner_resumes_from_its_checkpoint_with_the_same_history(
         client = tuner_graph(['/aifi'], timeout=5.0, log=Log())
         _, straight, _ = tune_via_ros(client, 6, 2, 1, seed=7, log=lambda *a: None)
         assert len(resumed['payoffs']) == 6
-        assert resumed['payoffs'] == straight.payoffs and resumed['thetas'] == straight.thetas
-        assert resumed['alphas'] == straight.alphas
+        assert same(resumed['payoffs'], straight.payoffs)
+        assert same(resumed['thetas'], straight.thetas) and resumed['alphas'] == straight.alphas
 
 
 def test_a_batch_is_spread_over_two_fish_and_measures_what_one_fish_measures(
@@ -189,7 +200,7 @@ def test_a_batch_is_spread_over_two_fish_and_measures_what_one_fish_measures(
         assert set(both.runs_by_pair) == {'/aifi0', '/aifi1'}, both.runs_by_pair   # both served
         assert sum(both.runs_by_pair.values()) == len(batch)
         alone = tuner_graph(['/aifi1'], seed=3, log=Log())
-        assert alone.evaluate(batch) == together
+        assert same(alone.evaluate(batch), together)
         assert all(10 < angle < 150 for angle in together)
 
 

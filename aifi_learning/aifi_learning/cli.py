@@ -110,14 +110,18 @@ def _lap(args):
 def _sharp_turn_via_ros(args, checkpoint):
     """The learning as a ROS client: sim_node + swim_pattern_node composed in this process
     (default), or ``--fish N`` pairs as separate processes (respawned if they die)."""
-    from aifi_learning.policy_gradient_tuner import TurnTrialClient, tune_via_ros
+    from aifi_learning.policy_gradient_tuner import TrialError, TurnTrialClient, tune_via_ros
 
     def tune(graph_node, executor, namespaces):
         client = TurnTrialClient(graph_node, executor, namespaces=namespaces,
                                  timeout=args.timeout, give_up=args.give_up)
-        client.wait_until_ready()
-        _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
-                                        args.seed, checkpoint=checkpoint)
+        try:
+            client.wait_until_ready()
+            _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
+                                            args.seed, checkpoint=checkpoint)
+        except TrialError as exc:   # refused input, or every fish gone for --give-up s
+            print(f'aifi learn-sharp-turn: {exc}', file=sys.stderr)
+            raise SystemExit(1) from None
         if len(namespaces) > 1 or client.interruptions:
             print(f'runs per fish: {dict(client.runs_by_pair)}; '
                   f'{client.interruptions} interrupted run(s) repeated')

@@ -67,6 +67,7 @@ DEFAULT_GIVE_UP = 600.0    # wall s with every pair down before the tuner gives 
 RETRY_PAUSE = 0.5          # wall s between a fault and the next attempt on that pair
 STILL_WAITING_EVERY = 60.0  # wall s between "still waiting" reminders
 IMU_QUEUE = 2000           # compass samples the subscription holds (40 s of simulated time)
+STALL_S = 1.0              # wall s without a compass sample mid-turn: the world is stuck
 
 
 class TrialError(RuntimeError):
@@ -116,6 +117,7 @@ class FishPair:
         self.command = node.create_publisher(String, ns + topics.SWIM_PATTERN_COMMAND,
                                              ros_qos.for_topic(topics.SWIM_PATTERN_COMMAND))
         self.samples, self.done, self.active = [], [], []
+        self.last_sample_at = 0.0
         # A deep queue: the world runs as fast as the pair can go, and a tuner that falls
         # behind for a moment must not lose the compass samples the payoff is read from.
         imu_qos = ros_qos.for_topic(topics.IMU)
@@ -140,6 +142,7 @@ class FishPair:
 
     def _on_imu(self, msg):
         stamp = msg.header.stamp
+        self.last_sample_at = time.monotonic()
         self.samples.append((stamp.sec + stamp.nanosec * 1e-9, convert.imu_from_msg(msg).yaw))
         if len(self.samples) > 2 * IMU_QUEUE:   # between runs nobody reads them
             del self.samples[:IMU_QUEUE]
@@ -218,15 +221,22 @@ class TurnTrialClient:
 
     def wait_until_ready(self, timeout=None):
         """Spin until every pair's services and command subscriber are there
-        (``timeout`` wall seconds, default the client's)."""
-        timeout = self.timeout if timeout is None else timeout
-        deadline = time.monotonic() + timeout
+        (``timeout`` wall seconds, default ``give_up``), saying so if it takes a while."""
+        timeout = self.give_up if timeout is None else timeout
+        started = time.monotonic()
+        said = False
         while True:
             missing = [m for pair in self.pairs for m in pair.missing()]
             if not missing:
+                if said:
+                    self.log.info('every fish is there')
                 return
-            if time.monotonic() > deadline:
+            waited = time.monotonic() - started
+            if waited > timeout:
                 raise TrialError(f'not there after {timeout:g} s: {", ".join(missing)}')
+            if not said and waited > 5.0:
+                said = True
+                self.log.info(f'waiting (up to {timeout:g} s) for {", ".join(missing)}')
             self.executor.spin_once(timeout_sec=0.05)
 
     def run_trial(self, theta, seed=None):
@@ -309,11 +319,11 @@ class TurnTrialClient:
     def _interrupt(self, pair, fault, now):
         run, what = pair.run, str(fault)
         pair.run, pair.step, pair.future = None, None, None
+        pair.fresh = True
         self.interruptions += 1
         if not fault.down:
-            self.log.warning(f'{what} during {self._label(run)}; repeating it')
+            self.log.warning(f'{what} during {self._label(run)}; repeating it from scratch')
             return run
-        pair.fresh = True
         if run.interrupted_at is None:
             run.interrupted_at = now
         if pair.down_since is None:
@@ -404,6 +414,11 @@ class TurnTrialClient:
                 if lost is not None:
                     raise _Fault(f'{pair.namespace}: {lost}', down=False)
                 return payoff.turning_angle(pair.yaws, side=-1.0)
+            elif now - max(pair.last_sample_at, pair.step_started) > min(STALL_S, self.timeout):
+                # A lockstep tick nobody answered: sim_node would go on after its
+                # lockstep_timeout without the answer, and the run would not be exact.
+                raise _Fault(f'the world under {pair.namespace} stopped moving (no compass '
+                             f'sample for {min(STALL_S, self.timeout):g} s)', down=False)
             elif pair.samples and pair.samples[-1][0] > pair.t_end + 5.0:
                 raise TrialError(
                     f'swim_pattern_node under {pair.namespace} did not report done 5 s of '
