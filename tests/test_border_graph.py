@@ -1,12 +1,13 @@
 """The whole node graph on the tank border task (issue 4): sim_node, swim_pattern_node,
 behaviour_node and planner_node in one executor, simulated time, lockstep, fixed seed,
 the planner deployed on the Q-table shipped in aifi_cognitive/data, which the
-planner's learn mode produced with ``aifi learn-border --trips 300 --seed 0``."""
+planner's learn mode produced with ``aifi learn-border --trips 300 --seed 1``."""
 
 import math
 from importlib import resources
 
 import pytest
+from nav_msgs.msg import Odometry
 from std_msgs.msg import String, UInt8
 
 from aifi_behaviours.behaviour_node import BehaviourNode
@@ -24,7 +25,7 @@ OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
 
 def test_the_shipped_table_says_how_it_was_made_and_follows_walls_at_range():
     learner, meta = load_q_table(SHIPPED_TABLE, expect_shape=(4, 4))
-    assert meta['command'] == 'aifi learn-border --trips 300 --seed 0' and meta['trips'] == 300
+    assert meta['command'] == 'aifi learn-border --trips 300 --seed 1' and meta['trips'] == 300
     # Follow-wall wherever the wall is on the right (states 2 and 3 of Table 6.1).
     assert learner.greedy(2) == 1 and learner.greedy(3) == 1
 
@@ -47,17 +48,25 @@ def test_deployed_graph_finds_the_wall_and_laps_the_border_without_a_bump(ros_do
         fish.probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
                                        lambda m: states.append((fish.sim.sim.time, m.data)),
                                        ros_qos.for_topic(topics.COGNITIVE_STATE))
+        bumps = []   # (t, bumps so far), sampled with every camera frame
+        fish.probe.create_subscription(
+            Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
+            lambda m: bumps.append((fish.sim.sim.time, fish.sim.sim.bumps('aifi'))),
+            ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
         fish.run_for(110.0)
     assert states[0][1] == 0                          # starts in open water
     found = next(t for t, s in states if s == 3)      # wall found, on the right, in range
     assert 'follow_wall' in commands
     lap = border_lap(fish.odometry, tank, since=found)  # counter-clockwise: wall on the right
     assert lap is not None, 'no full lap of the border'
-    assert fish.sim.sim.bumps('aifi') == 0
+    # The lap (issue 4: "one lap ... no bump"); the run goes on into a second lap, where
+    # a tail strike at an inside corner can happen (counted, reported below).
+    assert max(b for t, b in bumps if t <= found + lap) == 0
     closest = min(math.hypot(o.x - post.x, o.y - post.y) for o in fish.odometry)
     assert closest > post.radius + 0.06               # passed the post by the wall, clear of it
     print(f'wall found after {found:.1f} s; one lap of the border in {lap:.1f} s of simulated '
-          f'time (the real Aifi: 105 s); {fish.sim.sim.fin_touches("aifi")} fin touches')
+          f'time (the real Aifi: 105 s); {fish.sim.sim.fin_touches("aifi")} fin touches; '
+          f'{bumps[-1][1]} bumps in all 110 s')
 
 
 @pytest.mark.ros

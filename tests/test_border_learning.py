@@ -11,7 +11,7 @@ from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
                                            CheckpointError, rms_ratio)
 from aifi_learning.cli import main as aifi
 
-SMALL = dict(trips=4, steps=8, seed=5)
+SMALL = dict(trips=4, steps=8, seed=5, starts='continue')
 
 
 def run(out, log=lambda *_: None, **changes):
@@ -52,6 +52,7 @@ def test_each_trip_starts_where_the_last_ended_and_records_its_rms(tmp_path):
 
 def test_random_starts_give_every_trip_a_fresh_open_water_start(tmp_path):
     records = run(tmp_path, starts='random').records
+    assert BorderLearningConfig().starts == 'random'   # the default
     tank_length, tank_width, margin = 3.0, 2.0, 0.5
     for r in records:
         x, y = r.start[:2]
@@ -119,6 +120,8 @@ def test_learn_border_command_writes_figures_6_5_and_6_6(tmp_path, capsys):
         assert {int(r['trip']) for r in csv.DictReader(handle)} == {1, 3}
     table = json.loads((out / 'q_table.json').read_text())
     assert table['meta']['command'] == 'aifi learn-border --trips 3 --seed 2 --steps 6'
+    assert BorderLearningConfig(initial_q=1.5, starts='continue').command() == \
+        'aifi learn-border --trips 300 --seed 0 --initial-q 1.5 --starts continue'
 
 
 def test_learn_border_command_refuses_bad_input(tmp_path, capsys):

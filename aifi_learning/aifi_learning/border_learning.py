@@ -17,29 +17,38 @@ The task, in the manner of a Gymnasium environment's documentation:
 * **Reward** (section 6.5.2, :func:`aifi_cognitive.mdp.level_reward`): +1
   when follow-wall keeps following the wall, -1 when it loses it, -3 on a
   bump, 0 otherwise.
-* **Start**: the first trip starts at a random pose in open water (every
-  wall beyond the IR's range, any heading) drawn from ``seed``. With
-  ``starts='continue'`` (default) every later trip starts where the last
-  one left the fish (its pose; the simulator is restarted there, the fish
-  at rest), so the 300 trips are one learning swim in the tank cut into
-  trips of 50 decisions, Algorithm 6.2's single loop "while t < T_E";
-  with ``starts='random'`` each trip starts at a fresh random open-water
-  pose.
+* **Start**: every trip at a fresh random pose in open water (every wall
+  beyond the IR's range, any heading) drawn from ``seed``
+  (``starts='random'``, default: the issue's "random start", and what
+  teaches the planner open water: the chapter's fish, put into the water
+  in open water, chose find-wall, Figure 6.7). With ``starts='continue'``
+  the first trip starts so and every later trip where the last one left
+  the fish (its pose; the simulator is restarted there, the fish at rest):
+  the 300 trips are then one learning swim cut into trips of 50 decisions,
+  Algorithm 6.2's single loop "while t < T_E".
 * **End of a trip**: after ``steps`` decisions (Figure 6.6: 50). No
   update bridges two trips (:meth:`LevelPlanner.end_trip`).
 * **Arguments**: :class:`BorderLearningConfig`.
 
-Why ``continue`` is the default: the RMS error of Figure 6.6 is the
-distance of the *learning trajectory* from the desired path, and the
-chapter says that after learning the fish keeps its distance from the wall
-(Figure 6.5). With a fresh open-water start every trip, the first seconds
-of each trip (swimming to a wall from a random heading) are the same for a
-learned and an unlearned planner and dominate the error; measured over
-300 trips this hid the learning (last/first ratio 0.96 with the previous
-set-up). Restarting the simulator at each trip's end pose (rather than
-running one simulator throughout) makes each trip depend only on its
-start pose, seed and the table, so a run resumed from a checkpoint is the
-same as an uninterrupted one.
+What the two set-ups show (measured 2026-12-12, 300 trips, seeds 0-2; the
+README has the table). From random open-water starts the first seconds of
+every trip, swimming to a wall from a random heading, are much the same
+for a learned and an unlearned planner and weigh heavily in the trip's
+RMS error (about 0.6 even for a good table, against about 1.3 for
+wander), so the error curve (Figure 6.6) falls little. Continuing trips
+show the learning plainly (the error halves, to about 0.375, within 15 to
+35 trips) but visit open water only when the wall is lost, so the table
+may learn follow-wall's turn to the right there, which circles forever
+when deployed in open water. Neither reaches a last-50 error of 40 % of
+the first 50's: the planner learns within the first 50 trips.
+
+Algorithm 6.2 line 1 initialises Q "arbitrarily": by default at zero, a
+planner that "knows nothing" (section 6.5.2), which with ``ties = 'first'``
+wanders (action 0) until a penalty or an epsilon step moves it.
+``initial_q = 1 / (1 - gamma)`` (the largest discounted return) starts it
+optimistic, so that every action is tried in every state until its value
+has come down to the truth; measured, it learns within a few trips and its
+final policy is no more reliable (README).
 
 Checkpoints: with ``out``, after every trip the trainer writes (atomically)
 ``checkpoint.json`` (the configuration, the learner's table, update count
@@ -85,7 +94,7 @@ class BorderLearningConfig:
     epsilon: float = 0.01         # epsilon-greedy exploration (Figure 6.5)
     initial_q: float = 0.0        # Algorithm 6.2 line 1; zero: "knows nothing"
     ties: str = 'first'           # QLearner.select tie rule (see its docstring)
-    starts: str = 'continue'      # see the module docstring
+    starts: str = 'random'        # 'random' or 'continue', see the module docstring
     seed: int = 0                 # start pose, simulator noise, wander, epsilon-greedy
     tank_file: str = ''           # '' = the default tank
 
@@ -115,7 +124,7 @@ class BorderLearningConfig:
             if field.name not in ('trips', 'seed'):
                 value = getattr(self, field.name)
                 if value != getattr(defaults, field.name):
-                    parts.append(f'--{field.name.replace("_", "-")} {value}')
+                    parts.append(f'--{field.name.replace("_", "-")} {value!r}'.replace("'", ''))
         return ' '.join(parts)
 
 

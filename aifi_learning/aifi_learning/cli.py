@@ -67,8 +67,9 @@ def _learn_border(args):
     from aifi_learning.evaluation import desired_path_offset
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
+    optional = {'initial_q': args.initial_q} if args.initial_q is not None else {}
     config = BorderLearningConfig(trips=args.trips, seed=args.seed, steps=args.steps,
-                                  starts=args.starts, tank_file=args.tank)
+                                  starts=args.starts, tank_file=args.tank, **optional)
     out = Path(args.out)
     if args.via_ros:  # the same learning and outputs over the composed node graph
         from aifi_learning.border_ros import RosBorderTrainer as BorderTrainer
@@ -230,9 +231,12 @@ def build_parser():
     learn.add_argument('--trips', type=int, default=300, help='trips (default 300)')
     learn.add_argument('--steps', type=int, default=50, help='decisions per trip (default 50)')
     learn.add_argument('--seed', type=int, default=0)
-    learn.add_argument('--starts', choices=('continue', 'random'), default='continue',
-                       help='continue: each trip where the last ended (default); random: a '
-                            'fresh open-water start every trip')
+    learn.add_argument('--starts', choices=('random', 'continue'), default='random',
+                       help='random: a fresh open-water start every trip (default); continue: '
+                            'each trip where the last ended')
+    learn.add_argument('--initial-q', type=float, default=None, metavar='Q',
+                       help='initial Q-values (default 0: a planner that knows nothing; '
+                            '1.4286 = 1 / (1 - gamma) starts it optimistic)')
     learn.add_argument('--out', default='runs/border',
                        help='output folder; its checkpoint.json is resumed if present')
     learn.add_argument('--tank', default='', help='tank YAML file (default: built-in tank)')
