@@ -31,10 +31,19 @@ class TrialResult:
     yaws: List[float]
     track: List[tuple]         # (t, x, y) from the overhead camera
     done: bool
+    currents: List[tuple] = dataclasses.field(default_factory=list)  # (t, servo currents A)
+    voltages: List[tuple] = dataclasses.field(default_factory=list)  # (t, battery V)
+    start: float = 0.0         # simulated time the pattern was commanded
 
     @property
     def efficiency(self):
         return payoff.efficiency(self.speed, self.power)
+
+    def samples(self):
+        """The run's samples as :class:`aifi_learning.swim_objectives.RunSamples`."""
+        from aifi_learning.swim_objectives import RunSamples
+        return RunSamples(t0=self.start, yaws=list(self.yaws), track=list(self.track),
+                          currents=list(self.currents), voltages=list(self.voltages))
 
 
 def run_pattern_trial(pattern, params=None, seed=0, duration=None, tank=None,
@@ -74,12 +83,13 @@ def run_pattern_trial(pattern, params=None, seed=0, duration=None, tank=None,
             elif kind == 'ground_truth':  # the overhead camera: evaluation only
                 track.append((reading.stamp, reading.x, reading.y))
             elif kind == 'joint_states':
-                joints.append(reading.currents)
+                joints.append((reading.stamp, reading.currents))
             elif kind == 'battery':
-                voltages.append(reading.voltage)
+                voltages.append((reading.stamp, reading.voltage))
     side = -1.0 if pattern in (SwimPattern.SHARP_TURN_LEFT, SwimPattern.CRUISE_TURN_LEFT) else 1.0
     return TrialResult(
         pattern=pattern.value, duration=sim.time - begin,
         turn_deg=payoff.turning_angle(yaws, side),
-        speed=payoff.track_speed(track), power=payoff.servo_power(joints, voltages),
-        yaws=yaws, track=track, done=finished)
+        speed=payoff.track_speed(track),
+        power=payoff.servo_power([c for _, c in joints], [v for _, v in voltages]),
+        yaws=yaws, track=track, done=finished, currents=joints, voltages=voltages, start=begin)
