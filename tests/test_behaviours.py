@@ -220,3 +220,25 @@ def test_sensor_silence_stops_the_tail_and_the_fish_recovers():
     fish.run(2.0)
     assert fish.last_decision.tail is P.CRUISE_STRAIGHT and not fish.last_decision.silent
     assert fish.generator.tail is P.CRUISE_STRAIGHT
+
+
+def test_follow_wall_turns_toward_a_lost_wall_then_searches_straight_on():
+    p = default_params()['follow_wall']
+    recent = Perception()
+    recent.add_ir('right', 0.0, 0.25)
+    recent.add_ir('right', 1.0, 0.4)          # lost a second ago: it is to the right
+    assert behaviours.follow_wall(recent, p) is P.CRUISE_TURN_RIGHT
+    recent.add_ir('right', 1.0 + p.search_after, 0.4)   # not back after more than half a turn
+    assert behaviours.follow_wall(recent, p) is P.CRUISE_STRAIGHT
+    recent.add_ir('right', 8.0, 0.3)          # seen again: follow it
+    assert behaviours.follow_wall(recent, p) is not P.CRUISE_STRAIGHT or \
+        abs(0.3 - p.appointed_distance) <= p.tolerance
+
+
+def test_follow_wall_in_open_water_finds_a_wall_instead_of_circling():
+    fish = InProcessFish(start=FishSetup(x=1.5, y=1.0, yaw=0.3, depth=0.5), seed=2)
+    fish.select('follow_wall')
+    fish.run(40.0)
+    near = [min(o.x, o.y, 3.0 - o.x, 2.0 - o.y) for o in fish.trace.truth]
+    assert min(near) < 0.45                   # reached a wall's IR range
+    assert near[-1] < 0.45                    # and stayed with it

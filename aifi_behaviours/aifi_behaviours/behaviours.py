@@ -67,9 +67,14 @@ def follow_wall(seen, p):
     veers (wide turns that keep the IR on the wall and the tail off it),
     except a tight left turn when closing in on the wall. When the right IR
     loses the wall (an outside corner, the end of a wall, or it swung away)
-    it turns right, tight: the wall is that way.
+    it turns right, tight: the wall is that way. If the wall has not come
+    back within ``search_after`` seconds (more than half a circle) it is not
+    near: swim straight on to find one (the reflex turns at what is ahead),
+    rather than circle in open water for ever.
     """
     if not seen.sees('right'):
+        if seen.unseen_for('right') > p.search_after:
+            return P.CRUISE_STRAIGHT
         return P.CRUISE_TURN_RIGHT
     u = (p.gain * (seen.ranges['right'] - p.appointed_distance) + p.damping * seen.rate('right')
          + p.yaw_damping * seen.yaw_rate)

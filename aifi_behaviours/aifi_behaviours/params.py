@@ -22,6 +22,9 @@ class FollowWallParams:
     yaw_damping: float = setting(
         0.02, 0.0, 2.0, 'weight of the gyro yaw rate (s/rad): turning away from the wall '
         'counts as drifting away, so the swing is caught before the tail swings in')
+    search_after: float = setting(
+        6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '
+        'turning toward it and swims straight on to find one (a full cruise turn takes ~10 s)')
 
 
 @dataclasses.dataclass(frozen=True)

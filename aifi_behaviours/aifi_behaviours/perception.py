@@ -27,6 +27,8 @@ class Perception:
         self.yaw_rate = 0.0
         self.forward_accel = 0.0
         self.last_ir_time = None
+        self.first_ir_time = None
+        self.last_seen = {'front': None, 'left': None, 'right': None, 'down': None}
         self.rejected = 0
 
     def add_ir(self, which, stamp, value):
@@ -38,6 +40,11 @@ class Perception:
         if which in self._history:
             self._history[which].append((stamp, value))
         self.last_ir_time = stamp if self.last_ir_time is None else max(self.last_ir_time, stamp)
+        if self.first_ir_time is None:
+            self.first_ir_time = stamp
+        if value < self.max_range and which in self.last_seen:
+            last = self.last_seen[which]
+            self.last_seen[which] = stamp if last is None else max(last, stamp)
         return True
 
     def add_pressure(self, stamp, pascal):
@@ -69,6 +76,14 @@ class Perception:
 
     def sees(self, which):
         return self.ranges[which] < self.max_range
+
+    def unseen_for(self, which):
+        """Seconds (of IR stamps) since the ``which`` IR last saw something; since the
+        first IR reading if it never has; 0 before any reading."""
+        if self.last_ir_time is None:
+            return 0.0
+        since = self.last_seen[which]
+        return self.last_ir_time - (self.first_ir_time if since is None else since)
 
     def rate(self, which):
         """d(range)/dt over the last ``rate_window`` s of *seen* readings (m/s), 0 if unknown."""

@@ -92,7 +92,8 @@ from aifi_msgs_py.files import atomic_open, atomic_write
 from aifi_msgs_py.settings import ranged_fields
 from aifi_learning.policy_gradient import PolicyGradientLearner
 
-FIXED = ('appointed_distance',)   # the set-point: not tuned
+# Not tuned: the set-point, and the lost-wall search (the wall task never loses the wall).
+FIXED = ('appointed_distance', 'search_after')
 NAMES = [name for name, *_ in ranged_fields(FollowWallParams) if name not in FIXED]
 BOUNDS = [bounds for name, _, bounds, _ in ranged_fields(FollowWallParams) if name not in FIXED]
 HELD_OUT_BASE = 10 ** 12          # held-out seeds start here; learning seeds stay below it
