@@ -1,13 +1,15 @@
-"""The policy-gradient tuner as a ROS client (issue 5, first part): it reconfigures
-swim_pattern_node through set_parameters_atomically, resets the simulator, commands the
-turn and measures it from the compass, in-process here through a composed graph."""
+"""The policy-gradient tuner as a ROS client (issue 5): it reconfigures swim_pattern_node
+through set_parameters_atomically, resets the simulator, commands the pattern and measures
+it (the turn from the compass; the cruise speed from the overhead camera, its speed per watt
+from the servo currents), in-process here through a composed graph."""
 
 import pytest
 
 from aifi_learning.launch_composed import ComposedGraph
 from aifi_learning.policy_gradient import PolicyGradientLearner
-from aifi_learning.policy_gradient_tuner import TrialError, TurnTrialClient
+from aifi_learning.policy_gradient_tuner import SwimTrialClient, TrialError, TurnTrialClient
 from aifi_learning.sharp_turn_learning import BOUNDS, theta_of
+from aifi_learning.swim_objectives import OBJECTIVES
 from aifi_learning.trials import run_pattern_trial
 from aifi_sim.sim_node import SimNode
 from aifi_swim_patterns.generator import default_params
@@ -56,3 +58,67 @@ def test_two_episodes_of_algorithm_6_1_through_ros(tuner):
                                     max_episodes=2, seed=1, evaluate=client.evaluate)
     history = learner.run()
     assert len(history.payoffs) == 2 and all(30 < p < 90 for p in history.payoffs)
+
+
+@pytest.fixture
+def cruise_tuner(ros_domain_id):
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        graph.add(SimNode, namespace='aifi', parameters={'lockstep': True, 'seed': 3})
+        swim = graph.add(SwimPatternNode, namespace='aifi')
+        made = []
+
+        def make(objective):
+            client = SwimTrialClient(graph.node(f'tuner_{len(made)}'), graph.executor,
+                                     objective=objective)
+            client.wait_until_ready()
+            made.append(client)
+            return client
+        yield make, swim
+
+
+def test_a_cruise_trial_through_ros_measures_the_speed_the_core_measures(cruise_tuner):
+    """The cruise run through ROS is the in-process run with the same seed: the same start
+    tick (held from the reset to the acknowledgement), the same 10 s on simulated time, the
+    same samples. What is left differs in the last bits: the stamps are absolute simulated
+    times (the run starts at t0 > 0 through ROS, at 0 in-process) and the battery voltage
+    crosses as a float32 (sensor_msgs/BatteryState), so 1e-9 for the speed, 1e-6 relative
+    for the speed per watt."""
+    make, swim = cruise_tuner
+    speed = OBJECTIVES['cruise_speed']
+    client = make('cruise_speed')
+    theta = speed.theta0()
+    measured = client.run_trial(theta, seed=5)
+    assert measured == pytest.approx(speed.run_in_process(theta, 5), abs=1e-9)
+    assert 0.15 < measured < 0.25
+    faster = [2.2, 0.65, 2.5, 3.0]          # set through the parameter service, swims faster
+    assert client.run_trial(faster, seed=6) > measured + 0.1
+    assert swim.get_parameter('cruise.frequency').value == 2.2
+    assert client.pairs[0].active[-1] == 'stop'       # the fish stopped after its run
+    efficiency = make('efficiency')
+    value = efficiency.run_trial(theta, seed=5)
+    assert value == pytest.approx(OBJECTIVES['efficiency'].run_in_process(theta, 5), rel=1e-6)
+
+
+def test_a_cruise_run_that_lost_a_camera_sample_is_repeated(cruise_tuner, monkeypatch):
+    from aifi_learning import policy_gradient_tuner as tuner_module
+    make, _ = cruise_tuner
+    client = make('cruise_speed')
+    theta = OBJECTIVES['cruise_speed'].theta0()
+    straight = client.run_trial(theta, seed=5)
+    original = tuner_module.FishPair._on_sample
+    dropped = []
+
+    def lossy(samples, read, msg):
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        pair = client.pairs[0]
+        if not dropped and samples is pair.streams['ground_truth/odom'] and \
+                pair.t0 is not None and stamp > pair.t0 + 8.0:
+            dropped.append(stamp)            # lost on the way, once
+            return
+        original(samples, read, msg)
+    monkeypatch.setattr(tuner_module.FishPair, '_on_sample', staticmethod(lossy))
+    # a fresh pair, subscribed through the patched callback
+    client.pairs = [tuner_module.FishPair(client.node, '/aifi', client.objective)]
+    again = client.run_trial(theta, seed=5)
+    assert dropped and client.interruptions == 1
+    assert again == pytest.approx(straight, abs=1e-9)

@@ -10,6 +10,9 @@ Subcommands:
   JSON object (``sim_rtf``, ``node_rtf``, ...).
 * ``aifi explore-sharp-turn`` — random search of the sharp turn's eight
   parameters inside their ranges: how far learning could take the turn.
+* ``aifi learn-swim --objective {sharp_turn,cruise_speed,efficiency}`` —
+  Algorithm 6.1 on a swim pattern (in-process, or ``--via-ros``);
+  ``aifi learn-sharp-turn`` is ``--objective sharp_turn``.
 """
 
 import argparse
@@ -108,20 +111,21 @@ def _lap(args):
     return 0
 
 
-def _sharp_turn_via_ros(args, checkpoint):
+def _swim_via_ros(args, checkpoint, objective):
     """The learning as a ROS client: sim_node + swim_pattern_node composed in this process
     (default), or ``--fish N`` pairs as separate processes (respawned if they die)."""
-    from aifi_learning.policy_gradient_tuner import TrialError, TurnTrialClient, tune_via_ros
+    from aifi_learning.policy_gradient_tuner import SwimTrialClient, TrialError, tune_via_ros
 
     def tune(graph_node, executor, namespaces):
-        client = TurnTrialClient(graph_node, executor, namespaces=namespaces,
-                                 timeout=args.timeout, give_up=args.give_up)
+        client = SwimTrialClient(graph_node, executor, namespaces=namespaces,
+                                 timeout=args.timeout, give_up=args.give_up,
+                                 objective=objective)
         try:
             client.wait_until_ready()
             _, history, wall = tune_via_ros(client, args.episodes, args.trials, args.repeats,
                                             args.seed, checkpoint=checkpoint)
         except TrialError as exc:   # refused input, or every fish gone for --give-up s
-            print(f'aifi learn-sharp-turn: {exc}', file=sys.stderr)
+            print(f'aifi {args.command}: {exc}', file=sys.stderr)
             raise SystemExit(1) from None
         if len(namespaces) > 1 or client.interruptions:
             print(f'runs per fish: {dict(client.runs_by_pair)}; '
@@ -139,7 +143,7 @@ def _sharp_turn_via_ros(args, checkpoint):
     from aifi_learning.launch_composed import ComposedGraph
     from aifi_learning.pair_processes import PairProcesses, pair_namespaces
     namespaces = pair_namespaces(args.fish)
-    log_path = Path(args.out or '.') / 'nodes.log'
+    log_path = (checkpoint.parent if checkpoint else Path('.')) / 'nodes.log'
     log_path.parent.mkdir(parents=True, exist_ok=True)
     print(f'starting {args.fish} pair(s) of sim_node + swim_pattern_node under '
           f'{", ".join(namespaces)} (their output: {log_path})', flush=True)
@@ -148,32 +152,46 @@ def _sharp_turn_via_ros(args, checkpoint):
         return tune(graph.node('policy_gradient_tuner'), graph.executor, namespaces)
 
 
-def _learn_sharp_turn(args):
+def _learn_swim(args):
+    """``aifi learn-swim --objective X`` (and ``learn-sharp-turn``, its sharp_turn alias)."""
     import json
-    from pathlib import Path
-    from aifi_learning.figures import sharp_turn_curve
-    from aifi_learning.sharp_turn_learning import NAMES, learn_sharp_turn
+    from aifi_learning.figures import learning_curve, sharp_turn_curve
+    from aifi_learning.swim_learning import learn_swim_pattern
+    from aifi_learning.swim_objectives import get_objective
     from aifi_msgs_py.files import atomic_write
-    out = Path(args.out) if args.out else None
+    objective = get_objective(args.objective)
+    name = objective.name
+    out = Path(args.out if args.out is not None else f'runs/{name}') if args.out != '' else None
     if args.via_ros:
-        history, wall = _sharp_turn_via_ros(args, out / 'checkpoint_ros.json' if out else None)
+        history, wall = _swim_via_ros(args, out / 'checkpoint_ros.json' if out else None, name)
     else:
-        _, history, wall = learn_sharp_turn(
+        _, history, wall = learn_swim_pattern(
             args.episodes, args.trials, args.repeats, args.seed, workers=args.workers,
-            checkpoint=out / 'checkpoint.json' if out else None)
-    first, best = history.payoffs[0], max(history.payoffs)
+            checkpoint=out / 'checkpoint.json' if out else None, objective=name)
+    first, last, best = history.payoffs[0], history.payoffs[-1], max(history.payoffs)
     via = 'ros' if args.via_ros else 'in-process'
-    print(f'{len(history.payoffs)} episodes ({via}) in {wall:.1f} s ({history.terminated_by}): '
-          f'{first:.1f} -> {history.payoffs[-1]:.1f} deg (best {best:.1f}, '
-          f'{history.payoffs[-1] / first:.2f} x)')
-    print('learned: ' + ', '.join(f'{n} = {v:.3f}' for n, v in zip(NAMES, history.thetas[-1])))
+    ratio = f', {last / first:.2f} x' if first > 0 else ''
+    print(f'{len(history.payoffs)} episodes of {name} ({via}) in {wall:.1f} s '
+          f'({history.terminated_by}): {objective.format(first)} -> {objective.format(last)} '
+          f'(best {objective.format(best)}{ratio})')
+    print('learned: ' + ', '.join(f'{n} = {v:.3f}'
+                                  for n, v in zip(objective.names, history.thetas[-1])))
     if out:
-        atomic_write(out / 'sharp_turn_learning.json',
-                     json.dumps({'wall_s': wall, 'via': via, 'names': NAMES,
-                                 **history.to_dict()}, indent=1) + '\n')
-        sharp_turn_curve(history.payoffs, out / 'figure_6_3_sharp_turn.png',
-                         out / 'figure_6_3_sharp_turn.csv')
-        print(f'wrote {out}/sharp_turn_learning.json, figure_6_3_sharp_turn.png and .csv')
+        atomic_write(out / f'{name}_learning.json',
+                     json.dumps({'wall_s': wall, 'via': via, 'objective': name,
+                                 'names': objective.names, **history.to_dict()},
+                                indent=1) + '\n')
+        if name == 'sharp_turn':
+            figure = 'figure_6_3_sharp_turn'
+            sharp_turn_curve(history.payoffs, out / f'{figure}.png', out / f'{figure}.csv')
+        else:
+            figure = f'{name}_curve'
+            learning_curve(history.payoffs, out / f'{figure}.png', out / f'{figure}.csv',
+                           f'{name}_{objective.unit.replace("/", "_per_")}',
+                           f'{objective.label} ({objective.unit})',
+                           f'{name} learning (Algorithm 6.1, m = {args.trials}, '
+                           f'k = {args.repeats})')
+        print(f'wrote {out}/{name}_learning.json, {figure}.png and .csv')
     return 0
 
 
@@ -198,6 +216,32 @@ def _tune_follow_wall(args):
     paths = write_outputs(result, args.out)
     print('wrote ' + ', '.join(str(p) for p in paths))
     return 0
+
+
+def _add_swim_learning_options(parser):
+    parser.add_argument('--episodes', type=int, default=50)
+    parser.add_argument('--trials', type=int, default=30, help='m (default 30)')
+    parser.add_argument('--repeats', type=int, default=3, help='k (default 3)')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--workers', type=int, default=None,
+                        help='processes (default: every core)')
+    parser.add_argument('--out', default=None,
+                        help="output folder (default runs/<objective>); its checkpoint.json "
+                             "is resumed if present; '' writes nothing")
+    parser.add_argument('--via-ros', action='store_true',
+                        help='through the node graph: sim_node + swim_pattern_node, tuned by '
+                             'the policy_gradient_tuner client (checkpoint: checkpoint_ros.json)')
+    parser.add_argument('--fish', type=int, default=0, metavar='N',
+                        help='with --via-ros: N pairs as separate processes under /aifi0.. '
+                             '(respawned if they die), the runs spread over them (default: '
+                             'one pair composed in this process)')
+    # policy_gradient_tuner's DEFAULT_TIMEOUT and DEFAULT_GIVE_UP (not imported: it loads rclpy)
+    parser.add_argument('--timeout', type=float, default=10.0,
+                        help='with --via-ros: wall seconds a step may take before its run '
+                             'counts as interrupted and is repeated (default 10)')
+    parser.add_argument('--give-up', type=float, default=600.0,
+                        help='with --via-ros: wall seconds to wait for a fish that went away '
+                             '(default 600)')
 
 
 def build_parser():
@@ -254,30 +298,22 @@ def build_parser():
     lap.add_argument('--via-ros', action='store_true', help='through the four-node graph')
     lap.add_argument('--out', default='runs/lap', help='output folder (default runs/lap)')
     lap.set_defaults(func=_lap)
+    from aifi_learning.swim_objectives import OBJECTIVES
     sharp = sub.add_parser('learn-sharp-turn',
-                           help="Algorithm 6.1 on the sharp turn, the chapter's protocol (in-process)")
-    sharp.add_argument('--episodes', type=int, default=50)
-    sharp.add_argument('--trials', type=int, default=30, help='m (default 30)')
-    sharp.add_argument('--repeats', type=int, default=3, help='k (default 3)')
-    sharp.add_argument('--seed', type=int, default=0)
-    sharp.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
-    sharp.add_argument('--out', default='runs/sharp_turn',
-                       help='output folder; its checkpoint.json is resumed if present')
-    sharp.add_argument('--via-ros', action='store_true',
-                       help='through the node graph: sim_node + swim_pattern_node, tuned by '
-                            'the policy_gradient_tuner client (checkpoint: checkpoint_ros.json)')
-    sharp.add_argument('--fish', type=int, default=0, metavar='N',
-                       help='with --via-ros: N pairs as separate processes under /aifi0.. '
-                            '(respawned if they die), the runs spread over them (default: '
-                            'one pair composed in this process)')
-    # policy_gradient_tuner's DEFAULT_TIMEOUT and DEFAULT_GIVE_UP (not imported: it loads rclpy)
-    sharp.add_argument('--timeout', type=float, default=10.0,
-                       help='with --via-ros: wall seconds a step may take before its run '
-                            'counts as interrupted and is repeated (default 10)')
-    sharp.add_argument('--give-up', type=float, default=600.0,
-                       help='with --via-ros: wall seconds to wait for a fish that went away '
-                            '(default 600)')
-    sharp.set_defaults(func=_learn_sharp_turn)
+                           help="Algorithm 6.1 on the sharp turn, the chapter's protocol "
+                                '(learn-swim --objective sharp_turn)')
+    sharp.set_defaults(func=_learn_swim, objective='sharp_turn')
+    swim = sub.add_parser('learn-swim',
+                          help='Algorithm 6.1 on a swim pattern: --objective sharp_turn (the '
+                               "chapter's), cruise_speed or efficiency")
+    swim.add_argument('--objective', choices=list(OBJECTIVES), default='sharp_turn',
+                      help='what is learned and how it is paid: sharp_turn (the final '
+                           'turning angle, compass), cruise_speed (steady speed, overhead '
+                           'camera) or efficiency (speed per watt, servo currents); default '
+                           'sharp_turn')
+    swim.set_defaults(func=_learn_swim)
+    for learn_parser in (sharp, swim):
+        _add_swim_learning_options(learn_parser)
     tune = sub.add_parser('tune-follow-wall',
                           help='Algorithm 6.1 on the follow-wall gains, beyond the chapter '
                                '(in-process)')

@@ -16,19 +16,29 @@ def write_csv(path, header, rows):
 
 def sharp_turn_curve(payoffs, path_png, path_csv, chapter=(50.0, 110.0)):
     """Figure 6.3: the turning angle of the sharp turn per episode."""
+    return learning_curve(payoffs, path_png, path_csv, 'turning_angle_deg', 'turning angle (deg)',
+                          'Sharp-turn learning (Algorithm 6.1, m = 30, k = 3)',
+                          [(chapter[0], ':', 'chapter: start (about 50 deg)'),
+                           (chapter[1], '--', 'chapter: after 50 episodes')])
+
+
+def learning_curve(payoffs, path_png, path_csv, column, ylabel, title, references=()):
+    """The payoff E[r_t] per episode of an Algorithm 6.1 learning; ``references`` are
+    horizontal lines (value, line style, label)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    write_csv(path_csv, ['episode', 'turning_angle_deg'],
-              [(i + 1, f'{p:.3f}') for i, p in enumerate(payoffs)])
+    write_csv(path_csv, ['episode', column],
+              [(i + 1, f'{p:.6g}') if abs(p) < 1 else (i + 1, f'{p:.3f}')
+               for i, p in enumerate(payoffs)])
     fig, ax = plt.subplots(figsize=(6.5, 4), dpi=110)
     ax.plot(range(1, len(payoffs) + 1), payoffs, 'o-', ms=3, label='simulated Aifi')
-    ax.axhline(chapter[0], color='grey', ls=':', lw=1, label='chapter: start (about 50 deg)')
-    ax.axhline(chapter[1], color='grey', ls='--', lw=1, label='chapter: after 50 episodes')
+    for value, style, label in references:
+        ax.axhline(value, color='grey', ls=style, lw=1, label=label)
     ax.set_xlabel('episode')
-    ax.set_ylabel('turning angle (deg)')
-    ax.set_title('Sharp-turn learning (Algorithm 6.1, m = 30, k = 3)')
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend(fontsize=8, loc='lower right')
     with atomic_open(path_png, 'wb') as handle:
         fig.savefig(handle, format='png')
