@@ -1,7 +1,7 @@
 """The whole node graph on the tank border task (issue 4): sim_node, swim_pattern_node,
 behaviour_node and planner_node in one executor, simulated time, lockstep, fixed seed,
 the planner deployed on the Q-table shipped in aifi_cognitive/data, which the
-planner's learn mode produced with ``aifi learn-border --trips 300 --seed 1``."""
+planner's learn mode produced with ``aifi learn-border --trips 300 --seed 0``."""
 
 import math
 from importlib import resources
@@ -25,7 +25,7 @@ OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
 
 def test_the_shipped_table_says_how_it_was_made_and_follows_walls_at_range():
     learner, meta = load_q_table(SHIPPED_TABLE, expect_shape=(4, 4))
-    assert meta['command'] == 'aifi learn-border --trips 300 --seed 1' and meta['trips'] == 300
+    assert meta['command'] == 'aifi learn-border --trips 300 --seed 0' and meta['trips'] == 300
     # Follow-wall wherever the wall is on the right (states 2 and 3 of Table 6.1).
     assert learner.greedy(2) == 1 and learner.greedy(3) == 1
 

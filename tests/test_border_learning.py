@@ -52,7 +52,7 @@ def test_each_trip_starts_where_the_last_ended_and_records_its_rms(tmp_path):
 
 def test_random_starts_give_every_trip_a_fresh_open_water_start(tmp_path):
     records = run(tmp_path, starts='random').records
-    assert BorderLearningConfig().starts == 'random'   # the default
+    assert BorderLearningConfig().starts == 'continue'   # the default is the other
     tank_length, tank_width, margin = 3.0, 2.0, 0.5
     for r in records:
         x, y = r.start[:2]
@@ -120,8 +120,8 @@ def test_learn_border_command_writes_figures_6_5_and_6_6(tmp_path, capsys):
         assert {int(r['trip']) for r in csv.DictReader(handle)} == {1, 3}
     table = json.loads((out / 'q_table.json').read_text())
     assert table['meta']['command'] == 'aifi learn-border --trips 3 --seed 2 --steps 6'
-    assert BorderLearningConfig(initial_q=1.5, starts='continue').command() == \
-        'aifi learn-border --trips 300 --seed 0 --initial-q 1.5 --starts continue'
+    assert BorderLearningConfig(initial_q=1.5, starts='random').command() == \
+        'aifi learn-border --trips 300 --seed 0 --initial-q 1.5 --starts random'
 
 
 def test_learn_border_command_refuses_bad_input(tmp_path, capsys):

@@ -5,7 +5,6 @@ outputs, checkpoints and resumes."""
 import csv
 import json
 import statistics
-from importlib import resources
 
 import pytest
 
@@ -20,7 +19,6 @@ from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
 from aifi_msgs_py.enums import LevelAction
 from aifi_sim.tank import load_tank
 
-SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 TRIPS, STEPS, SEED = 8, 20, 0
 # Largest allowed difference of the mean per-trip RMS of the two paths (see the test).
 TOLERANCE = 0.15
@@ -37,9 +35,22 @@ def rms(results):
 
 
 @pytest.mark.ros
-def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id):
-    """The shipped table deployed from the same 8 open-water starts with the same simulator
-    seeds, 20 decisions a trip, in-process and through the four-node graph.
+def reference_table(path):
+    """The chapter's deployed policy (Figure 6.7): find-wall in open water, follow-wall at
+    the wall, as a Q-table file. Fixed here, so the test checks the transport, not whichever
+    table is shipped."""
+    from aifi_cognitive.q_learning import save_q_table
+    learner = QLearner(4, 4)
+    learner.q[0, LevelAction.FW] = 1.0
+    learner.q[1:, LevelAction.FLW] = 1.0
+    save_q_table(path, learner)
+    return learner
+
+
+def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id, tmp_path):
+    """The chapter's deployed policy (find-wall, then follow-wall) from the same 8 open-water
+    starts with the same simulator seeds, 20 decisions a trip, in-process and through the
+    four-node graph.
 
     Why the tolerance: from one start the per-trip RMS spreads with a standard deviation of
     about 0.5 (the approach to the wall from a random heading), so two independent sets of 8
@@ -50,23 +61,24 @@ def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id):
     a standard deviation of 0.09 (most under 0.03, a trip that diverged at a wall 0.3), so
     the mean of 8 differences has a standard error of about 0.03 and 0.15 is about 5 of
     them. The test can fail: the same starts in-process with the wander-only policy (what
-    a graph whose planner ignored its table would swim) differ from the shipped table by
+    a graph whose planner ignored its table would swim) differ from the reference policy by
     more than twice the tolerance, which is checked too.
     """
     tank = load_tank(None)
     starts = trip_starts(tank, TRIPS, SEED)
     seeds = [trip_seed(SEED, trip) for trip in range(1, TRIPS + 1)]
-    shipped, _ = load_q_table(SHIPPED_TABLE)
-    local = in_process(shipped, starts, seeds)
+    table = tmp_path / 'reference_table.json'
+    reference = reference_table(table)
+    local = in_process(reference, starts, seeds)
     ros = run_trips_via_ros(starts, seeds, steps=STEPS, mode='deploy',
-                            q_table=str(SHIPPED_TABLE), domain_id=ros_domain_id)
+                            q_table=str(table), domain_id=ros_domain_id)
     for a, b in zip(local, ros):
         # Decisions aligned to the trip start: as many, the camera over the same window.
         assert len(b.states) == len(b.actions) == STEPS and len(b.rewards) == STEPS - 1
         assert len(b.truth) == len(a.truth)
         assert b.truth[0].stamp - b.truth[-1].stamp == pytest.approx(
             a.truth[0].stamp - a.truth[-1].stamp, abs=1e-6)
-        assert b.actions[0] == a.actions[0] == shipped.greedy(0)   # the first decision at t0
+        assert b.actions[0] == a.actions[0] == LevelAction.FW   # the first decision at t0
     a, b = rms(local), rms(ros)
     diffs = [y - x for x, y in zip(a, b)]
     print(f'mean trip RMS in-process {statistics.mean(a):.3f} (sd {statistics.stdev(a):.3f}), '

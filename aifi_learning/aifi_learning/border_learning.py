@@ -17,30 +17,29 @@ The task, in the manner of a Gymnasium environment's documentation:
 * **Reward** (section 6.5.2, :func:`aifi_cognitive.mdp.level_reward`): +1
   when follow-wall keeps following the wall, -1 when it loses it, -3 on a
   bump, 0 otherwise.
-* **Start**: every trip at a fresh random pose in open water (every wall
-  beyond the IR's range, any heading) drawn from ``seed``
-  (``starts='random'``, default: the issue's "random start", and what
-  teaches the planner open water: the chapter's fish, put into the water
-  in open water, chose find-wall, Figure 6.7). With ``starts='continue'``
-  the first trip starts so and every later trip where the last one left
-  the fish (its pose; the simulator is restarted there, the fish at rest):
-  the 300 trips are then one learning swim cut into trips of 50 decisions,
-  Algorithm 6.2's single loop "while t < T_E".
+* **Start**: the first trip at a random pose in open water (every wall
+  beyond the IR's range, any heading) drawn from ``seed``. With
+  ``starts='continue'`` (default) every later trip starts where the last
+  one left the fish (its pose; the simulator is restarted there, the fish
+  at rest): the 300 trips are one learning swim cut into trips of 50
+  decisions, Algorithm 6.2's single loop "while t < T_E", and Figure 6.5
+  is "the fish trajectory during learning". With ``starts='random'`` every
+  trip starts at a fresh random open-water pose.
 * **End of a trip**: after ``steps`` decisions (Figure 6.6: 50). No
   update bridges two trips (:meth:`LevelPlanner.end_trip`).
 * **Arguments**: :class:`BorderLearningConfig`.
 
 What the two set-ups show (measured 2026-12-12, 300 trips, seeds 0-2; the
-README has the table). From random open-water starts the first seconds of
-every trip, swimming to a wall from a random heading, are much the same
-for a learned and an unlearned planner and weigh heavily in the trip's
-RMS error (about 0.6 even for a good table, against about 1.3 for
-wander), so the error curve (Figure 6.6) falls little. Continuing trips
-show the learning plainly (the error halves, to about 0.375, within 15 to
-35 trips) but visit open water only when the wall is lost, so the table
-may learn follow-wall's turn to the right there, which circles forever
-when deployed in open water. Neither reaches a last-50 error of 40 % of
-the first 50's: the planner learns within the first 50 trips.
+README has the table). Continuing trips show the learning plainly: the
+error falls to about 0.37 a trip (wall following) within 15 to 50 trips.
+From random open-water starts the first seconds of every trip, swimming to
+a wall from a random heading, are much the same for a learned and an
+unlearned planner and weigh heavily in the trip's RMS error (about 0.6 even
+for a good table, against about 1.3 for wander), so the error curve falls
+little. Continuing trips see open water only when the wall is lost, so
+they may learn follow-wall there; follow-wall swims straight on after
+``search_after`` without the wall, so such a table still finds a wall when
+deployed in open water (Figure 6.7).
 
 Algorithm 6.2 line 1 initialises Q "arbitrarily": by default at zero, a
 planner that "knows nothing" (section 6.5.2), which with ``ties = 'first'``
@@ -94,7 +93,7 @@ class BorderLearningConfig:
     epsilon: float = 0.01         # epsilon-greedy exploration (Figure 6.5)
     initial_q: float = 0.0        # Algorithm 6.2 line 1; zero: "knows nothing"
     ties: str = 'first'           # QLearner.select tie rule (see its docstring)
-    starts: str = 'random'        # 'random' or 'continue', see the module docstring
+    starts: str = 'continue'      # 'continue' or 'random', see the module docstring
     seed: int = 0                 # start pose, simulator noise, wander, epsilon-greedy
     tank_file: str = ''           # '' = the default tank
 

@@ -275,9 +275,9 @@ def build_parser():
     learn.add_argument('--trips', type=int, default=300, help='trips (default 300)')
     learn.add_argument('--steps', type=int, default=50, help='decisions per trip (default 50)')
     learn.add_argument('--seed', type=int, default=0)
-    learn.add_argument('--starts', choices=('random', 'continue'), default='random',
-                       help='random: a fresh open-water start every trip (default); continue: '
-                            'each trip where the last ended')
+    learn.add_argument('--starts', choices=('continue', 'random'), default='continue',
+                       help='continue: each trip where the last ended, the first in open water '
+                            '(default); random: a fresh open-water start every trip')
     learn.add_argument('--initial-q', type=float, default=None, metavar='Q',
                        help='initial Q-values (default 0: a planner that knows nothing; '
                             '1.4286 = 1 / (1 - gamma) starts it optimistic)')
