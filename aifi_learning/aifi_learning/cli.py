@@ -13,6 +13,15 @@ Subcommands:
 * ``aifi learn-swim --objective {sharp_turn,cruise_speed,efficiency}`` —
   Algorithm 6.1 on a swim pattern (in-process, or ``--via-ros``);
   ``aifi learn-sharp-turn`` is ``--objective sharp_turn``.
+* ``aifi learn-border`` — the q_learning_trainer: Q-learning of the tank
+  border exploration (Algorithm 6.2), Figures 6.5 and 6.6 (in-process, or
+  ``--via-ros``).
+* ``aifi lap`` — one lap of the tank with a learned Q-table, Figure 6.7.
+* ``aifi tune-follow-wall`` — Algorithm 6.1 on the follow-wall gains
+  (beyond the chapter).
+
+Bad input (a bad number, a corrupt checkpoint or table) ends with a message
+naming it and exit status 2, changing nothing.
 """
 
 import argparse
