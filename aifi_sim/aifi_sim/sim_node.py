@@ -13,14 +13,15 @@ Time. The simulator owns time: ``/clock`` advances one control tick
 (``1/control_rate``) at a time. *Free-running*: ticks follow the wall clock
 scaled by ``real_time_factor``. *Lockstep*: after publishing tick k >= 1 the
 node waits until every fish's ``tail_controller/commands`` has answered (a
-controller on a sim-time timer of the control period answers each tick), so
+controller answers each ``/clock`` tick), so
 a run with a seed is reproducible and as fast as the graph. Tick 0 (start
 or reset) needs no answer, since sim-time timers first fire one period
 after they start; but the first tick is taken only once every fish's
 command topic has a matched publisher and ``/clock`` a matched subscriber,
 so that no controller misses the start. If no answer comes within
 ``lockstep_timeout`` wall seconds it advances anyway and warns, so that a
-lone sim_node still runs (one tick per timeout). ``reset`` rebuilds the tank and fish
+lone sim_node still runs (one tick per timeout); the attribute
+``lockstep_timeouts`` counts those ticks. ``reset`` rebuilds the tank and fish
 from the current parameters; simulated time keeps counting (it never jumps
 back, which would confuse every sim-time timer in the graph). Its answer's
 message starts ``reset at t = <simulated time> s``. While ``paused`` is
@@ -123,6 +124,7 @@ class SimNode(Node):
         self._apply_timing()
         self._last_marker_tick = None
         self._timer = None
+        self.lockstep_timeouts = 0  # lockstep ticks taken without every answer (timed out)
         self._publish_tick()  # tick 0: the world as it starts
         self._restart_timer()
         self.get_logger().info(
@@ -265,6 +267,7 @@ class SimNode(Node):
                 self.get_logger().warn(
                     f'lockstep: {what} within {self.lockstep_timeout:g} s; advancing anyway',
                     throttle_duration_sec=10.0)
+                self.lockstep_timeouts += 1
                 self._advance()
             return
         if self._wall_start is None:

@@ -1,10 +1,11 @@
 """tail_beat: publishes a scripted travelling tail wave (:mod:`aifi_sim.tail_beat`).
 
-A test signal for the driver, for the demo and for the benchmark: on a
-timer of period ``1/control_rate`` on simulated time, it publishes the
-wave's three joint targets on ``tail_controller/commands``. Run it with
-``use_sim_time:=true`` next to ``sim_node``; in lockstep each timer firing
-is the answer that lets the simulator take its next tick.
+A test signal for the driver, for the demo and for the benchmark: for every
+control tick (``1/control_rate``) on ``/clock``, read off its own
+subscription (:mod:`aifi_msgs_py.ros_ticks`; a wall timer without
+``use_sim_time``), it publishes the wave's three joint targets on
+``tail_controller/commands``. Run it with ``use_sim_time:=true`` next to
+``sim_node``; in lockstep each answer lets the simulator take its next tick.
 """
 
 import math
@@ -14,6 +15,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_sim.tail_beat import TailBeat
 
 _RANGES = {
@@ -38,8 +40,9 @@ class TailBeatNode(Node):
         self.add_on_set_parameters_callback(self._check)
         self.publisher = self.create_publisher(
             Float64MultiArray, topics.TAIL_COMMANDS, ros_qos.for_topic(topics.TAIL_COMMANDS))
-        self.timer = self.create_timer(1.0 / self.get_parameter('control_rate').value, self._tick)
         self.start = None
+        self.ticks = ControlTicks(self, 1.0 / self.get_parameter('control_rate').value,
+                                  self._tick, on_jump_back=self._restart)
 
     @staticmethod
     def _check(params):
@@ -55,8 +58,10 @@ class TailBeatNode(Node):
                         amplitudes=tuple(scale * a for a in TailBeat().amplitudes),
                         phase_lag=g('phase_lag').value, bias=g('bias').value)
 
-    def _tick(self):
-        now = self.get_clock().now().nanoseconds * 1e-9
+    def _restart(self, now):
+        self.start = None   # a restarted simulator: the wave starts again
+
+    def _tick(self, now):
         if self.start is None:
             self.start = now
         self.publisher.publish(convert.tail_command_to_msg(self.beat().angles(now - self.start)))

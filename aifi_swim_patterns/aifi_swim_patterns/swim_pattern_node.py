@@ -1,9 +1,11 @@
 """swim_pattern_node: the swim-pattern layer as a reconfigurable node.
 
 A thin adapter over :class:`~aifi_swim_patterns.generator.SwimPatternGenerator`.
-On a timer of ``1/control_rate`` on simulated time it publishes the three
-joint targets on ``tail_controller/commands`` (so in lockstep every tick is
-answered), and ``buoyancy/command`` / ``cog/command`` when they change and
+For every control tick on ``/clock`` (its own subscription, see
+:mod:`aifi_msgs_py.ros_ticks`; a wall timer of ``1/control_rate`` without
+``use_sim_time``) it publishes the three joint targets on
+``tail_controller/commands`` (so in lockstep every tick is answered, exactly
+once), and ``buoyancy/command`` / ``cog/command`` when they change and
 once a second. It takes pattern names on ``swim_pattern/command``, says
 what runs on ``swim_pattern/active`` (on change, once a second, and right
 after each accepted command, which tells a client its command is in even
@@ -20,11 +22,12 @@ start (a running sharp turn is never changed; a running wave changes at its
 next beat). An unknown pattern name is refused with a warning and the fish
 keeps its pattern. The node runs on ``/clock`` unless told otherwise.
 
-A command takes effect from the next control tick: if the tick of the
-current simulated time has not been answered yet when a command arrives,
-it is answered first, with what ran before (and not again when its timer
-fires). So the first tick of a new pattern does not depend on whether the
-command or that tick's timer came first.
+A command takes effect from the next control tick: each tick is answered as
+its ``/clock`` message arrives, so a command is applied at the latest tick
+the node has seen (and answered with what ran before), and the next tick is
+the new pattern's first. (A sim-time timer answered later than the ``/clock``
+message; under the EventsExecutor it could be dispatched twice and skip the
+next tick, which sim_node then waited ``lockstep_timeout`` for.)
 
 If simulated time jumps back (a simulator restarted: its ``/clock`` starts
 again from 0) the node says so and starts afresh from stop, with its
@@ -41,6 +44,7 @@ from std_msgs.msg import Float64, Float64MultiArray, String
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import (default_to_sim_time, float_range, load_params_file,
                                      serve_setting_groups)
+from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_swim_patterns.generator import SwimOutput, SwimPatternGenerator
 from aifi_swim_patterns.params import PARAMETER_GROUPS
 
@@ -83,34 +87,24 @@ class SwimPatternNode(Node):
         self._last_vertical = None
         self._last_active = None
         self._last_repeat = None
-        self._last_now = None
-        self._last_tick = None
-        self.timer = self.create_timer(1.0 / self.get_parameter('control_rate').value, self._tick)
+        self.ticks = ControlTicks(self, 1.0 / self.get_parameter('control_rate').value,
+                                  self._tick, on_jump_back=self._restart)
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
 
     # -- patterns -------------------------------------------------------------------
 
-    def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
-
-    def _check_time(self, now):
+    def _restart(self, now):
         """Start afresh if simulated time went back (a restarted simulator)."""
-        if self._last_now is not None and now < self._last_now - 1e-9:
-            self.get_logger().warn(
-                f'simulated time jumped back from {self._last_now:.3f} s to {now:.3f} s '
-                '(simulator restarted?): starting afresh from stop')
-            self.generator = SwimPatternGenerator(
-                self.generator.params,
-                control_period=1.0 / self.get_parameter('control_rate').value)
-            self._last_vertical = self._last_active = self._last_repeat = None
-            self._last_tick = None
-        self._last_now = now
+        self.get_logger().warn(
+            f'simulated time jumped back to {now:.3f} s (simulator restarted?): '
+            'starting afresh from stop')
+        self.generator = SwimPatternGenerator(
+            self.generator.params,
+            control_period=1.0 / self.get_parameter('control_rate').value)
+        self._last_vertical = self._last_active = self._last_repeat = None
 
     def _on_command(self, msg):
-        now = self._now()
-        self._check_time(now)
-        if self._last_tick is None or now > self._last_tick:
-            self._tick()   # answer this tick with what ran before: see the module docstring
+        now = self.ticks.now   # the latest tick seen, answered already: see the module docstring
         try:
             self.generator.command(msg.data, now)
         except ValueError as exc:
@@ -122,12 +116,7 @@ class SwimPatternNode(Node):
                                        tail_pattern=g.tail, vertical_pattern=g.vertical).active
         self.active_pub.publish(String(data=self._last_active))
 
-    def _tick(self):
-        now = self._now()
-        self._check_time(now)
-        if self._last_tick is not None and now <= self._last_tick:
-            return   # this tick was answered already (when a command came first)
-        self._last_tick = now
+    def _tick(self, now):
         out = self.generator.update(now)
         self._tail_msg.data = list(out.joints)
         self.tail_pub.publish(self._tail_msg)
