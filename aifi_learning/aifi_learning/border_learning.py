@@ -165,12 +165,62 @@ class CheckpointError(ValueError):
     """A border-learning checkpoint that cannot be resumed; the message names the file."""
 
 
-def _setup(pose):
+def setup_of(pose):
+    """A FishSetup from a checkpointed pose [x, y, yaw, depth]."""
     return FishSetup(x=pose[0], y=pose[1], yaw=pose[2], depth=pose[3])
 
 
-def _pose(setup):
+def pose_of(setup):
+    """The pose [x, y, yaw, depth] of a FishSetup, as records and checkpoints keep it."""
     return [setup.x, setup.y, setup.yaw, setup.depth]
+
+
+def refused(path, reason):
+    """The CheckpointError for an unusable checkpoint at ``path``."""
+    return CheckpointError(f'checkpoint {path}: {reason} (resume with the same settings, '
+                           'or move the checkpoint away)')
+
+
+def read_trip_checkpoint(path, fmt, config, starts, not_ours=''):
+    """Read the part of a trainer's checkpoint that both trainers share.
+
+    Checks the format (``fmt``; ``not_ours`` is added to the message when it
+    differs) and that ``config`` matches the saved one (the number of trips
+    may grow), restores the start generator ``starts``, and returns
+    ``(state, records, next_start, last_track)``; ``CheckpointError`` naming
+    the file for anything unusable. Nothing is changed before all is read.
+    """
+    try:
+        state = json.loads(Path(path).read_text())
+        if not isinstance(state, dict) or state.get('format') != fmt:
+            raise ValueError(f'not a {fmt} file{not_ours}')
+        saved, ours = state['config'], dataclasses.asdict(config)
+        differ = {k: (saved.get(k), v) for k, v in ours.items()
+                  if k != 'trips' and saved.get(k) != v}
+        if differ:
+            raise ValueError('made with other settings: ' + ', '.join(
+                f'{k} {a!r} (now {b!r})' for k, (a, b) in differ.items()))
+        records = [TripRecord(**r) for r in state['records']]
+        if [r.trip for r in records] != list(range(1, len(records) + 1)):
+            raise ValueError('the trip records are not trips 1, 2, ...')
+        next_start = [float(v) for v in state['next_start']]
+        if len(next_start) != 4 or not all(math.isfinite(v) for v in next_start):
+            raise ValueError('"next_start" is not a finite pose')
+        version, internal, gauss = state['starts_rng']
+        starts_state = (version, tuple(internal), gauss)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise refused(path, exc) from None
+    starts.setstate(starts_state)
+    return state, records, setup_of(next_start), state.get('last_track')
+
+
+def trip_checkpoint(fmt, config, starts, next_start, last_track, records, **own):
+    """The document :func:`read_trip_checkpoint` reads, plus the trainer's ``own`` parts."""
+    version, internal, gauss = starts.getstate()
+    return {'format': fmt, 'config': dataclasses.asdict(config),
+            'starts_rng': [version, list(internal), gauss], 'next_start': pose_of(next_start),
+            'last_track': last_track, 'records': [dataclasses.asdict(r) for r in records],
+            **own}
 
 
 class BorderTrainer:
@@ -206,40 +256,23 @@ class BorderTrainer:
 
     def _resume(self):
         path = self.checkpoint_path
+        probe = random.Random()
+        state, records, next_start, last_track = read_trip_checkpoint(
+            path, CHECKPOINT_FORMAT, self.config, probe)
         try:
-            state = json.loads(path.read_text())
-            if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
-                raise ValueError(f'not a {CHECKPOINT_FORMAT} file')
-            saved = state['config']
-            ours = dataclasses.asdict(self.config)
-            differ = {k: (saved.get(k), v) for k, v in ours.items()
-                      if k != 'trips' and saved.get(k) != v}
-            if differ:
-                raise ValueError('made with other settings: ' + ', '.join(
-                    f'{k} {a!r} (now {b!r})' for k, (a, b) in differ.items()))
             learner = state['learner']
             q = [[float(v) for v in row] for row in learner['q']]
             if len(q) != N_LEVEL_STATES or any(len(r) != len(LevelAction) for r in q) or \
                     not all(math.isfinite(v) for r in q for v in r):
                 raise ValueError('"learner.q" is not a finite 4 x 4 table')
-            records = [TripRecord(**r) for r in state['records']]
-            if [r.trip for r in records] != list(range(1, len(records) + 1)):
-                raise ValueError('the trip records are not trips 1, 2, ...')
-            next_start = [float(v) for v in state['next_start']]
-            if len(next_start) != 4 or not all(math.isfinite(v) for v in next_start):
-                raise ValueError('"next_start" is not a finite pose')
-            rng_state = learner['rng']
-            starts_state = state['starts_rng']
-            self.learner.rng.bit_generator.state = rng_state
-            self._starts.setstate((starts_state[0], tuple(starts_state[1]), starts_state[2]))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same settings, '
-                                  'or move the checkpoint away)') from None
+            updates = int(learner['updates'])
+            self.learner.rng.bit_generator.state = learner['rng']
+        except (ValueError, KeyError, TypeError) as exc:
+            raise refused(path, exc) from None
+        self._starts.setstate(probe.getstate())
         self.learner.q[:, :] = q
-        self.learner.updates = int(learner['updates'])
-        self.records = records
-        self.next_start = _setup(next_start)
-        self.last_track = state.get('last_track')
+        self.learner.updates = updates
+        self.records, self.next_start, self.last_track = records, next_start, last_track
         self.log(f'resumed {path}: {len(records)} trips done')
 
     def _save(self):
@@ -250,13 +283,10 @@ class BorderTrainer:
                      action_names=[a.name for a in LevelAction],
                      meta={'trips': len(self.records), 'seed': c.seed, 'steps': c.steps,
                            'decision_period': c.decision_period, 'command': c.command()})
-        starts_state = self._starts.getstate()
-        state = {'format': CHECKPOINT_FORMAT, 'config': dataclasses.asdict(c),
-                 'learner': {'q': self.learner.q.tolist(), 'updates': self.learner.updates,
-                             'rng': self.learner.rng.bit_generator.state},
-                 'starts_rng': [starts_state[0], list(starts_state[1]), starts_state[2]],
-                 'next_start': _pose(self.next_start), 'last_track': self.last_track,
-                 'records': [dataclasses.asdict(r) for r in self.records]}
+        state = trip_checkpoint(
+            CHECKPOINT_FORMAT, c, self._starts, self.next_start, self.last_track, self.records,
+            learner={'q': self.learner.q.tolist(), 'updates': self.learner.updates,
+                     'rng': self.learner.rng.bit_generator.state})
         atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
         write_trips_csv(self.out / 'trips.csv', self.records)
 
@@ -279,7 +309,7 @@ class BorderTrainer:
         track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
         self.last_track = track
         self.records.append(TripRecord(
-            trip=trip, start=_pose(start), rms=position + heading, rms_position=position,
+            trip=trip, start=pose_of(start), rms=position + heading, rms_position=position,
             rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
             actions=result.actions, states=result.states, policy=self.learner.policy(),
             track=track if trip in FIGURE_TRIPS else None))

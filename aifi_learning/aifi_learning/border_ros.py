@@ -63,9 +63,7 @@ random draws. A checkpoint of the in-process trainer (same file name, other
 format) is refused, and vice versa.
 """
 
-import dataclasses
 import json
-import math
 import random
 import re
 import time
@@ -86,8 +84,9 @@ from aifi_msgs_py.files import atomic_write
 from aifi_sim.tank import load_tank
 from aifi_sim.world import FishSetup
 from aifi_cognitive.q_learning import load_q_table
-from aifi_learning.border_learning import (FIGURE_TRIPS, BorderLearningConfig, CheckpointError,
-                                           TripRecord, trip_seed, write_trips_csv)
+from aifi_learning.border_learning import (FIGURE_TRIPS, BorderLearningConfig, TripRecord,
+                                           pose_of, read_trip_checkpoint, refused,
+                                           trip_checkpoint, trip_seed, write_trips_csv)
 from aifi_learning.border_task import TripResult, random_start
 from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
 
@@ -277,14 +276,6 @@ def run_trips_via_ros(starts, seeds, steps=50, decision_period=1.0, mode='deploy
 
 # -- the trainer ------------------------------------------------------------------------------
 
-def _pose(setup):
-    return [setup.x, setup.y, setup.yaw, setup.depth]
-
-
-def _setup(pose):
-    return FishSetup(x=pose[0], y=pose[1], yaw=pose[2], depth=pose[3])
-
-
 class RosBorderTrainer:
     """:class:`~aifi_learning.border_learning.BorderTrainer`'s interface (``records``,
     ``tank``, ``learner`` after :meth:`run`, ``q_table_path``, ``last_track``, ``run``)
@@ -324,33 +315,14 @@ class RosBorderTrainer:
 
     def _resume(self):
         path = self.checkpoint_path
-        try:
-            state = json.loads(path.read_text())
-            if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
-                raise ValueError(f'not a {CHECKPOINT_FORMAT} file (an in-process run\'s? '
-                                 'resume it without --via-ros)')
-            saved, ours = state['config'], dataclasses.asdict(self.config)
-            differ = {k: (saved.get(k), v) for k, v in ours.items()
-                      if k != 'trips' and saved.get(k) != v}
-            if differ:
-                raise ValueError('made with other settings: ' + ', '.join(
-                    f'{k} {a!r} (now {b!r})' for k, (a, b) in differ.items()))
-            records = [TripRecord(**r) for r in state['records']]
-            if [r.trip for r in records] != list(range(1, len(records) + 1)):
-                raise ValueError('the trip records are not trips 1, 2, ...')
-            next_start = [float(v) for v in state['next_start']]
-            if len(next_start) != 4 or not all(math.isfinite(v) for v in next_start):
-                raise ValueError('"next_start" is not a finite pose')
-            table = state['table']
-            if records and not isinstance(table, str):
-                raise ValueError('"table" is missing')
-            starts_state = state['starts_rng']
-            self._starts.setstate((starts_state[0], tuple(starts_state[1]), starts_state[2]))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same settings, '
-                                  'or move the checkpoint away)') from None
-        self.records, self.next_start = records, _setup(next_start)
-        self.last_track, self.table_text = state.get('last_track'), table
+        state, records, next_start, last_track = read_trip_checkpoint(
+            path, CHECKPOINT_FORMAT, self.config, self._starts,
+            not_ours=" (an in-process run's? resume it without --via-ros)")
+        table = state.get('table')
+        if records and not isinstance(table, str):
+            raise refused(path, '"table" is missing')
+        self.records, self.next_start = records, next_start
+        self.last_track, self.table_text = last_track, table
         if table is not None:
             atomic_write(self.q_table_path, table)   # the table of the checkpointed trips only
         self.log(f'resumed {path}: {len(records)} trips done')
@@ -358,12 +330,8 @@ class RosBorderTrainer:
     def _save(self):
         if self.out is None:
             return
-        starts_state = self._starts.getstate()
-        state = {'format': CHECKPOINT_FORMAT, 'config': dataclasses.asdict(self.config),
-                 'starts_rng': [starts_state[0], list(starts_state[1]), starts_state[2]],
-                 'next_start': _pose(self.next_start), 'last_track': self.last_track,
-                 'table': self.table_text,
-                 'records': [dataclasses.asdict(r) for r in self.records]}
+        state = trip_checkpoint(CHECKPOINT_FORMAT, self.config, self._starts, self.next_start,
+                                self.last_track, self.records, table=self.table_text)
         atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
         write_trips_csv(self.out / 'trips.csv', self.records)
 
@@ -381,7 +349,7 @@ class RosBorderTrainer:
         track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
         self.last_track = track
         self.records.append(TripRecord(
-            trip=trip, start=_pose(start), rms=position + heading, rms_position=position,
+            trip=trip, start=pose_of(start), rms=position + heading, rms_position=position,
             rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
             actions=result.actions, states=result.states, policy=learner.policy(),
             track=track if trip in FIGURE_TRIPS else None))
