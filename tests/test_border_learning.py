@@ -10,6 +10,7 @@ import pytest
 from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
                                            CheckpointError, rms_ratio)
 from aifi_learning.cli import main as aifi
+from aifi_msgs_py.enums import LevelAction
 
 SMALL = dict(trips=4, steps=8, seed=5, starts='continue')
 
@@ -128,3 +129,22 @@ def test_learn_border_command_refuses_bad_input(tmp_path, capsys):
     assert aifi(['learn-border', '--trips', '0', '--out', str(tmp_path)]) == 2
     assert 'trips' in capsys.readouterr().err
     assert not (tmp_path / 'checkpoint.json').exists()
+
+
+@pytest.mark.slow
+def test_the_default_300_trip_run_makes_the_shipped_table_and_its_error_falls():
+    """``aifi learn-border --trips 300 --seed 0`` (about 80 s): the table it learns is the
+    shipped one, bit for bit; follow-wall is greedy where the wall is on the right (states 2
+    and 3 of Table 6.1); and the RMS error of the last 50 trips is below that of the first 50.
+    The issue's 40 % is not reached (58 % here; the README has six seeds and the reasons)."""
+    from importlib import resources
+    from aifi_cognitive.q_learning import load_q_table
+    trainer = BorderTrainer(BorderLearningConfig(), None, log=lambda *_: None)
+    trainer.run()
+    shipped, meta = load_q_table(resources.files('aifi_cognitive') / 'data' / 'border_q_table.json')
+    assert meta['command'] == trainer.config.command()
+    assert trainer.learner.q.tolist() == shipped.q.tolist()
+    assert trainer.learner.greedy(2) == trainer.learner.greedy(3) == LevelAction.FLW
+    ratio, first, last = rms_ratio(trainer.records)
+    print(f'RMS error of trips 1-50 {first:.3f}, 251-300 {last:.3f} ({ratio:.0%})')
+    assert last < first
