@@ -1,6 +1,8 @@
 """Algorithm 6.1 (aifi_learning.policy_gradient): each equation, the chapter's
 ambiguities as resolved, and convergence on a known noisy objective."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -106,3 +108,27 @@ def test_converges_near_an_interior_optimum_inside_the_bounds_and_stops_by_6_9()
     assert len(history.payoffs) < 200
     assert history.payoffs[-1] > history.payoffs[0] + 30
     assert history.alphas[-1] < history.alphas[0]  # (6.10) slowed it down as it settled
+
+
+def test_a_run_resumed_after_any_episode_ends_as_one_never_stopped():
+    """The state handed to on_episode (what a checkpoint saves) already holds the episode's
+    step-size update (6.10) and, on the last episode, the stop by (6.9): resuming from it
+    after any episode gives the uninterrupted history, and a finished run stays finished."""
+    def make():
+        # A smooth objective near its optimum: the payoff settles, so (6.10) shrinks alpha
+        # and (6.9) stops; deterministic, so a resumed run must repeat the rest exactly.
+        return PolicyGradientLearner(lambda t: -float(((t - 0.45) ** 2).sum()), [0.5, 0.5],
+                                     [0, 0], [1, 1], trials=4, repeats=1, window=5, tau=0.01,
+                                     max_episodes=30, seed=3)
+    states = []
+    whole = make()
+    history = whole.run(on_episode=lambda lrn, _: states.append(copy.deepcopy(lrn.state_dict())))
+    assert history.terminated_by.startswith('(6.9)') and len(history.payoffs) < 30
+    assert len(set(history.alphas)) > 1            # (6.10) changed alpha on the way
+    for k, state in enumerate(states, start=1):
+        resumed = make()
+        resumed.load_state_dict(state)
+        rest = resumed.run()
+        assert rest.payoffs[:k] == history.payoffs[:k]
+        assert rest.alphas == history.alphas and len(rest.payoffs) == len(history.payoffs)
+        assert rest.terminated_by == history.terminated_by

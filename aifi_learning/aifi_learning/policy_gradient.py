@@ -250,15 +250,23 @@ class PolicyGradientLearner:
         self.history = PGHistory(**state['history'])
 
     def run(self, on_episode=None):
-        """Lines 2-14: episodes until T_E or (6.9) holds over the last l; the history."""
+        """Lines 2-14: episodes until T_E or (6.9) holds over the last l; the history.
+
+        ``on_episode(learner, payoff)`` is called after each whole episode,
+        lines 9-12 included (the step size already adapted by 6.10, or the
+        stop by 6.9 recorded), so a checkpoint taken there resumes exactly;
+        a learning that had stopped stays stopped.
+        """
         cfg = self.config
-        while len(self.history.payoffs) < cfg.max_episodes:
+        while not self.history.terminated_by:
+            if len(self.history.payoffs) >= cfg.max_episodes:   # a checkpoint of T_E episodes
+                self.history.terminated_by = f'T_E = {cfg.max_episodes} episodes'
+                break
             payoff = self.episode()
-            if on_episode is not None:
-                on_episode(self, payoff)
             if self.adapt():
                 self.history.terminated_by = f'(6.9) over the last {cfg.window} episodes'
-                break
-        else:
-            self.history.terminated_by = f'T_E = {cfg.max_episodes} episodes'
+            elif len(self.history.payoffs) >= cfg.max_episodes:
+                self.history.terminated_by = f'T_E = {cfg.max_episodes} episodes'
+            if on_episode is not None:
+                on_episode(self, payoff)
         return self.history
