@@ -126,3 +126,34 @@ def test_a_non_number_is_refused_by_the_parser(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(['tune-follow-wall', '--episodes', 'many'])
     assert exit_.value.code == 2
+
+
+def test_a_stopped_tuning_resumes_from_its_checkpoint_as_if_never_stopped(tmp_path):
+    keywords = dict(trials=2, repeats=1, seed=4, workers=1, tuning=SHORT, log=lambda *_: None)
+    whole = bt.tune_follow_wall(episodes=3, **keywords)
+    checkpoint = tmp_path / 'checkpoint.json'
+    # Stopped after episode 1: the checkpoint of a 1-episode run is the same state.
+    with pytest.raises(RuntimeError):
+        def stop_after_one(line):
+            if line.startswith('episode 1/3'):
+                raise RuntimeError('killed')
+        bt.tune_follow_wall(episodes=3, checkpoint=checkpoint,
+                            **{**keywords, 'log': stop_after_one})
+    assert json.loads(checkpoint.read_text())['learner']['history']['payoffs'] == \
+        whole['history']['payoffs'][:1]
+    lines = []
+    resumed = bt.tune_follow_wall(episodes=3, checkpoint=checkpoint,
+                                  **{**keywords, 'log': lines.append})
+    assert any(line.startswith('resumed') and 'after episode 1' in line for line in lines)
+    assert resumed['history'] == whole['history']
+    assert resumed['per_episode'] == whole['per_episode']
+    assert resumed['learned'] == whole['learned']
+
+
+def test_a_corrupt_tuning_checkpoint_is_refused_by_name_and_left_alone(tmp_path):
+    checkpoint = tmp_path / 'checkpoint.json'
+    checkpoint.write_text('{"format": "aifi-follow-wall-tuning-checkpoint", "tun')
+    with pytest.raises(bt.CheckpointError, match='checkpoint.json'):
+        bt.tune_follow_wall(episodes=1, trials=2, repeats=1, workers=1, tuning=SHORT,
+                            log=lambda *_: None, checkpoint=checkpoint)
+    assert checkpoint.read_text().endswith('"tun')

@@ -262,12 +262,40 @@ def _print(line):
     print(line, flush=True)
 
 
+CHECKPOINT_FORMAT = 'aifi-follow-wall-tuning-checkpoint'
+
+
+class CheckpointError(ValueError):
+    """A tuning checkpoint that cannot be resumed; the message names the file."""
+
+
+def _resume(path, learner, evaluate, tuning, log):
+    """Load the checkpoint at ``path`` into ``learner`` and ``evaluate``; its per-episode rows."""
+    try:
+        state = json.loads(Path(path).read_text())
+        if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
+            raise ValueError(f'not a {CHECKPOINT_FORMAT} file')
+        if state.get('tuning') != json.loads(json.dumps(dataclasses.asdict(tuning))):
+            raise ValueError('made with other tuning settings')
+        next_seed, rows = int(state['next_seed']), list(state['per_episode'])
+        learner.load_state_dict(state['learner'])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f'checkpoint {path}: {exc} (resume with the same settings, '
+                              'or move the checkpoint away)') from None
+    evaluate.next_seed = next_seed
+    log(f'resumed {path} after episode {len(learner.history.payoffs)}')
+    return rows
+
+
 def tune_follow_wall(episodes=25, trials=30, repeats=3, seed=0, workers=None, tuning=None,
-                     log=_print):
+                     log=_print, checkpoint=None):
     """Algorithm 6.1 on the follow-wall gains, then the held-out before/after measurement.
 
     Returns a result dict (JSON-able): the learning history per episode, the
-    default and learned parameters, and both held-out summaries.
+    default and learned parameters, and both held-out summaries. With
+    ``checkpoint`` (a path) the learning's state is written there atomically
+    after every episode and resumed from it if it exists: a run stopped and
+    started again ends as one never stopped.
     """
     tuning = (tuning or FollowWallTuning()).check()
     check_counts(episodes, trials, repeats, workers, seed)
@@ -279,7 +307,9 @@ def tune_follow_wall(episodes=25, trials=30, repeats=3, seed=0, workers=None, tu
         trials=trials, repeats=repeats, max_episodes=episodes, seed=seed, evaluate=evaluate,
         **tuning.learner_keywords())
     per_episode = []
-    started = time.perf_counter()
+    if checkpoint is not None and Path(checkpoint).exists():
+        per_episode = _resume(checkpoint, learner, evaluate, tuning, log)
+    started, first = time.perf_counter(), len(learner.history.payoffs)
 
     def progress(lrn, payoff):
         t = len(lrn.history.payoffs)
@@ -288,11 +318,16 @@ def tune_follow_wall(episodes=25, trials=30, repeats=3, seed=0, workers=None, tu
                             'theta': lrn.history.thetas[-1],
                             **{key: base[key]['mean'] for key in
                                ('rms', 'position', 'heading', 'bumps')}})
+        if checkpoint is not None:
+            atomic_write(checkpoint, json.dumps({
+                'format': CHECKPOINT_FORMAT, 'tuning': dataclasses.asdict(tuning),
+                'next_seed': evaluate.next_seed, 'learner': lrn.state_dict(),
+                'per_episode': per_episode}) + '\n')
         elapsed = time.perf_counter() - started
         log(f'episode {t}/{episodes}: payoff {payoff:.4f}, RMS error {base["rms"]["mean"]:.4f} '
             f'(position {base["position"]["mean"]:.4f} m + heading '
             f'{base["heading"]["mean"]:.4f} rad), bumps {base["bumps"]["mean"]:.2f}, '
-            f'alpha {lrn.alpha:.4f}, ETA {elapsed / t * (episodes - t):.0f} s')
+            f'alpha {lrn.alpha:.4f}, ETA {elapsed / (t - first) * (episodes - t):.0f} s')
 
     try:
         history = learner.run(on_episode=progress)

@@ -212,7 +212,7 @@ def _tune_follow_wall(args):
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f'--out {args.out} is a file, not a folder')
     result = tune_follow_wall(args.episodes, args.trials, args.repeats, args.seed,
-                              workers=args.workers)
+                              workers=args.workers, checkpoint=Path(args.out) / 'checkpoint.json')
     held = result['held_out']
     before, after, gain = held['default']['rms'], held['learned']['rms'], held['rms_gain']
     print(f'{result["episodes"]} episodes in {result["wall_s"]:.1f} s '
@@ -331,7 +331,8 @@ def build_parser():
     tune.add_argument('--repeats', type=int, default=3, help='k (default 3)')
     tune.add_argument('--seed', type=int, default=0)
     tune.add_argument('--workers', type=int, default=None, help='processes (default: every core)')
-    tune.add_argument('--out', default='runs/follow_wall_tuning', help='output folder')
+    tune.add_argument('--out', default='runs/follow_wall_tuning',
+                      help='output folder; its checkpoint.json is resumed if present')
     tune.set_defaults(func=_tune_follow_wall)
     return parser
 
