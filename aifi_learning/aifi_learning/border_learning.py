@@ -223,36 +223,48 @@ def trip_checkpoint(fmt, config, starts, next_start, last_track, records, **own)
             **own}
 
 
-class BorderTrainer:
-    """Runs the trips one at a time (:meth:`run_trip`), with checkpoints in ``out``."""
+class TripsState:
+    """What both trainers keep of a run: its settings, where the next trip starts, the
+    records; and where its files go (``out``, or nowhere)."""
 
     def __init__(self, config=None, out=None, log=print):
         self.config = config or BorderLearningConfig()
         self.out = Path(out) if out is not None else None
         self.log = log
-        c = self.config
-        self.tank = load_tank(c.tank_file or None)
+        self.tank = load_tank(self.config.tank_file or None)
         self.offset = desired_path_offset()
+        self._starts = random.Random(self.config.seed)
+        self.next_start = random_start(self._starts, self.tank)
+        self.records: List[TripRecord] = []
+        self.last_track = None   # the latest trip's camera track (5 Hz), for Figure 6.5
+
+    @property
+    def checkpoint_path(self):
+        return self.out / 'checkpoint.json' if self.out is not None else None
+
+    @property
+    def q_table_path(self):
+        return self.out / 'q_table.json' if self.out is not None else None
+
+    @property
+    def done(self):
+        return len(self.records) >= self.config.trips
+
+
+class BorderTrainer(TripsState):
+    """Runs the trips one at a time (:meth:`run_trip`), with checkpoints in ``out``."""
+
+    def __init__(self, config=None, out=None, log=print):
+        super().__init__(config, out, log)
+        c = self.config
         self.learner = QLearner(N_LEVEL_STATES, len(LevelAction), alpha=c.alpha, gamma=c.gamma,
                                 epsilon=c.epsilon, seed=c.seed, initial_q=c.initial_q,
                                 ties=c.ties)
         self.planner = LevelPlanner(self.learner, learn=True)
-        self._starts = random.Random(c.seed)
-        self.next_start = random_start(self._starts, self.tank)
-        self.records: List[TripRecord] = []
-        self.last_track = None   # the latest trip's camera track (5 Hz), for Figure 6.5
         if self.out is not None and self.checkpoint_path.exists():
             self._resume()
 
     # -- files ---------------------------------------------------------------------
-
-    @property
-    def checkpoint_path(self):
-        return self.out / 'checkpoint.json'
-
-    @property
-    def q_table_path(self):
-        return self.out / 'q_table.json'
 
     def _resume(self):
         path = self.checkpoint_path
@@ -291,10 +303,6 @@ class BorderTrainer:
         write_trips_csv(self.out / 'trips.csv', self.records)
 
     # -- learning -------------------------------------------------------------------
-
-    @property
-    def done(self):
-        return len(self.records) >= self.config.trips
 
     def run_trip(self):
         """One trip from ``next_start``; records it, moves the start on, checkpoints."""

@@ -64,11 +64,8 @@ format) is refused, and vice versa.
 """
 
 import json
-import random
 import re
 import time
-from pathlib import Path
-from typing import List
 
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
@@ -81,14 +78,13 @@ from std_srvs.srv import Trigger
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
-from aifi_sim.tank import load_tank
 from aifi_sim.world import FishSetup
 from aifi_cognitive.q_learning import load_q_table
-from aifi_learning.border_learning import (FIGURE_TRIPS, BorderLearningConfig, TripRecord,
-                                           pose_of, read_trip_checkpoint, refused,
-                                           trip_checkpoint, trip_seed, write_trips_csv)
+from aifi_learning.border_learning import (FIGURE_TRIPS, TripRecord, TripsState, pose_of,
+                                           read_trip_checkpoint, refused, trip_checkpoint,
+                                           trip_seed, write_trips_csv)
 from aifi_learning.border_task import TripResult, random_start
-from aifi_learning.evaluation import desired_path_offset, trip_rms_parts
+from aifi_learning.evaluation import trip_rms_parts
 
 CHECKPOINT_FORMAT = 'aifi-border-learning-ros-checkpoint'
 DEFAULT_TIMEOUT = 30.0   # wall s without an answer or without simulated time moving
@@ -276,23 +272,15 @@ def run_trips_via_ros(starts, seeds, steps=50, decision_period=1.0, mode='deploy
 
 # -- the trainer ------------------------------------------------------------------------------
 
-class RosBorderTrainer:
+class RosBorderTrainer(TripsState):
     """:class:`~aifi_learning.border_learning.BorderTrainer`'s interface (``records``,
     ``tank``, ``learner`` after :meth:`run`, ``q_table_path``, ``last_track``, ``run``)
     over the composed node graph. See the module docstring."""
 
     def __init__(self, config=None, out=None, log=print, domain_id=None,
                  timeout=DEFAULT_TIMEOUT):
-        self.config = config or BorderLearningConfig()
-        self.out = Path(out) if out is not None else None
-        self.log, self.domain_id, self.timeout = log, domain_id, timeout
-        c = self.config
-        self.tank = load_tank(c.tank_file or None)
-        self.offset = desired_path_offset()
-        self._starts = random.Random(c.seed)
-        self.next_start = random_start(self._starts, self.tank)
-        self.records: List[TripRecord] = []
-        self.last_track = None
+        super().__init__(config, out, log)
+        self.domain_id, self.timeout = domain_id, timeout
         self.learner = None      # the planner's table, loaded after run()
         self.table_text = None   # q_table.json as the planner last saved it
         self.wall = 0.0
@@ -300,18 +288,6 @@ class RosBorderTrainer:
             self.out.mkdir(parents=True, exist_ok=True)
             if self.checkpoint_path.exists():
                 self._resume()
-
-    @property
-    def checkpoint_path(self):
-        return self.out / 'checkpoint.json'
-
-    @property
-    def q_table_path(self):
-        return self.out / 'q_table.json' if self.out is not None else None
-
-    @property
-    def done(self):
-        return len(self.records) >= self.config.trips
 
     def _resume(self):
         path = self.checkpoint_path
