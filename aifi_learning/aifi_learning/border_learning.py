@@ -250,6 +250,23 @@ class TripsState:
     def done(self):
         return len(self.records) >= self.config.trips
 
+    def record_trip(self, trip, start, result, policy):
+        """Keep trip ``trip`` (a TripResult from ``start``; ``policy`` the greedy action of
+        each state after it) with its RMS error, and move the next start on."""
+        position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
+        track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
+        self.last_track = track
+        self.records.append(TripRecord(
+            trip=trip, start=pose_of(start), rms=position + heading, rms_position=position,
+            rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
+            actions=result.actions, states=result.states, policy=policy,
+            track=track if trip in FIGURE_TRIPS else None))
+        if self.config.starts == 'continue' and result.truth:
+            end = result.truth[-1]
+            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
+        else:
+            self.next_start = random_start(self._starts, self.tank)
+
 
 class BorderTrainer(TripsState):
     """Runs the trips one at a time (:meth:`run_trip`), with checkpoints in ``out``."""
@@ -313,19 +330,7 @@ class BorderTrainer(TripsState):
         # its number and the table: what makes resuming exact.
         result = run_trip(self.planner, start, tank=self.tank, seed=trip_seed(c.seed, trip),
                           steps=c.steps, decision_period=c.decision_period)
-        position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
-        track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
-        self.last_track = track
-        self.records.append(TripRecord(
-            trip=trip, start=pose_of(start), rms=position + heading, rms_position=position,
-            rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
-            actions=result.actions, states=result.states, policy=self.learner.policy(),
-            track=track if trip in FIGURE_TRIPS else None))
-        if c.starts == 'continue' and result.truth:
-            end = result.truth[-1]
-            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
-        else:
-            self.next_start = random_start(self._starts, self.tank)
+        self.record_trip(trip, start, result, self.learner.policy())
         self._save()
         return self.records[-1]
 

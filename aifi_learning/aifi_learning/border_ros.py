@@ -80,11 +80,9 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.world import FishSetup
 from aifi_cognitive.q_learning import load_q_table
-from aifi_learning.border_learning import (FIGURE_TRIPS, TripRecord, TripsState, pose_of,
-                                           read_trip_checkpoint, refused, trip_checkpoint,
-                                           trip_seed, write_trips_csv)
-from aifi_learning.border_task import TripResult, random_start
-from aifi_learning.evaluation import trip_rms_parts
+from aifi_learning.border_learning import (TripsState, read_trip_checkpoint, refused,
+                                           trip_checkpoint, trip_seed, write_trips_csv)
+from aifi_learning.border_task import TripResult
 
 CHECKPOINT_FORMAT = 'aifi-border-learning-ros-checkpoint'
 DEFAULT_TIMEOUT = 30.0   # wall s without an answer or without simulated time moving
@@ -321,19 +319,7 @@ class RosBorderTrainer(TripsState):
             learner, _ = load_q_table(self.q_table_path)
         else:
             learner = planner.planner.learner   # in memory only: this process's planner
-        position, heading = trip_rms_parts(result.truth, self.tank, self.offset)
-        track = [[o.stamp, o.x, o.y, o.yaw] for o in result.truth[::5]]
-        self.last_track = track
-        self.records.append(TripRecord(
-            trip=trip, start=pose_of(start), rms=position + heading, rms_position=position,
-            rms_heading=heading, reward=result.total_reward, bumps=result.bumps,
-            actions=result.actions, states=result.states, policy=learner.policy(),
-            track=track if trip in FIGURE_TRIPS else None))
-        if c.starts == 'continue' and result.truth:
-            end = result.truth[-1]
-            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
-        else:
-            self.next_start = random_start(self._starts, self.tank)
+        self.record_trip(trip, start, result, learner.policy())
         self._save()
         return self.records[-1], client.lateness
 
