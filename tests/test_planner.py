@@ -125,11 +125,13 @@ def test_planner_node_end_trip_forgets_saves_and_restarts_the_decisions(graph, t
     clock = probe.create_publisher(Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
     now = [0.0]
     states, rewards = [], []
+    # Each message stamped with the simulated time the node decided at (the probe may get
+    # it a clock step later on a loaded machine).
     probe.create_subscription(UInt8, '/aifi/' + topics.COGNITIVE_STATE,
-                              lambda m: states.append(now[0]),
+                              lambda m: states.append(round(node.last_decision_time, 6)),
                               ros_qos.for_topic(topics.COGNITIVE_STATE))
     probe.create_subscription(Float64, '/aifi/' + topics.COGNITIVE_REWARD,
-                              lambda m: rewards.append(now[0]),
+                              lambda m: rewards.append(round(node.last_decision_time, 6)),
                               ros_qos.for_topic(topics.COGNITIVE_REWARD))
     client = probe.create_client(Trigger, '/aifi/' + topics.COGNITIVE_END_TRIP_SERVICE)
     assert client.wait_for_service(timeout_sec=5.0)

@@ -3,7 +3,8 @@
 A thin adapter over :class:`~aifi_cognitive.planner.LevelPlanner`. It feeds
 the event extractor from ``ir/front``, ``ir/left``, ``ir/right`` (a sample
 when all three of one stamp have arrived) and the accelerometer on
-``imu``; every ``decision_period`` simulated seconds it takes one step of
+``imu``; every ``decision_period`` simulated seconds (counted off ``/clock`` by
+:class:`~aifi_msgs_py.ros_ticks.ControlTicks`, not a sim-time timer) it takes one step of
 Algorithm 6.2 and publishes the chosen behaviour on ``behaviour/command``,
 the state on ``cognitive/state`` and the reward of the previous action on
 ``cognitive/reward``.
@@ -26,7 +27,7 @@ ends the trip in progress and begins the next, as
 :meth:`LevelPlanner.end_trip` (no update bridges the two trips; the event
 history is forgotten, since the fish has been put somewhere else), the
 table saved (learn mode with a file), then the new trip's first decision
-at once and the decision timer restarted, so that later decisions fall
+at once and the decision ticks restarted, so that later decisions fall
 every ``decision_period`` after the trip's start rather than on the
 node's old phase. Call it right after the simulator's ``reset`` (best with
 the simulator ``paused``, so the first decision is taken on the reset
@@ -46,6 +47,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
                                      refuse_non_finite, settings_from_parameters)
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES, EventConfig
@@ -111,7 +113,11 @@ class PlannerNode(Node):
         self.reward_pub = self.create_publisher(Float64, topics.COGNITIVE_REWARD,
                                                 qos(topics.COGNITIVE_REWARD))
         self.decisions = 0
-        self.timer = self.create_timer(self.get_parameter('decision_period').value, self._decide)
+        self.last_decision_time = None
+        # From /clock itself, not a sim-time timer: rclpy 7.1.6's EventsExecutor can dispatch
+        # such a timer twice for one tick and then miss a decision (aifi_msgs_py.ros_ticks).
+        self.ticks = ControlTicks(self, self.get_parameter('decision_period').value,
+                                  self._decide)
         self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
         self.get_logger().info(f'planner_node ready: {mode}, table '
                                f'{self.path or "in memory"} ({learner.updates} updates so far)')
@@ -195,9 +201,10 @@ class PlannerNode(Node):
             response.message = f'trip ended, but the table could not be saved: {exc}'
             self.get_logger().error(response.message)
             return response
-        self._decide()           # the new trip's first decision, now
-        self.timer.reset()       # the next one decision_period from now
-        now = self.get_clock().now().nanoseconds * 1e-9
+        self.ticks.restart()     # the next decision one decision_period from now
+        now = self.ticks.last_tick if self.ticks.sim_time else \
+            self.get_clock().now().nanoseconds * 1e-9
+        self._decide(now)        # and the new trip's first decision at once
         response.success = True
         response.message = (f'trip started at t = {now:.3f} s, decision {self.decisions}; '
                              + (f'table saved to {saved}' if saved is not None else
@@ -205,9 +212,11 @@ class PlannerNode(Node):
                                                        else 'no q_table file') + ')'))
         return response
 
-    def _decide(self):
+    def _decide(self, now):
+        """One step of Algorithm 6.2 at (simulated) time ``now``, s."""
         step = self.planner.decide()
         self.decisions += 1
+        self.last_decision_time = now
         self.command_pub.publish(String(data=step.action.behaviour.value))
         self.state_pub.publish(UInt8(data=step.state))
         if step.reward is not None:

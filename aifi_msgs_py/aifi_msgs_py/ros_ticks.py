@@ -69,6 +69,13 @@ class ControlTicks:
             self.last_tick = now
             self._on_tick(now)
 
+    def restart(self):
+        """Count the period afresh from the latest time seen (the next tick one period on)."""
+        if self.timer is not None:
+            self.timer.reset()
+            self.now = self._clock_now()
+        self.last_tick = self.now
+
     def destroy(self):
         if self.subscription is not None:
             self.node.destroy_subscription(self.subscription)
