@@ -356,6 +356,20 @@ def figure_trips(trainer):
     return shown
 
 
+def write_border_figures(trainer, out):
+    """Figures 6.5 (trajectories during learning) and 6.6 (RMS error per trip), PNG + CSV,
+    under ``out``; returns the paths written."""
+    from aifi_learning import figures
+    from aifi_learning.evaluation import desired_path_offset
+    out = Path(out)
+    written = [out / 'figure_6_5_trajectories.png', out / 'figure_6_5_trajectories.csv',
+               out / 'figure_6_6_rms.png', out / 'figure_6_6_rms.csv']
+    figures.learning_trajectories(figure_trips(trainer), trainer.tank, desired_path_offset(),
+                                  *written[:2])
+    figures.rms_curve(trainer.records, *written[2:])
+    return written
+
+
 def rms_ratio(records, window=50):
     """Mean RMS of the last ``window`` trips over that of the first ``window`` (Figure 6.6)."""
     if len(records) < 2 * window:

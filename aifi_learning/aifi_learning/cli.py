@@ -73,10 +73,8 @@ def _explore(args):
 
 
 def _learn_border(args):
-    from aifi_learning import figures
-    from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
-                                               figure_trips, rms_ratio)
-    from aifi_learning.evaluation import desired_path_offset
+    from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer, rms_ratio,
+                                               write_border_figures)
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
     optional = {'initial_q': args.initial_q} if args.initial_q is not None else {}
@@ -88,10 +86,7 @@ def _learn_border(args):
     trainer = BorderTrainer(config, out)
     trainer.run()
     records = trainer.records
-    figures.learning_trajectories(figure_trips(trainer), trainer.tank, desired_path_offset(),
-                                  out / 'figure_6_5_trajectories.png',
-                                  out / 'figure_6_5_trajectories.csv')
-    figures.rms_curve(records, out / 'figure_6_6_rms.png', out / 'figure_6_6_rms.csv')
+    write_border_figures(trainer, out)
     learner = trainer.learner
     for state, name in enumerate(LEVEL_STATE_NAMES):
         print(f'{name:>22}: {LevelAction(learner.greedy(state)).name}  '
@@ -163,11 +158,8 @@ def _swim_via_ros(args, checkpoint, objective):
 
 def _learn_swim(args):
     """``aifi learn-swim --objective X`` (and ``learn-sharp-turn``, its sharp_turn alias)."""
-    import json
-    from aifi_learning.figures import learning_curve, sharp_turn_curve
-    from aifi_learning.swim_learning import learn_swim_pattern
+    from aifi_learning.swim_learning import learn_swim_pattern, write_swim_outputs
     from aifi_learning.swim_objectives import get_objective
-    from aifi_msgs_py.files import atomic_write
     objective = get_objective(args.objective)
     name = objective.name
     out = Path(args.out if args.out is not None else f'runs/{name}') if args.out != '' else None
@@ -186,21 +178,8 @@ def _learn_swim(args):
     print('learned: ' + ', '.join(f'{n} = {v:.3f}'
                                   for n, v in zip(objective.names, history.thetas[-1])))
     if out:
-        atomic_write(out / f'{name}_learning.json',
-                     json.dumps({'wall_s': wall, 'via': via, 'objective': name,
-                                 'names': objective.names, **history.to_dict()},
-                                indent=1) + '\n')
-        if name == 'sharp_turn':
-            figure = 'figure_6_3_sharp_turn'
-            sharp_turn_curve(history.payoffs, out / f'{figure}.png', out / f'{figure}.csv')
-        else:
-            figure = f'{name}_curve'
-            learning_curve(history.payoffs, out / f'{figure}.png', out / f'{figure}.csv',
-                           f'{name}_{objective.unit.replace("/", "_per_")}',
-                           f'{objective.label} ({objective.unit})',
-                           f'{name} learning (Algorithm 6.1, m = {args.trials}, '
-                           f'k = {args.repeats})')
-        print(f'wrote {out}/{name}_learning.json, {figure}.png and .csv')
+        written = write_swim_outputs(out, objective, history, wall, via, args.trials, args.repeats)
+        print(f'wrote {", ".join(str(p) for p in written)}')
     return 0
 
 

@@ -65,8 +65,14 @@ def _score(track, states, tank, bumps, wall, via):
 
 
 def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, seed=3,
-            via_ros=False, domain_id=None):
-    """Deploy ``q_table`` (default: the shipped table) for ``duration`` simulated s."""
+            via_ros=False, domain_id=None, swim_parameters=None, record=None):
+    """Deploy ``q_table`` (default: the shipped table) for ``duration`` simulated s.
+
+    ``swim_parameters``: ``{ROS parameter name: value}`` of swim_pattern_node (e.g. a
+    learned ``sharp_turn.*`` set), applied on both paths. ``record`` (``via_ros`` only):
+    a bag directory; a ``bag_recorder`` node composed beside the graph writes every
+    topic there as a rosbag2 (MCAP).
+    """
     from aifi_cognitive.q_learning import load_q_table
     q_table = str(q_table or SHIPPED_TABLE)
     tank_file = str(tank_file or OBSTACLE_TANK)
@@ -75,26 +81,46 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
     if duration <= 0 or not math.isfinite(duration):
         raise ValueError(f'duration = {duration!r} must be a positive number of seconds')
     started = time.perf_counter()
+    if record is not None and not via_ros:
+        raise ValueError('a recording needs the node graph: record= needs via_ros=True')
+    swim_parameters = dict(swim_parameters or {})
     if via_ros:
-        track, states, bumps = _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id)
+        track, states, bumps = _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id,
+                                            swim_parameters, record)
     else:
-        track, states, bumps = _lap_in_process(learner, tank, start, duration, seed)
+        track, states, bumps = _lap_in_process(learner, tank, start, duration, seed,
+                                               swim_parameters)
     return _score(track, states, tank, bumps, time.perf_counter() - started,
                   'ros' if via_ros else 'in-process')
 
 
-def _lap_in_process(learner, tank, start, duration, seed):
+def swim_params_from_parameters(swim_parameters):
+    """The swim-pattern generator's parameter groups with ``{'group.name': value}`` set."""
+    from aifi_swim_patterns.generator import default_params
+    groups = dict(default_params())
+    for key, value in swim_parameters.items():
+        group, _, name = key.partition('.')
+        if group not in groups or not hasattr(groups[group], name):
+            raise ValueError(f'{key!r} is not a swim_pattern_node parameter')
+        groups[group] = dataclasses.replace(groups[group], **{name: float(value)})
+    return groups
+
+
+def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None):
     from aifi_cognitive.planner import LevelPlanner
     from aifi_learning.border_task import run_trip
     planner = LevelPlanner(learner, learn=False)
     steps = max(1, round(duration))
+    swim_params = swim_params_from_parameters(swim_parameters) if swim_parameters else None
     result = run_trip(planner, FishSetup(*start[:2], yaw=start[2], depth=start[3]), tank=tank,
-                      seed=seed, steps=steps, decision_period=duration / steps)
+                      seed=seed, steps=steps, decision_period=duration / steps,
+                      swim_params=swim_params)
     period = duration / steps
     return result.truth, [(i * period, s) for i, s in enumerate(result.states)], result.bumps
 
 
-def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id):
+def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_parameters=None,
+                 record=None):
     from nav_msgs.msg import Odometry
     from std_msgs.msg import UInt8
 
@@ -110,7 +136,10 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id):
         sim = graph.add(SimNode, namespace='aifi', parameters={
             'lockstep': True, 'seed': int(seed), 'tank_file': tank_file,
             'start_poses': [float(v) for v in start]})
-        graph.add(SwimPatternNode, namespace='aifi')
+        if record is not None:
+            from aifi_learning.recording import BagRecorderNode
+            graph.add(BagRecorderNode, parameters={'output': str(record)})
+        graph.add(SwimPatternNode, namespace='aifi', parameters=dict(swim_parameters or {}))
         graph.add(BehaviourNode, namespace='aifi')
         graph.add(PlannerNode, namespace='aifi', parameters={'mode': 'deploy',
                                                              'q_table': q_table})

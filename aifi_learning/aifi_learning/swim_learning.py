@@ -149,3 +149,25 @@ def learn_swim_pattern(episodes=50, trials=30, repeats=3, seed=0, workers=None, 
     finally:
         evaluate.close()
     return learner, history, time.perf_counter() - started
+
+
+def write_swim_outputs(out, objective, history, wall, via, trials, repeats):
+    """The learning's record (JSON) and its curve (PNG + CSV; Figure 6.3 for the sharp turn)
+    under ``out``; returns the paths written."""
+    from aifi_learning.figures import learning_curve, sharp_turn_curve
+    objective = get_objective(objective)
+    name, out = objective.name, Path(out)
+    record = atomic_write(out / f'{name}_learning.json',
+                          json.dumps({'wall_s': wall, 'via': via, 'objective': name,
+                                      'names': objective.names, **history.to_dict()},
+                                     indent=1) + '\n')
+    if name == 'sharp_turn':
+        figure = out / 'figure_6_3_sharp_turn'
+        sharp_turn_curve(history.payoffs, figure.with_suffix('.png'), figure.with_suffix('.csv'))
+    else:
+        figure = out / f'{name}_curve'
+        learning_curve(history.payoffs, figure.with_suffix('.png'), figure.with_suffix('.csv'),
+                       f'{name}_{objective.unit.replace("/", "_per_")}',
+                       f'{objective.label} ({objective.unit})',
+                       f'{name} learning (Algorithm 6.1, m = {trials}, k = {repeats})')
+    return [record, figure.with_suffix('.png'), figure.with_suffix('.csv')]
