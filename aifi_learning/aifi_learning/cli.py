@@ -2,6 +2,11 @@
 
 Subcommands:
 
+* ``aifi report`` — the main job (``make run``): Algorithm 6.1 on the sharp
+  turn, Q-learning of the border task, then one lap of the tank through the
+  node graph with both learned layers, recorded; figures, a summary table
+  next to the chapter's numbers and the rosbag2 under ``--out``.
+
 * ``aifi demo`` — bring up ``sim_node`` with a scripted tail beat (composed,
   lockstep) for ``--duration`` simulated seconds and write a trajectory plot
   (PNG) and a summary (JSON; distance, speed in body lengths per second,
@@ -54,6 +59,19 @@ def _demo(args):
           f'heading change {summary["heading_change_deg"]:+.1f} deg, '
           f'{summary["real_time_factor"]:.0f}x real time')
     print(f'wrote {png} and {out / "summary.json"}')
+    return 0
+
+
+def _report(args):
+    """The main job: learn both layers, lap the tank through the graph, write the report."""
+    import datetime
+    from aifi_learning.main_job import run_main_job
+    out = args.out or datetime.datetime.now(datetime.timezone.utc).strftime(
+        'runs/report-%Y%m%d-%H%M%S')
+    run_main_job(out, seed=args.seed, pg_episodes=args.pg_episodes, trials=args.trials,
+                 repeats=args.repeats, trips=args.trips, steps=args.steps,
+                 lap_duration=args.lap_duration, workers=args.workers,
+                 record=not args.no_record)
     return 0
 
 
@@ -235,6 +253,26 @@ def _add_swim_learning_options(parser):
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
+    report = sub.add_parser(
+        'report', help='the main job: Algorithm 6.1 on the sharp turn, Q-learning of the '
+                       'border task, one recorded lap through the node graph; a report folder')
+    report.add_argument('--out', default=None,
+                        help='report folder (default: a new runs/report-<UTC time>); give a '
+                             "stopped job's folder to resume it")
+    report.add_argument('--seed', type=int, default=0)
+    report.add_argument('--pg-episodes', type=int, default=50,
+                        help='sharp-turn episodes (default 50, the chapter\'s protocol)')
+    report.add_argument('--trials', type=int, default=30, help='m (default 30)')
+    report.add_argument('--repeats', type=int, default=3, help='k (default 3)')
+    report.add_argument('--trips', type=int, default=300, help='border trips (default 300)')
+    report.add_argument('--steps', type=int, default=50, help='decisions per trip (default 50)')
+    report.add_argument('--lap-duration', type=float, default=110.0,
+                        help='simulated s of the final lap (default 110)')
+    report.add_argument('--workers', type=int, default=None,
+                        help='processes for the sharp turn (default: every core)')
+    report.add_argument('--no-record', action='store_true',
+                        help='do not record the lap (no rosbag2)')
+    report.set_defaults(func=_report)
     demo = sub.add_parser('demo', help='swim with a scripted tail beat; write plot + summary')
     demo.add_argument('--duration', type=float, default=20.0, help='simulated seconds (default 20)')
     demo.add_argument('--out', default='runs/demo', help='output folder (default runs/demo)')

@@ -1,0 +1,201 @@
+"""The main job (``aifi report``, the README's run command): learn, then show the whole
+architecture, and write a report folder.
+
+Three stages, each one of the chapter's experiments at its own layer, each feeding the next:
+
+1. **Swim-pattern layer** — Algorithm 6.1 tunes the sharp turn in-process (the chapter's
+   protocol: m = 30 trials repeated k = 3 times per episode; ``pg_episodes`` of them,
+   50 by default, under a minute on two cores): Figure 6.3.
+2. **Cognitive layer** — Algorithm 6.2 learns the border exploration task's Q-table
+   in-process (300 trips of 50 decisions, section 6.5.2): Figures 6.5 and 6.6.
+3. **The whole graph** — ``sim_node``, ``swim_pattern_node`` (with the learned sharp turn,
+   which avoid-obstacle swims), ``behaviour_node`` and ``planner_node`` (deploying the
+   learned table) composed in lockstep, one lap of the tank with the post (Figure 6.7),
+   every topic recorded to a rosbag2 (MCAP) by a ``bag_recorder`` node.
+
+Then ``summary.md`` (and ``summary.json``): this run's numbers next to the chapter's.
+Learning stages checkpoint in the report folder as their own commands do, so a job
+stopped half-way and started again with the same ``--out`` resumes; a folder that
+already holds a finished report is refused, not overwritten.
+"""
+
+import contextlib
+import json
+import math
+import time
+from pathlib import Path
+
+from aifi_msgs_py.files import atomic_write
+
+# The report folder's layout: every file a finished report holds (checked by the tests).
+FIGURES = ('figure_6_3_sharp_turn', 'figure_6_5_trajectories', 'figure_6_6_rms',
+           'figure_6_7_lap')
+RECORDING = 'lap_recording'
+SUMMARY_MD, SUMMARY_JSON = 'summary.md', 'summary.json'
+
+# The chapter's numbers (section 6.5 and DESIGN.md 6).
+CHAPTER = {
+    'sharp_turn': 'about 50° → about 110° in 50 episodes (m = 30, k = 3), 90 hours on the fish',
+    'border': 'RMS error "decreases and converges to a low value" over 300 trips of 50 steps '
+              '(Figure 6.6); α = 0.5, γ = 0.3, ε = 0.01',
+    'policy': 'follow-wall with the wall on the right',
+    'lap': '105 s round the real tank, an obstacle avoided by a sharp left turn',
+}
+
+
+def check_report_folder(out):
+    """Refuse a folder holding a finished report (or a file in the way), naming it."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f'{out} exists and is not a folder')
+    if (out / SUMMARY_JSON).exists():
+        raise ValueError(f'{out} already holds a finished report ({SUMMARY_JSON}); '
+                         'choose another --out or move it away')
+
+
+def recording_path(out):
+    """Where the lap's bag goes: ``lap_recording``, or ``lap_recording-N`` if an earlier
+    stopped job left one (a user's recording is never overwritten)."""
+    out = Path(out)
+    path, n = out / RECORDING, 1
+    while path.exists():
+        path, n = out / f'{RECORDING}-{n}', n + 1
+    return path
+
+
+def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3, trips=300,
+                 steps=50, lap_duration=110.0, workers=None, record=True, domain_id=None,
+                 log=print):
+    """Run the three stages into ``out``; returns the summary (also written there)."""
+    from aifi_cognitive.events import LEVEL_STATE_NAMES
+    from aifi_msgs_py.enums import LevelAction
+    from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer, rms_ratio,
+                                               write_border_figures)
+    from aifi_learning.lap import OBSTACLE_TANK, run_lap, write_lap
+    from aifi_learning.swim_learning import learn_swim_pattern, write_swim_outputs
+    from aifi_learning.swim_objectives import get_objective
+    from aifi_sim.tank import load_tank
+
+    for name, value, low in (('pg_episodes', pg_episodes, 1), ('trials', trials, 1),
+                             ('repeats', repeats, 1), ('trips', trips, 1), ('steps', steps, 1)):
+        if not isinstance(value, int) or value < low:
+            raise ValueError(f'{name} = {value!r} must be an integer >= {low}')
+    if not (isinstance(lap_duration, (int, float)) and math.isfinite(lap_duration)
+            and lap_duration > 0):
+        raise ValueError(f'lap_duration = {lap_duration!r} must be a positive number of seconds')
+    out = Path(out)
+    check_report_folder(out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    summary = {'seed': seed, 'stages': {}}
+
+    # 1. Swim-pattern layer: Algorithm 6.1 on the sharp turn.
+    log(f'[1/3] swim-pattern layer: Algorithm 6.1 on the sharp turn, {pg_episodes} episodes '
+        f'of m = {trials}, k = {repeats} (in-process)')
+    objective = get_objective('sharp_turn')
+    _, history, wall = learn_swim_pattern(pg_episodes, trials, repeats, seed, workers=workers,
+                                          log=log, checkpoint=out / 'checkpoint_sharp_turn.json')
+    write_swim_outputs(out, objective, history, wall, 'in-process', trials, repeats)
+    learned_turn = dict(zip(objective.parameter_names, (float(v) for v in history.thetas[-1])))
+    summary['stages']['sharp_turn'] = {
+        'episodes': len(history.payoffs), 'first_deg': history.payoffs[0],
+        'last_deg': history.payoffs[-1], 'best_deg': max(history.payoffs),
+        'terminated_by': history.terminated_by, 'wall_s': wall, 'learned': learned_turn}
+
+    # 2. Cognitive layer: Algorithm 6.2 on the border exploration task.
+    log(f'[2/3] cognitive layer: Q-learning of the border exploration, {trips} trips of '
+        f'{steps} decisions (in-process)')
+    border_started = time.perf_counter()
+    trainer = BorderTrainer(BorderLearningConfig(trips=trips, steps=steps, seed=seed), out,
+                            log=log)
+    trainer.run()
+    write_border_figures(trainer, out)
+    records = trainer.records
+    window = min(50, len(records) // 2) or 1
+    ratio, first, last = (rms_ratio(records, window) if len(records) >= 2 * window
+                          else (math.nan, records[0].rms, records[-1].rms))
+    policy = [LevelAction(trainer.learner.greedy(s)).name for s in range(len(LEVEL_STATE_NAMES))]
+    summary['stages']['border'] = {
+        'trips': len(records), 'window': window, 'first_rms': first, 'last_rms': last,
+        'ratio': ratio, 'greedy_policy': dict(zip(LEVEL_STATE_NAMES, policy)),
+        'wall_s': time.perf_counter() - border_started, 'q_table': str(trainer.q_table_path)}
+
+    # 3. The whole graph: one lap with both learned layers, recorded.
+    bag = recording_path(out) if record else None
+    log(f'[3/3] the node graph: one lap of the tank with the post, {lap_duration:g} simulated s, '
+        f'learned sharp turn and Q-table' + (f', recording every topic to {bag}' if bag else ''))
+    with _own_domain(domain_id) as lap_domain:
+        lap = run_lap(trainer.q_table_path, OBSTACLE_TANK, duration=lap_duration, seed=seed,
+                      via_ros=True, domain_id=lap_domain, swim_parameters=learned_turn,
+                      record=bag)
+    write_lap(lap, load_tank(str(OBSTACLE_TANK)), out)
+    summary['stages']['lap'] = dict(lap.summary(), recording=str(bag) if bag else None)
+    if bag is not None:
+        from aifi_learning.recording import read_bag_summary
+        topics = read_bag_summary(bag)
+        summary['stages']['lap']['recorded_topics'] = {
+            topic: {'type': msgtype, 'messages': count}
+            for topic, (msgtype, count) in sorted(topics.items())}
+
+    summary['wall_s'] = time.perf_counter() - started
+    atomic_write(out / SUMMARY_MD, summary_table(summary))
+    atomic_write(out / SUMMARY_JSON, json.dumps(summary, indent=1, default=_plain) + '\n')
+    log(f'report in {out} after {summary["wall_s"]:.0f} s: {SUMMARY_MD}, figures '
+        f'{", ".join(FIGURES)}' + (f', {bag.name}' if bag else ''))
+    return summary
+
+
+@contextlib.contextmanager
+def _own_domain(domain_id):
+    """``domain_id``, or a ROS domain no other graph on this host is using: the lap is a
+    lockstep run whose ``/clock`` must not meet another simulator's (the recording, not a
+    live view, is how to watch it)."""
+    if domain_id is not None:
+        yield domain_id
+        return
+    import domain_coordinator
+    with domain_coordinator.domain_id() as free:
+        yield free
+
+
+def _plain(value):
+    return float(value) if hasattr(value, '__float__') else str(value)
+
+
+def summary_table(summary):
+    """The report's Markdown: a table of this run's results next to the chapter's."""
+    st, border, lap = (summary['stages'][k] for k in ('sharp_turn', 'border', 'lap'))
+    gain = st['last_deg'] / st['first_deg'] if st['first_deg'] > 0 else math.nan
+    ratio = border['ratio']
+    ratio_text = f' ({ratio:.0%})' if math.isfinite(ratio) else ''
+    lap_text = 'no full lap' if lap['lap_s'] is None else f'{lap["lap_s"]:.0f} s'
+    found = ('wall not found' if lap['wall_found_s'] is None
+             else f'wall found after {lap["wall_found_s"]:.0f} s')
+    closest = lap.get('closest_obstacle_m')
+    rows = [
+        ('Sharp turn (Algorithm 6.1): turning angle, first → last episode', CHAPTER['sharp_turn'],
+         f'{st["first_deg"]:.1f}° → {st["last_deg"]:.1f}° ({gain:.2f}×) in {st["episodes"]} '
+         f'episodes, {st["wall_s"]:.0f} s'),
+        ('Border exploration (Algorithm 6.2): mean RMS error, first → last '
+         f'{border["window"]} trips', CHAPTER['border'],
+         f'{border["first_rms"]:.2f} → {border["last_rms"]:.2f}{ratio_text} over '
+         f'{border["trips"]} trips, {border["wall_s"]:.0f} s'),
+        ('Learned greedy policy (open water / wall left / wall right far / near)',
+         CHAPTER['policy'], ' / '.join(border['greedy_policy'].values())),
+        ('One lap of the tank with an obstacle (Figure 6.7), through the node graph',
+         CHAPTER['lap'],
+         f'{found}, lap {lap_text}, {lap["bumps"]} bumps'
+         + (f', closest to the post {closest:.2f} m' if closest is not None else '')),
+    ]
+    lines = ['# Aifi: the learning control system, one run', '',
+             f'Seed {summary["seed"]}; {summary["wall_s"]:.0f} s of wall time.', '',
+             '| result | the chapter | this run |', '|---|---|---|']
+    lines += [f'| {a} | {b} | {c} |' for a, b, c in rows]
+    topics = lap.get('recorded_topics')
+    if topics:
+        total = sum(t['messages'] for t in topics.values())
+        lines += ['', f'Recording of the lap: `{Path(lap["recording"]).name}/` (rosbag2, MCAP), '
+                  f'{len(topics)} topics, {total} messages.']
+    lines += ['', 'Figures: ' + ', '.join(f'`{f}.png`' for f in FIGURES) + ' (data in the '
+              'matching `.csv`).', '']
+    return '\n'.join(lines)
