@@ -1,3 +1,6 @@
+from glob import glob
+import os
+
 from setuptools import find_packages, setup
 
 package_name = 'aifi_behaviours'
@@ -6,6 +9,9 @@ data_files = [
     ('share/ament_index/resource_index/packages',
         ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
+    # The node's parameters file (--params-file format).
+    ('share/' + package_name + '/config',
+        sorted(glob(os.path.join(package_name, 'config', '*.yaml')))),
 ]
 
 setup(
@@ -16,6 +22,7 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
+    package_data={package_name: ['config/*.yaml']},
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=True,

@@ -18,6 +18,9 @@ data_files = [
 tank_files = sorted(glob(os.path.join(package_name, 'tanks', '*.yaml')))
 if tank_files:
     data_files.append(('share/' + package_name + '/tanks', tank_files))
+# The nodes' parameters files (--params-file format), share/aifi_sim/config.
+data_files.append(('share/' + package_name + '/config',
+                   sorted(glob(os.path.join(package_name, 'config', '*.yaml')))))
 
 setup(
     name=package_name,
@@ -27,9 +30,11 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
-    package_data={package_name: ['tanks/*.yaml']},
+    package_data={package_name: ['tanks/*.yaml', 'config/*.yaml']},
     data_files=data_files,
     install_requires=['setuptools', 'numpy', 'pymunk', 'PyYAML'],
+    # aifi_sim.gym_envs (the Gymnasium environments) needs gymnasium.
+    extras_require={'gym': ['gymnasium>=1.0']},
     zip_safe=True,
     author='Aifi developers',
     author_email='aifi-dev@essex-robotics.example.org',

@@ -7,6 +7,10 @@ Subcommands:
   node graph with both learned layers, recorded; figures, a summary table
   next to the chapter's numbers and the rosbag2 under ``--out``.
 
+* ``aifi params-files [--write]`` — check (regenerate) the nodes' parameters
+  files against their declarations.
+* ``aifi gym-cma`` — CMA-ES on the Gymnasium environment ``aifi/SharpTurn-v0``
+  (a standard optimiser on the chapter's payoff).
 * ``aifi demo`` — bring up ``sim_node`` with a scripted tail beat (composed,
   lockstep) for ``--duration`` simulated seconds and write a trajectory plot
   (PNG) and a summary (JSON; distance, speed in body lengths per second,
@@ -73,6 +77,23 @@ def _report(args):
                  lap_duration=args.lap_duration, workers=args.workers,
                  record=not args.no_record)
     return 0
+
+
+def _params_files(args):
+    from aifi_learning import params_files
+    stale = params_files.check(write=args.write)
+    if stale and not args.write:
+        print('stale: ' + ', '.join(stale) + ' (aifi params-files --write regenerates them)',
+              file=sys.stderr)
+        return 1
+    if not stale:
+        print('every parameters file matches its node\'s declarations')
+    return 0
+
+
+def _gym_cma(args):
+    from aifi_learning import gym_cma
+    return gym_cma.main(args.rest)
 
 
 def _bench(args):
@@ -273,6 +294,16 @@ def build_parser():
     report.add_argument('--no-record', action='store_true',
                         help='do not record the lap (no rosbag2)')
     report.set_defaults(func=_report)
+    pfiles = sub.add_parser('params-files',
+                            help="check (or --write) every node's --params-file YAML against "
+                                 'its declared parameters')
+    pfiles.add_argument('--write', action='store_true', help='regenerate the stale files')
+    pfiles.set_defaults(func=_params_files)
+    gym_cma = sub.add_parser('gym-cma', add_help=False,
+                             help='CMA-ES (the cma package) on the Gymnasium environment '
+                                  'aifi/SharpTurn-v0 (aifi gym-cma --help)')
+    gym_cma.add_argument('rest', nargs=argparse.REMAINDER)
+    gym_cma.set_defaults(func=_gym_cma)
     demo = sub.add_parser('demo', help='swim with a scripted tail beat; write plot + summary')
     demo.add_argument('--duration', type=float, default=20.0, help='simulated seconds (default 20)')
     demo.add_argument('--out', default='runs/demo', help='output folder (default runs/demo)')
@@ -356,7 +387,11 @@ def build_parser():
 
 def main(argv=None):
     confine_dds()
-    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ['gym-cma']:  # its own parser, --help included
+        from aifi_learning import gym_cma
+        return gym_cma.main(argv[1:])
+    args = build_parser().parse_args(argv)
     if getattr(args, 'duration', 1.0) <= 0:
         print('aifi: --duration must be positive', file=sys.stderr)
         return 2
