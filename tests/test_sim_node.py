@@ -72,7 +72,15 @@ def test_every_sensor_topic_is_published_at_its_rate_with_the_right_type(graph):
         assert n - 2 <= counts[topic] <= n + 1, (topic, counts)
     assert counts[topics.MARKERS] >= 5
     markers = received[topics.MARKERS][-1].markers
-    assert {m.ns for m in markers} == {'tank', 'fish'}
+    assert {m.ns for m in markers} == {'tank', 'fish', 'desired_path'}
+    path = next(m for m in markers if m.ns == 'desired_path')
+    xs, ys = [p.x for p in path.points], [p.y for p in path.points]
+    # the dashed line of Figure 6.5: the 3 x 2 m border inset by the evaluation's offset
+    from aifi_learning.evaluation import desired_path_offset
+    inset = desired_path_offset()
+    assert min(xs) == pytest.approx(inset) and max(xs) == pytest.approx(3.0 - inset)
+    assert min(ys) == pytest.approx(inset) and max(ys) == pytest.approx(2.0 - inset)
+    assert len(path.points) % 2 == 0 and len(path.points) > 20   # dashes, not one outline
     fish = [m for m in markers if m.ns == 'fish']
     assert len(fish) == 4 and all(m.header.frame_id == 'tank' for m in markers)
     odom = received[topics.GROUND_TRUTH_ODOM][-1].pose.pose.position

@@ -3,7 +3,9 @@
 Frame ``tank`` (see :mod:`aifi_msgs_py.readings`). Namespaces: ``tank``
 (walls as a line strip at the surface and at the bottom), ``obstacles``
 (cylinders: posts, boxes, moving obstacles), ``fish`` (one cube per link,
-at the fish's depth), ``fish_other`` for the other fish in the tank.
+at the fish's depth), ``fish_other`` for the other fish in the tank,
+``desired_path`` (the border exploration task's dashed line of Figure 6.5:
+the border inset by ``desired_path_inset``, at ``desired_path_depth``).
 """
 
 from geometry_msgs.msg import Point
@@ -24,6 +26,23 @@ def _marker(ns, ident, kind, rgba):
     return m
 
 
+def desired_path_marker(tank, inset, depth, dash=0.1):
+    """The desired path as a dashed rectangle (a LINE_LIST of ``dash``-long segments)."""
+    m = _marker('desired_path', 0, Marker.LINE_LIST, (0.1, 0.8, 0.3, 1.0))
+    m.scale.x = 0.01
+    corners = ((inset, inset), (tank.length - inset, inset),
+               (tank.length - inset, tank.width - inset), (inset, tank.width - inset))
+    for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1]):
+        length = ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5
+        for k in range(int(length / (2 * dash)) + 1):
+            a, b = 2 * k * dash / length, min(1.0, (2 * k + 1) * dash / length)
+            if a >= 1.0:
+                break
+            m.points.append(Point(x=x0 + a * (x1 - x0), y=y0 + a * (y1 - y0), z=-depth))
+            m.points.append(Point(x=x0 + b * (x1 - x0), y=y0 + b * (y1 - y0), z=-depth))
+    return m
+
+
 class TankMarkers:
     """The MarkerArray of a tank as one fish's namespace draws it, rebuilt cheaply.
 
@@ -33,11 +52,13 @@ class TankMarkers:
     second, and building ~20 markers each time cost more than the physics).
     """
 
-    def __init__(self, sim, fish_name):
+    def __init__(self, sim, fish_name, desired_path_inset=0.0, desired_path_depth=0.5):
         self.sim = sim
         tank = sim.tank
         self.array = MarkerArray()
         markers = self.array.markers
+        if 0.0 < desired_path_inset < min(tank.length, tank.width) / 2:
+            markers.append(desired_path_marker(tank, desired_path_inset, desired_path_depth))
         for ident, z in enumerate((0.0, -tank.depth)):
             walls = _marker('tank', ident, Marker.LINE_STRIP, (0.2, 0.4, 0.9, 1.0))
             walls.scale.x = 0.02

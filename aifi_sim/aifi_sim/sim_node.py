@@ -72,6 +72,7 @@ _CONFIG_GROUPS = (('fish', sim_config.FishConfig), ('sensors', sim_config.Sensor
 # Parameters that take effect at once; every other one at the next reset.
 _TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate',
            'paused'}
+_DISPLAY = {'desired_path_inset'}  # drawn only: takes effect at once, the world untouched
 _MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
 
 
@@ -155,6 +156,11 @@ class SimNode(Node):
             description='hold simulated time: no tick is taken while true (a reset holds at tick 0)'))
         d('marker_rate', 5.0, ParameterDescriptor(
             description='markers per simulated second (Hz)', floating_point_range=float_range(0.1, 50.0)))
+        d('desired_path_inset', 0.31, ParameterDescriptor(
+            description='the border task\'s desired path drawn in the markers: the border inset '
+                        'by this (m; 0: not drawn). The default is the evaluation\'s (follow-wall '
+                        'appointed distance + half the head width)',
+            floating_point_range=float_range(0.0, 1.0)))
         d('fish_namespaces', [''], ParameterDescriptor(
             description="namespace of each fish in the tank; '' is the node's own namespace",
             type=ParameterType.PARAMETER_STRING_ARRAY))
@@ -214,7 +220,7 @@ class SimNode(Node):
         if 'fish_names' in overrides and \
                 list(overrides['fish_names']) != list(self.get_parameter('fish_names').value):
             return SetParametersResult(successful=False, reason='fish_names is fixed at start-up')
-        if set(overrides) - _TIMING:
+        if set(overrides) - _TIMING - _DISPLAY:
             try:
                 self._build_simulator(overrides)  # a dry run: refuse what would not build
             except (TankFileError, ValueError, TypeError) as exc:
@@ -232,6 +238,9 @@ class SimNode(Node):
         self.marker_every = max(1, round(self.control_rate / marker_rate))
 
     def _on_parameters_set(self, params):
+        if {p.name for p in params} & _DISPLAY:
+            for port in self.ports:
+                port.marker_source = None   # rebuilt, with the new path, at the next publish
         if {p.name for p in params} & _TIMING:
             self._apply_timing()
             self._restart_timer()
@@ -311,7 +320,8 @@ class SimNode(Node):
             self._last_marker_tick = tick
             for port in self.ports:
                 if port.marker_source is None or port.marker_source.sim is not self.sim:
-                    port.marker_source = TankMarkers(self.sim, port.name)
+                    port.marker_source = TankMarkers(
+                        self.sim, port.name, self.get_parameter('desired_path_inset').value)
                 port.markers.publish(port.marker_source.update(self.sim.time))
         at_start = self.sim.tick == 0
         for port in self.ports:

@@ -5,6 +5,8 @@
   ros__parameters:
     # control ticks per simulated second: /clock step and lockstep unit (Hz) [5, 500]
     control_rate: 50.0
+    # the border task's desired path drawn in the markers: the border inset by this (m; 0: not drawn). The default is the evaluation's (follow-wall appointed distance + half the head width) [0, 1]
+    desired_path_inset: 0.31
     fish:
       # water moved with each link, as a fraction of its mass, folded into mass and inertia (explicit added-mass forces are unstable) [0, 3]
       added_mass_ratio: 0.5
