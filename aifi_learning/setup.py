@@ -40,6 +40,7 @@ setup(
         'console_scripts': [
             'aifi = aifi_learning.cli:main',
             'policy_gradient_tuner = aifi_learning.policy_gradient_tuner:main',
+            'bag_recorder = aifi_learning.recording:main',
         ],
     },
 )

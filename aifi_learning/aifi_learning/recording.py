@@ -1,0 +1,445 @@
+"""bag_recorder: record the graph's topics into a rosbag2 bag (MCAP storage).
+
+What ``aifi --record FILE`` runs. The bag is written with the maintained
+`rosbags <https://gitlab.com/ternaris/rosbags>`_ library (rosbag2 metadata
+version 8, the one ROS 2 Jazzy's ``ros2 bag`` writes and reads; MCAP storage),
+so ``ros2 bag info/play`` on a full ROS install, rosbags' ``Reader`` and
+Foxglove all open it.
+
+Two parts:
+
+* :class:`BagWriter` (no ``rclpy`` use): takes ``(topic, type name,
+  serialized CDR bytes, stamp in ns)`` and writes the bag; the message
+  definitions of each connection (MCAP schemas) come from the rosbags type
+  store for ROS 2 Jazzy, the QoS each topic was offered with goes into the
+  metadata (``offered_qos_profiles``). :func:`read_bag_summary` reads a bag
+  back with rosbags' ``Reader``.
+* :class:`BagRecorderNode` (node name ``bag_recorder``): discovers topics in
+  the graph, subscribes with ``raw=True`` (rclpy hands over the serialized
+  bytes, which are stored as they came) and feeds the writer.
+
+Parameters (read-only once the node runs):
+
+``output`` (string)
+    The bag directory to create. An existing non-empty path (a directory with
+    anything in it, or any file) is refused with an error naming it: a user's
+    bag is never overwritten. An existing empty directory is taken.
+``topics`` (string array)
+    Topics to record; relative names resolve against the node's namespace.
+    Unset or empty: every topic the graph publishes (hidden topics, those
+    with a name part starting ``_``, are left out as ``ros2 bag record``
+    does). The graph is looked at again every ``discovery_period``, so
+    topics that appear later are recorded from then on.
+``discovery_period`` (double, wall seconds, default 0.1: rosbag2's polling interval)
+    How often the graph is searched for new topics (a steady-clock timer, so
+    it runs while simulated time stands still).
+``use_sim_time``
+    The standard one; see *Time stamps*.
+
+QoS. Each topic is subscribed once it has a publisher, adapted to what the
+publishers offer (as rosbag2 does): RELIABLE unless one of them is
+BEST_EFFORT, TRANSIENT_LOCAL when all of them are (so the latched tank
+``markers`` are recorded even when the recorder comes late), KEEP_LAST with
+a deep queue (:data:`QUEUE_DEPTH`) so that a fast lockstep graph in another
+process does not outrun it. A publisher that appears later with a QoS that
+does not match is not recorded (rosbag2 warns about the same case).
+
+Time stamps. Each message is written with its *receive* time, the recorder
+node's clock when the callback takes it, as rosbag2 does: simulated time
+with ``use_sim_time:=true`` (the launcher sets it: playback then follows
+simulated time), system time otherwise. A reading that ``sim_node``
+publishes just before the ``/clock`` tick it belongs to is therefore stamped
+with the previous tick (one control tick, 20 ms at 50 Hz, early); the exact
+time is in the message's own ``header.stamp``. Messages taken before the
+first ``/clock`` are stamped 0.
+
+The recorder publishes nothing of its own apart from the ``/rosout`` and
+``/parameter_events`` every node has; those are graph topics and are
+recorded like the others.
+
+Wiring. Composed (:class:`aifi_learning.launch_composed.ComposedGraph`):
+``graph.add(BagRecorderNode, parameters={'output': path}, sim_time=True)``
+*after* every other node. Its first search of the graph runs in the
+constructor and, in one process, already sees every publisher, so nothing
+is missed before the first spin; a node added later is found within one
+``discovery_period`` of wall time, and what it published until then is not
+in the bag. Separate processes: ``python -m aifi_learning.recording
+--ros-args -p output:=DIR -p use_sim_time:=true`` (or the ``bag_recorder``
+executable), started before a lockstep ``sim_node`` is unpaused, stopped
+with SIGINT or SIGTERM.
+
+Completeness. The bag is written into a sibling directory
+``<output>.incomplete-<pid>/`` (as ``<output>.incomplete-<pid>/<name>/``, so
+that file names inside are those of the final bag) and renamed to
+``<output>`` only when the writer is closed: on ``destroy_node`` (a clean
+shutdown, including Ctrl-C and SIGTERM through ``main``). An interrupted run
+never leaves a half-written bag under the requested name. After SIGKILL (or a
+crash) the ``.incomplete-<pid>`` directory stays: its MCAP file holds the
+messages of every completed chunk (rosbags closes a chunk at 1 MiB) but no
+summary section and no ``metadata.yaml``; the ``mcap recover`` command of the
+MCAP project can salvage it. Delete it or rescue it by hand: it is never
+reused or cleaned up automatically.
+
+Message types must be ROS 2 Jazzy types that rosbags knows (every standard
+message is; the project has no custom messages, DESIGN.md section 2). A topic
+of another type is not recorded and the node warns once, naming it.
+"""
+
+import importlib
+import os
+import shutil
+import sys
+from pathlib import Path
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+BAG_VERSION = 8  # rosbag2 metadata version of ROS 2 Jazzy (rosbag2_storage BagMetadata)
+STORAGE = StoragePlugin.MCAP
+INCOMPLETE_SUFFIX = '.incomplete-'
+QUEUE_DEPTH = 1000
+USAGE = ('Record the graph\'s topics into a rosbag2 bag (MCAP storage): '
+         'bag_recorder --ros-args -p output:=DIR [-p use_sim_time:=true] '
+         '[-p "topics:=[/clock, /aifi/imu]"] [-p discovery_period:=0.1]. '
+         'DIR must not exist (or be an empty directory); the bag appears there on '
+         'Ctrl-C or SIGTERM, written until then in DIR.incomplete-<pid>/.')
+
+
+class RecordingError(ValueError):
+    """A bag that cannot be written as asked (bad output path, unknown type, ...)."""
+
+
+def _typestore():
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def check_output(output):
+    """Return ``output`` as an absolute Path if a new bag may be written there.
+
+    Refused (:class:`RecordingError`, naming the path): an empty name, an
+    existing file, an existing non-empty directory.
+    """
+    if not str(output).strip():
+        raise RecordingError('output: no bag path given (set the output parameter)')
+    path = Path(output).expanduser().absolute()
+    if path.is_dir():
+        if any(path.iterdir()):
+            raise RecordingError(f'output {str(path)!r} exists and is not empty: '
+                                 'refusing to overwrite it; choose a new bag path')
+    elif path.exists() or path.is_symlink():
+        raise RecordingError(f'output {str(path)!r} exists and is not a directory: '
+                             'refusing to overwrite it; choose a new bag path')
+    return path
+
+
+class BagWriter:
+    """A rosbag2 bag (MCAP) written from serialized messages; no ROS needed.
+
+    ``write(topic, msgtype, data, stamp_ns)`` stores one CDR-serialized message
+    (the bytes rclpy hands a ``raw=True`` subscription, encapsulation header
+    included); the topic's connection is added on its first message, or
+    beforehand with :meth:`add_topic` to record the QoS it was offered.
+    :meth:`close` finishes the bag and renames it from the temporary sibling
+    directory to ``output``; it returns the final path. Use as a context
+    manager to close on leaving.
+    """
+
+    def __init__(self, output, typestore=None):
+        self.path = check_output(output)
+        self.typestore = typestore or _typestore()
+        self.temp_root = self.path.with_name(f'{self.path.name}{INCOMPLETE_SUFFIX}{os.getpid()}')
+        if self.temp_root.exists():
+            raise RecordingError(f'temporary bag directory {str(self.temp_root)!r} exists '
+                                 '(left by an earlier run with this process id?); remove it')
+        self.temp_path = self.temp_root / self.path.name
+        self.temp_root.parent.mkdir(parents=True, exist_ok=True)
+        self.temp_root.mkdir()
+        self._writer = Writer(self.temp_path, version=BAG_VERSION, storage_plugin=STORAGE)
+        self._writer.open()
+        self._connections = {}  # topic -> (msgtype, Connection)
+        self.counts = {}  # topic -> messages written
+        self.closed = False
+
+    @property
+    def topics(self):
+        """``{topic: msgtype}`` of every connection added so far."""
+        return {topic: msgtype for topic, (msgtype, _) in self._connections.items()}
+
+    def knows_type(self, msgtype):
+        return msgtype in self.typestore.fielddefs
+
+    def add_topic(self, topic, msgtype, offered_qos=()):
+        """Add the connection of ``topic`` (a rosbags ``Qos`` list for the metadata)."""
+        if self.closed:
+            raise RecordingError(f'bag {str(self.path)!r} is closed; cannot add {topic}')
+        if topic in self._connections:
+            known = self._connections[topic][0]
+            if known != msgtype:
+                raise RecordingError(f'{topic}: recorded as {known}, cannot also record {msgtype}')
+            return self._connections[topic][1]
+        if not self.knows_type(msgtype):
+            raise RecordingError(f'{topic}: type {msgtype!r} is not a ROS 2 Jazzy message type '
+                                 'known to rosbags; its definition cannot be written')
+        connection = self._writer.add_connection(
+            topic, msgtype, typestore=self.typestore, offered_qos_profiles=list(offered_qos))
+        self._connections[topic] = (msgtype, connection)
+        self.counts[topic] = 0
+        return connection
+
+    def write(self, topic, msgtype, data, stamp_ns):
+        """Write one serialized message of ``topic`` stamped ``stamp_ns`` (int ns, >= 0)."""
+        if self.closed:
+            raise RecordingError(f'bag {str(self.path)!r} is closed; cannot write to {topic}')
+        if isinstance(stamp_ns, bool) or not isinstance(stamp_ns, int) or stamp_ns < 0:
+            raise RecordingError(f'{topic}: stamp must be a non-negative int of ns, got {stamp_ns!r}')
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            raise RecordingError(f'{topic}: data must be serialized bytes, got {type(data).__name__}')
+        connection = self.add_topic(topic, msgtype)
+        self._writer.write(connection, stamp_ns, bytes(data))
+        self.counts[topic] += 1
+
+    def close(self):
+        """Finish the bag and move it to ``output``; return ``output``. Idempotent."""
+        if self.closed:
+            return self.path
+        self.closed = True
+        self._writer.close()
+        try:
+            os.rename(self.temp_path, self.path)  # onto nothing or an empty directory only
+        except OSError as exc:
+            raise RecordingError(
+                f'bag finished but could not be moved to {str(self.path)!r} ({exc}); '
+                f'it is complete in {str(self.temp_path)!r}') from None
+        self.temp_root.rmdir()
+        return self.path
+
+    def discard(self):
+        """Abandon the bag: nothing appears under ``output`` and the temporary files go."""
+        if not self.closed:
+            self.closed = True
+            self._writer.abort()
+        shutil.rmtree(self.temp_root, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc):
+        if exc_type is None:
+            self.close()
+        else:
+            self.discard()
+
+
+def read_bag_summary(path):
+    """``{topic: (msgtype, message count)}`` of the bag at ``path``, read with rosbags.
+
+    The counts are of the messages actually read from the storage file, not
+    the metadata's claims.
+    """
+    with Reader(path) as reader:
+        counts = {c.topic: 0 for c in reader.connections}
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for connection, _, _ in reader.messages():
+            counts[connection.topic] += 1
+    return {topic: (types[topic], counts[topic]) for topic in sorted(types)}
+
+
+def qos_from_profile(profile):
+    """A rosbags ``Qos`` from an rclpy ``QoSProfile`` (as the graph reports publishers)."""
+    def duration(d):
+        ns = d.nanoseconds
+        return QosTime(ns // 10**9, ns % 10**9)  # infinite: 9223372036 s 854775807 ns, as Jazzy
+    return Qos(history=QosHistory(int(profile.history)), depth=int(profile.depth),
+               reliability=QosReliability(int(profile.reliability)),
+               durability=QosDurability(int(profile.durability)),
+               deadline=duration(profile.deadline), lifespan=duration(profile.lifespan),
+               liveliness=QosLiveliness(int(profile.liveliness)),
+               liveliness_lease_duration=duration(profile.liveliness_lease_duration),
+               avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
+
+
+def is_hidden(topic):
+    return any(part.startswith('_') for part in topic.split('/'))
+
+
+# -- the node ------------------------------------------------------------------------------
+
+
+def message_class(msgtype):
+    """The Python class of ``pkg/msg/Name`` (what rclpy needs to subscribe)."""
+    package, kind, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
+
+
+def subscription_qos(offered):
+    """The QoS to subscribe with, adapted to the publishers' ``offered`` profiles."""
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+    latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class BagRecorderNode(Node):
+    """Records the graph's topics into a rosbag2 bag (MCAP); see the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('bag_recorder', **kwargs)
+        try:
+            self._declare_parameters()
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            raise ValueError(str(exc)) from None  # a clear refusal, not a traceback
+        self.wanted = self._wanted_topics()
+        self.writer = BagWriter(self.get_parameter('output').value)
+        self.bag_path = None  # the final path, once closed
+        self._recording = {}  # topic -> Subscription
+        self._skipped = set()  # topics warned about once and left out
+        try:
+            self._discover()
+            self._discovery_timer = self.create_timer(
+                self.get_parameter('discovery_period').value, self._discover,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+        except BaseException:
+            self.writer.discard()  # no half-made bag left behind by a node that never ran
+            raise
+        which = 'every topic' if self.wanted is None else f'{sorted(self.wanted)}'
+        self.get_logger().info(f'recording {which} into {self.writer.path} '
+                               f'(writing in {self.writer.temp_path} until closed)')
+
+    def _declare_parameters(self):
+        self.declare_parameter('output', '', ParameterDescriptor(
+            description='bag directory to create (MCAP storage); an existing non-empty '
+                        'path is refused, never overwritten', read_only=True))
+        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+            description='topics to record; unset or empty: every (non-hidden) topic in the '
+                        'graph, looked for again every discovery_period',
+            type=ParameterType.PARAMETER_STRING_ARRAY, read_only=True))
+        self.declare_parameter('discovery_period', 0.1, ParameterDescriptor(
+            description='wall seconds between searches of the graph for new topics',
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0, step=0.0)],
+            read_only=True))
+
+    def _wanted_topics(self):
+        names = self.get_parameter_or(
+            'topics', Parameter('topics', Parameter.Type.STRING_ARRAY, [])).value or []
+        if not names:
+            return None
+        wanted = set()
+        for name in names:
+            try:
+                wanted.add(self.resolve_topic_name(name))
+            except RuntimeError as exc:
+                raise ValueError(f'topics: {name!r} is not a valid topic name ({exc})') from None
+        return wanted
+
+    @property
+    def counts(self):
+        """``{topic: messages written}`` so far."""
+        return dict(self.writer.counts)
+
+    @property
+    def recorded_topics(self):
+        """Topics subscribed to (recording) so far."""
+        return set(self._recording)
+
+    def _discover(self):
+        if self.writer.closed:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recording or topic in self._skipped:
+                continue
+            if self.wanted is None and is_hidden(topic):
+                continue
+            if self.wanted is not None and topic not in self.wanted:
+                continue
+            if len(types) != 1:
+                self._skip(topic, f'it has more than one type {types}; not recorded')
+                continue
+            msgtype = types[0]
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            if not offered:
+                continue  # subscribers only so far: wait for a publisher to adapt to
+            if not self.writer.knows_type(msgtype):
+                self._skip(topic, f'type {msgtype} is not a ROS 2 Jazzy type known to rosbags; '
+                                  'not recorded')
+                continue
+            try:
+                msg_class = message_class(msgtype)
+            except (ImportError, AttributeError, ValueError) as exc:
+                self._skip(topic, f'cannot import {msgtype} ({exc}); not recorded')
+                continue
+            self.writer.add_topic(topic, msgtype, [qos_from_profile(p) for p in offered])
+            self._recording[topic] = self.create_subscription(
+                msg_class, topic, self._receiver(topic, msgtype), subscription_qos(offered),
+                raw=True)
+
+    def _skip(self, topic, why):
+        self._skipped.add(topic)
+        self.get_logger().warn(f'{topic}: {why}')
+
+    def _receiver(self, topic, msgtype):
+        writer, clock = self.writer, self.get_clock()
+
+        def on_message(data):
+            if not writer.closed:
+                writer.write(topic, msgtype, data, clock.now().nanoseconds)
+        return on_message
+
+    def close(self):
+        """Stop recording and finish the bag; return its path (None when it failed)."""
+        if self.writer.closed:
+            return self.bag_path
+        for subscription in self._recording.values():
+            self.destroy_subscription(subscription)
+        self.destroy_timer(self._discovery_timer)
+        missing = sorted(self.wanted - set(self._recording)) if self.wanted else []
+        if missing:
+            self._say('warn', f'never found, not recorded: {missing}')
+        total = sum(self.writer.counts.values())
+        try:
+            self.bag_path = self.writer.close()
+        except RecordingError as exc:
+            self._say('error', str(exc))
+            return None
+        self._say('info', f'bag {self.bag_path}: {total} messages on '
+                          f'{len(self.writer.counts)} topics')
+        return self.bag_path
+
+    def _say(self, level, text):
+        # After Ctrl-C the context is already shut down and /rosout is gone: stderr only.
+        if self.context.ok():
+            getattr(self.get_logger(), level)(text)
+        else:
+            print(f'[{level.upper()}] [{self.get_name()}]: {text}', file=sys.stderr)
+
+    def destroy_node(self):
+        if hasattr(self, 'writer'):
+            self.close()
+        return super().destroy_node()
+
+
+def main(argv=None):
+    from aifi_msgs_py.ros_runtime import run_nodes
+    return run_nodes([BagRecorderNode], argv, description=USAGE)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
