@@ -4,7 +4,7 @@
 #   make setup      create .venv (first use) and install everything; a no-op
 #                   when nothing it depends on has changed
 #   make test       run the test suite
-#   make run        run the demo (output in runs/demo)
+#   make run        run the main job (a report folder under runs/)
 #   make bench      run the benchmarks
 #   make clean      remove colcon's build/ install/ log/ and runs/
 #   make distclean  clean, and remove .venv too
@@ -41,7 +41,7 @@ test: setup
 	$(VPY) -m pytest tests
 
 run: setup
-	$(VENV)/bin/aifi demo --out runs/demo
+	$(VENV)/bin/aifi report
 
 bench: setup
 	$(VENV)/bin/aifi bench

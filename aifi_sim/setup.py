@@ -18,9 +18,10 @@ data_files = [
 tank_files = sorted(glob(os.path.join(package_name, 'tanks', '*.yaml')))
 if tank_files:
     data_files.append(('share/' + package_name + '/tanks', tank_files))
-# The nodes' parameters files (--params-file format), share/aifi_sim/config.
+# The nodes' parameters files (--params-file format) and the RViz view, share/aifi_sim/config.
 data_files.append(('share/' + package_name + '/config',
-                   sorted(glob(os.path.join(package_name, 'config', '*.yaml')))))
+                   sorted(glob(os.path.join(package_name, 'config', '*.yaml'))
+                          + glob(os.path.join(package_name, 'config', '*.rviz')))))
 
 setup(
     name=package_name,
@@ -30,7 +31,7 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
-    package_data={package_name: ['tanks/*.yaml', 'config/*.yaml']},
+    package_data={package_name: ['tanks/*.yaml', 'config/*.yaml', 'config/*.rviz']},
     data_files=data_files,
     install_requires=['setuptools', 'numpy', 'pymunk', 'PyYAML'],
     # aifi_sim.gym_envs (the Gymnasium environments) needs gymnasium.
