@@ -39,12 +39,15 @@ file that cannot be read, ``--fish 0``, a negative duration, a missing
 params file, ...) are refused with a message naming what was wrong before
 anything starts; exit status 2.
 
-Parameters. Every node gets, in this order, the launcher's settings (seed,
-tank, lockstep or free-running, start poses, planner mode and table), then
-``--params-file FILE`` (so a params file overrides the launcher's settings, as a
-later entry of a ``ros2 launch`` parameter list does), then what the launcher
-needs to hold for the graph to work: sim_node's ``fish_namespaces`` and
-``paused``.
+Parameters. Every node gets ``--params-file FILE`` first, then the parameters
+the launcher sets (as ``-p``; in rcl the later of two settings wins): sim_node's
+``seed``, ``lockstep``, ``real_time_factor`` (with ``--realtime``), ``tank_file``
+(with ``--tank``), ``start_poses`` (with ``--start`` or ``--fish N``),
+``fish_namespaces`` (N > 1) and ``paused``; behaviour_node's ``seed``;
+planner_node's ``mode``, ``q_table`` and ``seed``. So the launcher's options
+always mean what they say (a params file listing every default, such as the
+shipped ``config/<node>.yaml``, does not undo ``--tank`` or lockstep), and the file
+sets everything else (the tunables).
 
 Several fish (``--fish N``, N > 1) share ONE tank: one ``sim_node`` at the root
 namespace (``/sim_node``, ``/reset``, ``/clock``) with
@@ -146,8 +149,7 @@ class NodeSpec:
 
     name: str                      # executable and node name
     namespace: str                 # the node's namespace
-    parameters: dict = dataclasses.field(default_factory=dict)   # before --params-file
-    required: dict = dataclasses.field(default_factory=dict)     # after it
+    parameters: dict = dataclasses.field(default_factory=dict)   # -p, after --params-file
     fish: tuple = ()               # fish namespaces it serves (sim_node: all of them)
 
     @property
@@ -166,11 +168,9 @@ class NodeSpec:
     def ros_args(self, params_file=None, namespace=True):
         """The arguments after ``--ros-args``, as ``ros2 run ... --ros-args`` takes them."""
         args = ['-r', f'__ns:={self.namespace}'] if namespace else []
-        for key, value in self.parameters.items():
-            args += ['-p', f'{key}:={_value(value)}']
         if params_file:
             args += ['--params-file', str(params_file)]
-        for key, value in self.required.items():
+        for key, value in self.parameters.items():
             args += ['-p', f'{key}:={_value(value)}']
         return args
 
@@ -206,17 +206,16 @@ def default_starts(count, tank_size):
 
 def graph_specs(config):
     """The nodes to start, in order: sim_node first, then each fish's controllers."""
-    sim_parameters = {'seed': config.seed, 'lockstep': not config.realtime}
+    sim_parameters = {'seed': config.seed, 'lockstep': not config.realtime, 'paused': True}
     if config.realtime:
         sim_parameters['real_time_factor'] = 1.0
     if config.tank:
         sim_parameters['tank_file'] = config.tank
     if config.starts is not None:
         sim_parameters['start_poses'] = [float(v) for pose in config.starts for v in pose]
-    one = len(config.namespaces) == 1
-    required = {'paused': True} if one else {
-        'fish_namespaces': list(config.namespaces), 'paused': True}   # one fish: its own ns
-    specs = [NodeSpec('sim_node', config.sim_namespace, sim_parameters, required,
+    if len(config.namespaces) > 1:    # one fish: the default, sim_node's own namespace
+        sim_parameters['fish_namespaces'] = list(config.namespaces)
+    specs = [NodeSpec('sim_node', config.sim_namespace, sim_parameters,
                       fish=tuple(config.namespaces))]
     for ns in config.namespaces:
         specs.append(NodeSpec('swim_pattern_node', ns, fish=(ns,)))
@@ -227,8 +226,9 @@ def graph_specs(config):
     if config.record:
         # Every topic (its topics parameter unset), stamped with simulated time; started with
         # the controllers, up once it has subscribed to /clock and every fish's topics.
-        specs.append(NodeSpec(RECORDER, config.sim_namespace, {'use_sim_time': True},
-                              {'output': config.record}, fish=tuple(config.namespaces)))
+        specs.append(NodeSpec(RECORDER, config.sim_namespace,
+                              {'use_sim_time': True, 'output': config.record},
+                              fish=tuple(config.namespaces)))
     return specs
 
 
@@ -449,8 +449,9 @@ class Supervisor:
         self.say, self.echo, self.bin_dir = say, echo, bin_dir
         self.processes = []
 
-    def start(self, spec):
-        command = node_command(spec, self.params_file, self.bin_dir)
+    def start(self, spec, command=None):
+        """Start ``spec``'s node (``command``: another command line for it, e.g. in a test)."""
+        command = command or node_command(spec, self.params_file, self.bin_dir)
         process = NodeProcess(spec, command, self.log_dir / spec.log_name, self.env, self.echo)
         self.processes.append(process)
         self.say(f'started {spec.label}: pid {process.pid}, log {process.log_path}')
@@ -811,7 +812,9 @@ def add_arguments(parser):
                              'the middle of the tank, several fish side by side across it')
     parser.add_argument('--params-file', default='', metavar='FILE',
                         help='ROS 2 parameters file passed to every node (as ros2 launch '
-                             "does); it overrides the launcher's own settings")
+                             "does); the launcher's own options win over it for the "
+                             'parameters they set (seed, tank_file, lockstep, start_poses, '
+                             'mode, q_table)')
     parser.add_argument('--duration', type=float, default=math.inf, metavar='S',
                         help='simulated seconds to run, then shut down cleanly '
                              '(default: until Ctrl-C)')
