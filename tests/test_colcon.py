@@ -151,11 +151,41 @@ def test_built_sim_node_starts_and_stops_on_sigint(built_workspace, ros_domain_i
         process.stdout.close()
 
 
-@pytest.mark.parametrize('package, executable', [
-    ('aifi_sim', 'sim_node'), ('aifi_sim', 'tail_beat'),
-    ('aifi_swim_patterns', 'swim_pattern_node'), ('aifi_behaviours', 'behaviour_node'),
-    ('aifi_cognitive', 'planner_node'), ('aifi_learning', 'aifi'),
-    ('aifi_learning', 'policy_gradient_tuner')])
+def readme_executables():
+    """``[(package, executable)]`` of the README's table of executables."""
+    text = (REPO_ROOT / 'README.md').read_text()
+    section = text.split('## Executables', 1)[1].split('\n## ', 1)[0]
+    rows = [line.strip('|').split('|') for line in section.splitlines()
+            if line.startswith('| `')]
+    return [(package.strip().strip('`'), executable.strip().strip('`'))
+            for package, executable, *_ in rows]
+
+
+def test_readme_lists_every_console_script():
+    from test_packaging import CONSOLE_SCRIPTS
+    listed = readme_executables()
+    assert sorted(listed) == sorted((p, e) for p, names in CONSOLE_SCRIPTS.items()
+                                    for e in names)
+
+
+@pytest.mark.parametrize('package, executable', readme_executables())
 def test_every_executable_is_where_ros2_run_looks(built_workspace, package, executable):
     path = built_workspace / 'install' / package / 'lib' / package / executable
     assert path.is_file() and os.access(path, os.X_OK), path
+    env = _colcon_env(built_workspace)
+    result = subprocess.run(['bash', '-c', f'source install/setup.bash && exec {path} --help'],
+                            cwd=built_workspace, env=env, stdin=subprocess.DEVNULL,
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.startswith('usage:'), result.stdout
+
+
+def test_parameters_files_and_rviz_view_are_installed(built_workspace):
+    from aifi_learning import params_files
+    for executable in sorted(set(params_files.NODES) | set(params_files.HAND_WRITTEN)):
+        source = params_files.params_file_path(executable)
+        package = source.parents[1].name
+        installed = built_workspace / 'install' / package / 'share' / package / 'config'
+        assert (installed / source.name).read_text() == source.read_text(), executable
+    assert (built_workspace / 'install' / 'aifi_sim' / 'share' / 'aifi_sim' / 'config'
+            / 'aifi.rviz').is_file()

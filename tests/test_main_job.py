@@ -77,6 +77,8 @@ def test_recording_is_a_rosbag2_mcap_of_the_lap(report):
     # 12 simulated seconds of the graph: the clock ticks at 50 Hz, the camera at 25 Hz.
     assert counts['/clock'] >= 0.8 * 12 * 50
     assert counts['/aifi/ground_truth/odom'] >= 0.8 * 12 * 25
+    view = out / main_job.RECORDING_VIEW
+    assert view.read_bytes()[:8] == PNG_SIGNATURE
     recorded = summary['stages']['lap']['recorded_topics']
     assert recorded['/aifi/imu']['messages'] == counts['/aifi/imu']
 

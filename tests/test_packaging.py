@@ -46,7 +46,7 @@ CONSOLE_SCRIPTS = {
     'aifi_swim_patterns': {'swim_pattern_node'},
     'aifi_behaviours': {'behaviour_node'},
     'aifi_cognitive': {'planner_node'},
-    'aifi_learning': {'aifi', 'policy_gradient_tuner'},
+    'aifi_learning': {'aifi', 'policy_gradient_tuner', 'bag_recorder'},
 }
 
 

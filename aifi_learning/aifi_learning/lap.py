@@ -136,13 +136,15 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
         sim = graph.add(SimNode, namespace='aifi', parameters={
             'lockstep': True, 'seed': int(seed), 'tank_file': tank_file,
             'start_poses': [float(v) for v in start]})
-        if record is not None:
-            from aifi_learning.recording import BagRecorderNode
-            graph.add(BagRecorderNode, parameters={'output': str(record)})
         graph.add(SwimPatternNode, namespace='aifi', parameters=dict(swim_parameters or {}))
         graph.add(BehaviourNode, namespace='aifi')
         graph.add(PlannerNode, namespace='aifi', parameters={'mode': 'deploy',
                                                              'q_table': q_table})
+        if record is not None:
+            # Last, so that its first discovery (in its constructor) sees every publisher;
+            # stamped on simulated time, as rosbag2 stamps receive times on the node's clock.
+            from aifi_learning.recording import BagRecorderNode
+            graph.add(BagRecorderNode, parameters={'output': str(record)}, sim_time=True)
         probe = graph.node('lap_recorder')
         probe.create_subscription(
             Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,

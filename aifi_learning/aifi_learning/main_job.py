@@ -11,7 +11,8 @@ Three stages, each one of the chapter's experiments at its own layer, each feedi
 3. **The whole graph** — ``sim_node``, ``swim_pattern_node`` (with the learned sharp turn,
    which avoid-obstacle swims), ``behaviour_node`` and ``planner_node`` (deploying the
    learned table) composed in lockstep, one lap of the tank with the post (Figure 6.7),
-   every topic recorded to a rosbag2 (MCAP) by a ``bag_recorder`` node.
+   every topic recorded to a rosbag2 (MCAP) by a ``bag_recorder`` node, and drawn from
+   the recording alone (``lap_recording_view.png``, :mod:`aifi_learning.bag_view`).
 
 Then ``summary.md`` (and ``summary.json``): this run's numbers next to the chapter's.
 Learning stages checkpoint in the report folder as their own commands do, so a job
@@ -31,6 +32,7 @@ from aifi_msgs_py.files import atomic_write
 FIGURES = ('figure_6_3_sharp_turn', 'figure_6_5_trajectories', 'figure_6_6_rms',
            'figure_6_7_lap')
 RECORDING = 'lap_recording'
+RECORDING_VIEW = 'lap_recording_view.png'   # the recording's markers + camera track, drawn
 SUMMARY_MD, SUMMARY_JSON = 'summary.md', 'summary.json'
 
 # The chapter's numbers (section 6.5 and DESIGN.md 6).
@@ -136,6 +138,9 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
         summary['stages']['lap']['recorded_topics'] = {
             topic: {'type': msgtype, 'messages': count}
             for topic, (msgtype, count) in sorted(topics.items())}
+        from aifi_learning.bag_view import render
+        render(bag, out / RECORDING_VIEW,
+               title='The lap as recorded: /aifi/markers (last) and /aifi/ground_truth/odom')
 
     summary['wall_s'] = time.perf_counter() - started
     atomic_write(out / SUMMARY_MD, summary_table(summary))
@@ -195,7 +200,8 @@ def summary_table(summary):
     if topics:
         total = sum(t['messages'] for t in topics.values())
         lines += ['', f'Recording of the lap: `{Path(lap["recording"]).name}/` (rosbag2, MCAP), '
-                  f'{len(topics)} topics, {total} messages.']
+                  f'{len(topics)} topics, {total} messages; `{RECORDING_VIEW}` draws its '
+                  'markers and camera track.']
     lines += ['', 'Figures: ' + ', '.join(f'`{f}.png`' for f in FIGURES) + ' (data in the '
               'matching `.csv`).', '']
     return '\n'.join(lines)

@@ -1,0 +1,89 @@
+"""A top view drawn from a recording: what RViz or Foxglove shows of ``markers`` and
+``ground_truth/odom``, rendered with matplotlib from the bag alone.
+
+It reads the rosbag2 with ``rosbags`` (no ROS needed), takes the last ``markers`` array
+(tank walls, obstacles, the fish's links, the desired path) and the whole camera track,
+and draws them in the ``tank`` frame: the image the README shows is made this way from the
+main job's recording of the lap, since this machine has no display for RViz.
+"""
+
+import math
+from pathlib import Path
+
+LINE_STRIP, LINE_LIST, CUBE, CYLINDER = 4, 5, 1, 3   # visualization_msgs/Marker types
+
+
+def read_view(bag, namespace='/aifi'):
+    """``(markers, track)`` from ``bag``: the last MarkerArray's markers (deserialised
+    rosbags objects) and the camera track as ``[(t, x, y, yaw)]``."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    markers_topic = f'{namespace.rstrip("/")}/markers'
+    odom_topic = f'{namespace.rstrip("/")}/ground_truth/odom'
+    markers, track = None, []
+    with Reader(Path(bag)) as reader:
+        wanted = [c for c in reader.connections if c.topic in (markers_topic, odom_topic)]
+        if not any(c.topic == markers_topic for c in wanted):
+            raise ValueError(f'{bag} has no {markers_topic} messages')
+        for connection, _, raw in reader.messages(connections=wanted):
+            msg = typestore.deserialize_cdr(raw, connection.msgtype)
+            if connection.topic == markers_topic:
+                markers = msg.markers
+            else:
+                p, q = msg.pose.pose.position, msg.pose.pose.orientation
+                yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+                t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                track.append((t, p.x, p.y, yaw))
+    return markers, track
+
+
+def _yaw(q):
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def render(bag, path_png, namespace='/aifi', title=None, arrows_every=3.0):
+    """Draw ``bag``'s top view to ``path_png`` (atomically); returns the path."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.patches as patches
+    import matplotlib.pyplot as plt
+
+    from aifi_learning.figures import _save
+    markers, track = read_view(bag, namespace)
+    fig, ax = plt.subplots(figsize=(7.5, 5.4))
+    for m in markers:
+        colour = (m.color.r, m.color.g, m.color.b)
+        if m.type == LINE_STRIP and m.points[0].z == 0.0:      # the walls at the surface
+            ax.plot([p.x for p in m.points], [p.y for p in m.points], color=colour, lw=2,
+                    label='tank' if m.ns == 'tank' else None)
+        elif m.type == LINE_LIST:
+            for a, b in zip(m.points[::2], m.points[1::2]):
+                ax.plot([a.x, b.x], [a.y, b.y], color=colour, lw=1.2)
+        elif m.type == CYLINDER:
+            ax.add_patch(patches.Circle((m.pose.position.x, m.pose.position.y), m.scale.x / 2,
+                                        color=colour))
+        elif m.type == CUBE:
+            yaw = _yaw(m.pose.orientation)
+            c, s = math.cos(yaw), math.sin(yaw)
+            hx, hy = m.scale.x / 2, m.scale.y / 2
+            corners = [(m.pose.position.x + c * dx - s * dy, m.pose.position.y + s * dx + c * dy)
+                       for dx, dy in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+            ax.add_patch(patches.Polygon(corners, closed=True, color=colour, zorder=3))
+    if track:
+        ax.plot([p[1] for p in track], [p[2] for p in track], color='0.35', lw=0.8,
+                label='overhead camera (ground_truth/odom)')
+        next_arrow = track[0][0]
+        for t, x, y, yaw in track:
+            if t >= next_arrow:
+                ax.arrow(x, y, 0.12 * math.cos(yaw), 0.12 * math.sin(yaw), width=0.008,
+                         color='0.2', length_includes_head=True)
+                next_arrow = t + arrows_every
+    ax.plot([], [], color=(0.1, 0.8, 0.3), label='desired path (markers)')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x (m, frame tank)')
+    ax.set_ylabel('y (m)')
+    duration = track[-1][0] - track[0][0] if len(track) > 1 else 0.0
+    ax.set_title(title or f'{Path(bag).name}: /markers and the camera track, {duration:.0f} s')
+    ax.legend(loc='upper right', fontsize=7)
+    return _save(fig, path_png)
