@@ -200,6 +200,19 @@ def test_a_killed_node_stops_the_others_and_is_named_with_its_last_lines(launch)
     assert 'behaviour_node ready' in log
 
 
+def test_a_killed_launcher_leaves_no_node_behind(launch):
+    run = launch()
+    run.wait_up()
+    pids = run.pids()
+    assert len(pids) == 4 and all(alive(pid) for pid in pids.values())
+    run.process.send_signal(signal.SIGKILL)     # no chance to stop them: the kernel's turn
+    run.wait(5.0)
+    deadline = time.monotonic() + STOP_S
+    while any(alive(pid) for pid in pids.values()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert [pid for pid in pids.values() if alive(pid)] == []
+
+
 # -- two fish in one tank ---------------------------------------------------------------------------
 
 def test_two_fish_in_one_tank_do_not_hear_each_other_and_see_each_other(launch, probe):

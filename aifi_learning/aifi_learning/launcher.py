@@ -30,7 +30,11 @@ factor it reports).
 Shutdown: Ctrl-C (SIGINT, or SIGTERM, to the launcher), or the end of
 ``--duration``, sends SIGINT to every node process, then SIGTERM after
 :data:`SIGINT_GRACE` s and SIGKILL after :data:`SIGTERM_GRACE` s more, so that
-every node is gone within 5 s; exit status 0. A node that exits on its own
+every node is gone within 5 s; exit status 0 (sim_node is paused and stopped first,
+so the controllers are idle when they get SIGINT). Should the launcher itself
+be killed, Linux sends every node SIGTERM (``PR_SET_PDEATHSIG``): none is left
+behind. Each node runs in a session of its own, so a terminal's Ctrl-C reaches
+the launcher only, which forwards it. A node that exits on its own
 stops the others and the launcher says which one died and how (exit code or
 signal) with the last lines it wrote; exit status 1. Each node's output (stdout
 and stderr) goes to ``<log dir>/<node>-<ns>.log`` and, unless ``--quiet``, to
