@@ -2,6 +2,8 @@
 
 Subcommands:
 
+* ``aifi launch`` — bring up the node graph (processes, or ``--composed``),
+  ``--fish N`` in one tank, ``--record``; Ctrl-C stops it.
 * ``aifi report`` — the main job (``make run``): Algorithm 6.1 on the sharp
   turn, Q-learning of the border task, then one lap of the tank through the
   node graph with both learned layers, recorded; figures, a summary table
@@ -274,6 +276,12 @@ def _add_swim_learning_options(parser):
 def build_parser():
     parser = argparse.ArgumentParser(prog='aifi', description=__doc__.split('\n')[0])
     sub = parser.add_subparsers(dest='command', required=True)
+    from aifi_learning import launcher
+    launch = sub.add_parser('launch', help='bring up the node graph (sim_node, swim_pattern_node, '
+                                           'behaviour_node, planner_node) as processes or '
+                                           'composed; Ctrl-C stops it')
+    launcher.add_arguments(launch)
+    launch.set_defaults(func=launcher.run)
     report = sub.add_parser(
         'report', help='the main job: Algorithm 6.1 on the sharp turn, Q-learning of the '
                        'border task, one recorded lap through the node graph; a report folder')

@@ -8,11 +8,14 @@ executor in one process.
 """
 
 import argparse
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from aifi_msgs_py.env import confine_dds
 
@@ -50,11 +53,23 @@ def split_ros_args(argv, description):
     return options, argv
 
 
+def _stop_on_signals(stop, signals=(signal.SIGINT, signal.SIGTERM)):
+    """Make ``signals`` set ``stop`` (instead of rclpy's handler, which shuts the context
+    down at once, under a callback that may be publishing: with rclpy 7.1.6's
+    EventsExecutor that logged "publisher's context is invalid" as FATAL, or crashed
+    spin_once, when a lockstep node got Ctrl-C mid-tick). The callback in progress ends
+    normally; the loop sees ``stop`` and the nodes are destroyed before the shutdown."""
+    for sig in signals:
+        signal.signal(sig, lambda *_: stop.set())
+
+
 def run_nodes(factories, argv=None, description=''):
     """Build each node with its zero-argument factory, spin them on one executor, clean up."""
     options, argv = split_ros_args(argv, description)
     confine_dds()
-    rclpy.init(args=argv)
+    stop = threading.Event()
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    _stop_on_signals(stop)
     nodes = []
     try:
         try:
@@ -70,7 +85,7 @@ def run_nodes(factories, argv=None, description=''):
         # Not executor.spin(): rclpy 7.1.6's EventsExecutor.spin() ignores
         # SIGINT once spinning and keeps a core busy; spin_once in a loop
         # does neither, on both executors.
-        while rclpy.ok():
+        while rclpy.ok() and not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
