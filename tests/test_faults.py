@@ -103,3 +103,104 @@ def test_silent_ir_sensors_stop_the_tail_within_the_timeout_are_logged_and_recov
     assert resumed and resumed[0][1] == P.CRUISE_STRAIGHT.value, tails
     assert resumed[0][0] - back_at <= 0.25, (back_at, resumed[0])
     assert any('IR readings are back' in text for t, level, text in logs if t >= back_at), logs
+
+
+# -- 3. the learning process SIGKILLed and started again -------------------------------------
+
+def _aifi(args, **popen):
+    import subprocess
+    import sys
+    from rostest_utils import ros_subprocess_env
+    return subprocess.Popen([sys.executable, '-m', 'aifi_learning.cli', *args],
+                            env=ros_subprocess_env(), stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True, **popen)
+
+
+def _finish(process, reader, timeout=60):
+    try:
+        code = process.wait(timeout=timeout)
+    finally:
+        _kill_group(process)
+    text = reader.drain()
+    assert code == 0, text
+    return text
+
+
+def _kill_group(process):
+    """SIGKILL what is left of the session we started (the pool's workers of a killed
+    learning, say): by its process group id, which is the leader's pid."""
+    import contextlib
+    import os
+    import signal
+    if process.poll() is None:
+        process.kill()
+        process.wait()
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(process.pid, signal.SIGKILL)
+
+
+def _killed_after(args, line_starts, timeout=60):
+    """Run ``aifi args``; SIGKILL it (the main process only) once it prints a line that
+    starts with ``line_starts``; return its output so far."""
+    import signal
+    from rostest_utils import LineReader
+    process = _aifi(args)
+    reader = LineReader(process.stdout)
+    try:
+        line = reader.wait_for(lambda text: text.startswith(line_starts), timeout)
+        assert line is not None, reader.drain()
+        process.send_signal(signal.SIGKILL)
+        assert process.wait(timeout=10) == -signal.SIGKILL
+    finally:
+        _kill_group(process)
+    return reader.drain()
+
+
+def _run(args, timeout=60):
+    from rostest_utils import LineReader
+    process = _aifi(args)
+    return _finish(process, LineReader(process.stdout), timeout)
+
+
+def _same_files(a, b, names):
+    for name in names:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+LEARNINGS = {
+    # command, what one step prints, the step to kill after, the files to compare,
+    # how the checkpoint counts steps done
+    'learn-border': (['learn-border', '--trips', '24', '--steps', '30', '--seed', '1'],
+                     'trip', 4, ['q_table.json', 'trips.csv', 'checkpoint.json',
+                                 'figure_6_5_trajectories.csv', 'figure_6_6_rms.csv',
+                                 'figure_6_5_trajectories.png', 'figure_6_6_rms.png'],
+                     lambda state: len(state['records'])),
+    'learn-sharp-turn': (['learn-sharp-turn', '--episodes', '12', '--trials', '4',
+                          '--repeats', '1', '--seed', '1', '--workers', '2'],
+                         'episode', 3, ['checkpoint.json', 'figure_6_3_sharp_turn.csv',
+                                        'figure_6_3_sharp_turn.png'],
+                         lambda state: len(state['learner']['history']['payoffs'])),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('command', sorted(LEARNINGS))
+def test_a_sigkilled_learning_resumes_from_its_checkpoint_bit_for_bit(tmp_path, command):
+    import json
+    args, step, kill_after, compare, steps_done = LEARNINGS[command]
+    total = int(args[2])
+    killed, whole = tmp_path / 'killed', tmp_path / 'whole'
+    _killed_after([*args, '--out', str(killed)], f'{step} {kill_after}/')
+    done = steps_done(json.loads((killed / 'checkpoint.json').read_text()))
+    assert kill_after <= done < total, done                  # stopped part of the way
+    assert not [p for p in killed.iterdir() if p.name.startswith('.')]  # no temp file left
+    text = _run([*args, '--out', str(killed)])
+    assert 'resumed' in text and f'{done}' in text.split('resumed', 1)[1].splitlines()[0], text
+    assert f'{step} 1/' not in text and f'{step} {total}/{total}' in text, text  # no step twice
+    _run([*args, '--out', str(whole)])
+    _same_files(killed, whole, compare)
+    if command == 'learn-sharp-turn':    # the learning's record, but for its wall time
+        record = [{k: v for k, v in json.loads((d / 'sharp_turn_learning.json').read_text())
+                   .items() if k != 'wall_s'} for d in (killed, whole)]
+        assert record[0] == record[1] and len(record[0]['payoffs']) == total
