@@ -204,3 +204,157 @@ def test_a_sigkilled_learning_resumes_from_its_checkpoint_bit_for_bit(tmp_path, 
         record = [{k: v for k, v in json.loads((d / 'sharp_turn_learning.json').read_text())
                    .items() if k != 'wall_s'} for d in (killed, whole)]
         assert record[0] == record[1] and len(record[0]['payoffs']) == total
+
+
+# -- 4. a checkpoint or Q-table truncated or filled with garbage -----------------------------
+
+def _good_sharp_turn_checkpoint(folder):
+    from aifi_learning.swim_learning import learn_swim_pattern
+    learn_swim_pattern(1, 2, 1, seed=0, workers=1, log=lambda *_: None,
+                       checkpoint=folder / 'checkpoint.json')
+    return folder / 'checkpoint.json'
+
+
+def _good_border_checkpoint(folder):
+    from aifi_learning.border_learning import BorderLearningConfig, BorderTrainer
+    BorderTrainer(BorderLearningConfig(trips=1, steps=3, seed=0), folder,
+                  log=lambda *_: None).run()
+    return folder / 'checkpoint.json'
+
+
+FOLLOW_WALL = dict(trials=2, repeats=1, workers=1, seed=0)
+
+
+def _follow_wall_tuning():
+    from aifi_learning import behaviour_tuning as bt
+    return bt.FollowWallTuning(duration=4.0, held_out=2)
+
+
+def _good_follow_wall_checkpoint(folder):
+    from aifi_learning import behaviour_tuning as bt
+    bt.tune_follow_wall(episodes=1, tuning=_follow_wall_tuning(), log=lambda *_: None,
+                        checkpoint=folder / 'checkpoint.json', **FOLLOW_WALL)
+    return folder / 'checkpoint.json'
+
+
+def _good_q_table(folder):
+    from aifi_cognitive.q_learning import QLearner, save_q_table
+    learner = QLearner(4, 4, seed=0)
+    learner.q[:, :] = [[0.1 * (i + j) for j in range(4)] for i in range(4)]
+    return save_q_table(folder / 'table.json', learner)
+
+
+def _resume_sharp_turn(path, _):
+    from aifi_learning.swim_learning import CheckpointError, learn_swim_pattern
+    with pytest.raises(CheckpointError) as info:
+        learn_swim_pattern(2, 2, 1, seed=0, workers=1, log=lambda *_: None, checkpoint=path)
+    return str(info.value)
+
+
+def _resume_border(path, _):
+    from aifi_learning.border_learning import (BorderLearningConfig, BorderTrainer,
+                                               CheckpointError)
+    with pytest.raises(CheckpointError) as info:
+        BorderTrainer(BorderLearningConfig(trips=2, steps=3, seed=0), path.parent,
+                      log=lambda *_: None)
+    return str(info.value)
+
+
+def _resume_follow_wall(path, _):
+    from aifi_learning import behaviour_tuning as bt
+    with pytest.raises(bt.CheckpointError) as info:
+        bt.tune_follow_wall(episodes=2, tuning=_follow_wall_tuning(), log=lambda *_: None,
+                            checkpoint=path, **FOLLOW_WALL)
+    return str(info.value)
+
+
+def _resume_ros_tuner(path, _):
+    """The executable, with no fish anywhere: the checkpoint is refused at once, not after
+    --give-up seconds of waiting for fish."""
+    import subprocess
+    import sys
+    from rostest_utils import ros_subprocess_env
+    result = subprocess.run(
+        [sys.executable, '-m', 'aifi_learning.policy_gradient_tuner', '--namespace',
+         '/no_fish_here', '--give-up', '20', '--out', str(path.parent / 'result.json')],
+        env=ros_subprocess_env(), stdin=subprocess.DEVNULL, capture_output=True, text=True,
+        timeout=15)
+    assert result.returncode == 1, result.stdout + result.stderr
+    return result.stdout + result.stderr
+
+
+def _planner_node(path, ros_context):
+    from rclpy.parameter import Parameter
+    from aifi_cognitive.planner_node import PlannerNode
+    from aifi_cognitive.q_learning import QTableError
+    messages = []
+    for mode in ('deploy', 'learn'):
+        with pytest.raises(QTableError) as info:
+            PlannerNode(context=ros_context, parameter_overrides=[
+                Parameter('mode', value=mode), Parameter('q_table', value=str(path))])
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    return messages[0]
+
+
+def _aifi_lap(path, _):
+    import contextlib
+    import io
+    from aifi_learning.cli import main as aifi
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        assert aifi(['lap', '--q-table', str(path), '--out', str(path.parent / 'lap')]) == 2
+    assert not (path.parent / 'lap').exists()
+    return err.getvalue()
+
+
+FILE_KINDS = {   # the user's file: how a good one is made, what reads it back
+    'sharp-turn checkpoint': (_good_sharp_turn_checkpoint, _resume_sharp_turn),
+    'border checkpoint': (_good_border_checkpoint, _resume_border),
+    'follow-wall tuning checkpoint': (_good_follow_wall_checkpoint, _resume_follow_wall),
+    'ROS tuner checkpoint': (_good_sharp_turn_checkpoint, _resume_ros_tuner),
+    'planner_node q_table': (_good_q_table, _planner_node),
+    'aifi lap --q-table': (_good_q_table, _aifi_lap),
+}
+
+DAMAGE = {
+    'truncated': lambda good: good[:len(good) // 2],
+    'empty': lambda good: b'',
+    'zeros': lambda good: b'\0' * len(good),       # what a crash before the data hit the disk
+    'garbage': lambda good: bytes(range(256)) * 4,
+    'another JSON': lambda good: b'[1, 2, 3]\n',
+}
+
+
+@pytest.fixture(scope='module')
+def good_files(tmp_path_factory):
+    """One good file of each kind, made once: ``{kind: (folder, bytes)}``."""
+    made = {}
+    for kind, (make, _) in FILE_KINDS.items():
+        folder = tmp_path_factory.mktemp(kind.replace(' ', '_').replace('-', '_'))
+        made[kind] = (make(folder), folder)
+    return made
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob('*')) if p.is_file()}
+
+
+@pytest.mark.parametrize('kind', sorted(FILE_KINDS))
+def test_a_damaged_checkpoint_or_table_is_refused_by_name_and_nothing_is_overwritten(
+        kind, good_files, tmp_path, request):
+    import shutil
+    good_path, good_folder = good_files[kind]
+    good = good_path.read_bytes()
+    _, read = FILE_KINDS[kind]
+    context = request.getfixturevalue('ros_context') if kind == 'planner_node q_table' else None
+    for damage, spoil in DAMAGE.items():
+        folder = tmp_path / damage.replace(' ', '_')
+        shutil.copytree(good_folder, folder)
+        path = folder / good_path.name
+        path.write_bytes(spoil(good))
+        before = _snapshot(folder)
+        message = read(path, context)
+        assert str(path) in message, (damage, message)
+        assert _snapshot(folder) == before, damage   # the file, and every other, as it was

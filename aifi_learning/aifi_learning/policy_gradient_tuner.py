@@ -680,7 +680,7 @@ def main(argv=None):
     from aifi_msgs_py.env import confine_dds
     from aifi_msgs_py.files import atomic_write
     from aifi_msgs_py.ros_runtime import make_executor
-    from aifi_learning.swim_learning import CheckpointError
+    from aifi_learning.swim_learning import CheckpointError, load_checkpoint
     from aifi_learning.swim_objectives import OBJECTIVES
 
     argv = list(sys.argv if argv is None else argv)
@@ -717,6 +717,8 @@ def main(argv=None):
     executor.add_node(node)
     logger = node.get_logger()
     try:
+        if checkpoint.exists():   # a corrupt one is refused now, not once the fish are found
+            load_checkpoint(checkpoint)
         client = SwimTrialClient(node, executor, namespaces=options.namespace or ['/aifi'],
                                  timeout=options.timeout, give_up=options.give_up,
                                  objective=name)

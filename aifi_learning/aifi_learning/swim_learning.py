@@ -63,7 +63,7 @@ def load_checkpoint(path):
     try:
         with open(path) as handle:
             state = json.load(handle)
-        if state.get('format') != CHECKPOINT_FORMAT:
+        if not isinstance(state, dict) or state.get('format') != CHECKPOINT_FORMAT:
             raise ValueError(f'not a {CHECKPOINT_FORMAT} file')
         return state
     except (OSError, ValueError) as exc:
