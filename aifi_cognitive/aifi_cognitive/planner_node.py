@@ -37,9 +37,10 @@ decision the node has published, the new trip's first included), then says
 whether and where the table was saved.
 """
 
+import copy
 from pathlib import Path
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64, String, UInt8
@@ -49,7 +50,8 @@ from aifi_msgs_py import ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
-                                     refuse_non_finite, settings_from_parameters)
+                                     refuse_non_finite, refuse_undeclared,
+                                     settings_from_parameters)
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES, EventConfig
 from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.q_learning import TIE_RULES, QLearner, load_q_table, save_q_table
@@ -72,13 +74,16 @@ class PlannerNode(Node):
         d('decision_period', 1.0, ParameterDescriptor(
             description='simulated seconds between decisions',
             floating_point_range=float_range(0.1, 10.0), read_only=True))
-        d('alpha', 0.5, ParameterDescriptor(description='learning rate of equation 6.15',
+        d('alpha', 0.5, ParameterDescriptor(description='learning rate of equation 6.15, in '
+                                                        '(0, 1]: 0 would never learn',
                                             floating_point_range=float_range(0.0, 1.0)))
         d('gamma', 0.3, ParameterDescriptor(description='discount of equation 6.15',
                                             floating_point_range=float_range(0.0, 1.0)))
         d('epsilon', 0.01, ParameterDescriptor(description='exploration rate of epsilon-greedy',
                                                floating_point_range=float_range(0.0, 1.0)))
-        d('save_every', 50, ParameterDescriptor(description='decisions between saves (learn)'))
+        d('save_every', 50, ParameterDescriptor(
+            description='decisions between saves (learn); 0: only at trip ends and shutdown',
+            integer_range=[IntegerRange(from_value=0, to_value=1_000_000, step=1)]))
         d('seed', 0, ParameterDescriptor(description='seed of epsilon-greedy', read_only=True))
         d('initial_q', 0.0, ParameterDescriptor(
             description='value of every entry of a table learned from scratch (Algorithm 6.2 '
@@ -160,12 +165,18 @@ class PlannerNode(Node):
         return settings_from_parameters(self, 'events', EventConfig, overrides)
 
     def _check_parameters(self, params):
-        refusal = refuse_non_finite(params)
+        refusal = refuse_undeclared(self, params) or refuse_non_finite(params)
         if refusal is not None:
             return refusal
         try:
             from aifi_msgs_py.settings import validate
             validate(self._event_config({p.name: p.value for p in params}))
+            # The learner's own check (alpha = 0 is inside the descriptor's [0, 1] but not
+            # (0, 1]): refused here, or the post-set callback would raise after the set.
+            learner = copy.copy(self.planner.learner)
+            for p in params:
+                if p.name in ('alpha', 'gamma', 'epsilon'):
+                    setattr(learner, p.name, p.value)
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)

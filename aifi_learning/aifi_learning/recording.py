@@ -91,7 +91,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import (
     InvalidParameterTypeException,
@@ -110,6 +111,8 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+
+from aifi_msgs_py.ros_params import refuse_undeclared
 
 BAG_VERSION = 8  # rosbag2 metadata version of ROS 2 Jazzy (rosbag2_storage BagMetadata)
 STORAGE = StoragePlugin.MCAP
@@ -307,6 +310,9 @@ class BagRecorderNode(Node):
             self._declare_parameters()
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             raise ValueError(str(exc)) from None  # a clear refusal, not a traceback
+        # Every parameter is read-only; this refuses a name '' (rclpy lets it through).
+        self.add_on_set_parameters_callback(
+            lambda params: refuse_undeclared(self, params) or SetParametersResult(successful=True))
         self.wanted = self._wanted_topics()
         self.writer = BagWriter(self.get_parameter('output').value)
         self.bag_path = None  # the final path, once closed
@@ -425,8 +431,16 @@ class BagRecorderNode(Node):
 
     def _say(self, level, text):
         # After Ctrl-C the context is already shut down and /rosout is gone: stderr only.
+        # One call line per severity: rclpy raises "Logger severity cannot be changed between
+        # calls" when one line logs at two severities (a warn, then the info, in close()).
         if self.context.ok():
-            getattr(self.get_logger(), level)(text)
+            logger = self.get_logger()
+            if level == 'info':
+                logger.info(text)
+            elif level == 'warn':
+                logger.warn(text)
+            else:
+                logger.error(text)
         else:
             print(f'[{level.upper()}] [{self.get_name()}]: {text}', file=sys.stderr)
 

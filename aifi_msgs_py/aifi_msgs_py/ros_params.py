@@ -63,6 +63,20 @@ def refuse_non_finite(params):
     return None
 
 
+def refuse_undeclared(node, params):
+    """A failed ``SetParametersResult`` naming a parameter ``node`` never declared, or None.
+
+    rclpy 7.1.6 lets a parameter named ``''`` past its undeclared-name check
+    (``any()`` over the names is false for ``''``), so without this every node
+    took ``''`` as a new parameter. Register the callback after declaring.
+    """
+    for p in params:
+        if not node.has_parameter(p.name):
+            return SetParametersResult(
+                successful=False, reason=f'{p.name!r} is not a parameter of {node.get_name()}')
+    return None
+
+
 def default_to_sim_time(node):
     """Run ``node`` on ``/clock`` unless the user set ``use_sim_time`` themselves.
 
@@ -119,7 +133,7 @@ def read_setting_groups(node, groups, overrides=None):
 def check_setting_groups(node, groups, params):
     """An on-set-parameters verdict: refuse non-finite values and anything that would not
     make valid settings; accept the rest (rclpy has checked ranges and types)."""
-    refusal = refuse_non_finite(params)
+    refusal = refuse_undeclared(node, params) or refuse_non_finite(params)
     if refusal is not None:
         return refusal
     try:

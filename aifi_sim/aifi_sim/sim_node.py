@@ -53,7 +53,7 @@ from visualization_msgs.msg import MarkerArray
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import (declare_settings, float_range, refuse_non_finite,
-                                     settings_from_parameters)
+                                     refuse_undeclared, settings_from_parameters)
 from aifi_msgs_py.settings import validate
 from aifi_sim import config as sim_config
 from aifi_sim.markers import TankMarkers
@@ -210,7 +210,7 @@ class SimNode(Node):
                          seed=self._value('seed', overrides), start_time=start_time)
 
     def _on_set_parameters(self, params):
-        refusal = refuse_non_finite(params)
+        refusal = refuse_undeclared(self, params) or refuse_non_finite(params)
         if refusal is not None:
             return refusal
         overrides = {p.name: p.value for p in params}

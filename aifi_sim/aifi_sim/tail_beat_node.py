@@ -15,6 +15,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py.ros_params import refuse_undeclared
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_sim.tail_beat import TailBeat
 
@@ -36,7 +37,8 @@ class TailBeatNode(Node):
         for name, (lo, hi, description) in _RANGES.items():
             self.declare_parameter(name, defaults[name], ParameterDescriptor(
                 description=description, floating_point_range=[
-                    FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]))
+                    FloatingPointRange(from_value=lo, to_value=hi, step=0.0)],
+                read_only=(name == 'control_rate')))  # the tick period is fixed at start-up
         self.add_on_set_parameters_callback(self._check)
         self.publisher = self.create_publisher(
             Float64MultiArray, topics.TAIL_COMMANDS, ros_qos.for_topic(topics.TAIL_COMMANDS))
@@ -44,8 +46,10 @@ class TailBeatNode(Node):
         self.ticks = ControlTicks(self, 1.0 / self.get_parameter('control_rate').value,
                                   self._tick, on_jump_back=self._restart)
 
-    @staticmethod
-    def _check(params):
+    def _check(self, params):
+        refusal = refuse_undeclared(self, params)
+        if refusal is not None:
+            return refusal
         for p in params:
             if isinstance(p.value, float) and not math.isfinite(p.value):
                 return SetParametersResult(successful=False, reason=f'{p.name} must be finite')

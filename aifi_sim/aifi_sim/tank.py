@@ -81,6 +81,8 @@ def load_tank(path=None):
         text = path.read_text()
     except OSError as exc:
         raise TankFileError(f'tank file {path}: cannot read ({exc.strerror})') from None
+    except UnicodeDecodeError as exc:
+        raise TankFileError(f'tank file {path}: not a text file ({exc.reason})') from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -3,7 +3,7 @@
 # Use: planner_node --ros-args --params-file THIS_FILE
 /**:
   ros__parameters:
-    # learning rate of equation 6.15 [0, 1]
+    # learning rate of equation 6.15, in (0, 1]: 0 would never learn [0, 1]
     alpha: 0.5
     # simulated seconds between decisions [0.1, 10]
     decision_period: 1.0
@@ -36,7 +36,7 @@
     mode: learn
     # Q-table file (JSON); empty: learn from scratch and keep it in memory
     q_table: ''
-    # decisions between saves (learn)
+    # decisions between saves (learn); 0: only at trip ends and shutdown [0, 1e+06, step 1]
     save_every: 50
     # seed of epsilon-greedy
     seed: 0
