@@ -358,3 +358,224 @@ def test_a_damaged_checkpoint_or_table_is_refused_by_name_and_nothing_is_overwri
         message = read(path, context)
         assert str(path) in message, (damage, message)
         assert _snapshot(folder) == before, damage   # the file, and every other, as it was
+
+
+# -- 4b. a write failing half-way, a writer killed half-way -----------------------------------
+
+class _FullDisk:
+    """The disk fills after ``budget`` more bytes: a write that does not fit writes what
+    fits, then fails with ENOSPC as write(2) does. Installed under aifi_msgs_py.files'
+    ``os.fdopen``, i.e. on every file atomic_open writes (matplotlib's PNG included)."""
+
+    def __init__(self, budget):
+        self.budget = budget
+
+    def fdopen(self, fd, mode='r', *args, **kwargs):
+        import os
+        disk, handle = self, os.fdopen(fd, mode, *args, **kwargs)
+
+        class Handle:
+            def __getattr__(self, name):
+                return getattr(handle, name)
+
+            def __enter__(self):
+                return self
+
+            def __exit__(self, *exc):
+                return handle.__exit__(*exc)
+
+            def write(self, data):
+                import errno
+                if len(data) > disk.budget:
+                    handle.write(data[:disk.budget])
+                    handle.flush()
+                    disk.budget = 0
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                disk.budget -= len(data)
+                return handle.write(data)
+        return Handle()
+
+
+@pytest.fixture
+def disk_full(monkeypatch):
+    """``disk_full(budget)``: from now on, files written through atomic_open get ``budget``
+    bytes more before the disk is full."""
+    import os
+    import types
+    from aifi_msgs_py import files
+
+    def fill(budget):
+        disk = _FullDisk(budget)
+        monkeypatch.setattr(files, 'os', types.SimpleNamespace(
+            **{name: getattr(os, name) for name in dir(os)
+               if not name.startswith('__') and name != 'fdopen'}, fdopen=disk.fdopen))
+        return disk
+    return fill
+
+
+def _write_text(path, version):
+    from aifi_msgs_py.files import atomic_write
+    atomic_write(path, f'version {version}\n' * 2000)
+
+
+def _write_q_table(path, version):
+    from aifi_cognitive.q_learning import QLearner, save_q_table
+    learner = QLearner(4, 4, seed=0)
+    learner.q[:, :] = version
+    save_q_table(path, learner, meta={'note': 'x' * 4000})
+
+
+def _write_checkpoint(path, version):
+    from aifi_learning.policy_gradient import PolicyGradientLearner
+    from aifi_learning.swim_learning import write_checkpoint
+    learner = PolicyGradientLearner(lambda t: 0.0, [0.5] * 8, [0.0] * 8, [1.0] * 8, trials=2,
+                                    repeats=1, max_episodes=1, seed=version)
+    write_checkpoint(path, learner, next_seed=version)
+
+
+def _write_csv(path, version):
+    from aifi_learning.figures import write_csv
+    write_csv(path, ['a', 'b'], [(i, version) for i in range(500)])
+
+
+def _write_png(path, version):
+    from aifi_learning.figures import _pyplot, _save
+    fig, ax = _pyplot().subplots()
+    ax.plot(range(10), [version * i for i in range(10)])
+    _save(fig, path)
+
+
+WRITERS = {'text (atomic_write)': ('notes.txt', _write_text),
+           'Q-table': ('q_table.json', _write_q_table),
+           'checkpoint': ('checkpoint.json', _write_checkpoint),
+           'CSV (figures.write_csv)': ('figure.csv', _write_csv),
+           'PNG (figures._save)': ('figure.png', _write_png)}
+
+
+@pytest.mark.parametrize('kind', sorted(WRITERS))
+def test_a_write_failing_half_way_leaves_the_old_file_and_no_temporary_file(
+        kind, tmp_path, disk_full):
+    import errno
+    name, write = WRITERS[kind]
+    path, probe = tmp_path / 'out' / name, tmp_path / 'probe' / name
+    write(path, 1)
+    old = path.read_bytes()
+    write(probe, 2)
+    new_size = probe.stat().st_size
+    assert new_size > 500 and probe.read_bytes() != old
+    disk_full(new_size // 2)
+    with pytest.raises(OSError) as info:
+        write(path, 2)
+    assert info.value.errno == errno.ENOSPC
+    assert str(path) in str(info.value), str(info.value)   # which file, and why
+    assert 'No space left on device' in str(info.value)
+    assert path.read_bytes() == old
+    assert sorted(p.name for p in path.parent.iterdir()) == [name]   # no temporary file
+
+
+def test_a_writer_killed_half_way_leaves_the_old_file_whole(tmp_path):
+    """SIGKILL between the first and the last byte: the file is the old one; what is left
+    is a hidden ``.<name>.*.tmp`` beside it (a killed process cannot clean up), never a
+    half-written ``<name>``."""
+    import signal
+    import subprocess
+    import sys
+    from rostest_utils import LineReader
+    path = tmp_path / 'q_table.json'
+    path.write_bytes(b'{"old": true}\n')
+    script = ('import sys, time\nfrom aifi_msgs_py.files import atomic_open\n'
+              'with atomic_open(sys.argv[1], "wb") as handle:\n'
+              '    handle.write(b"x" * 1_000_000)\n    handle.flush()\n'
+              '    print("half", flush=True)\n    time.sleep(60)\n'
+              '    handle.write(b"y" * 1_000_000)\n')
+    process = subprocess.Popen([sys.executable, '-c', script, str(path)],
+                               stdout=subprocess.PIPE, text=True)
+    try:
+        assert LineReader(process.stdout).wait_for(lambda line: 'half' in line, 20)
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert path.read_bytes() == b'{"old": true}\n'
+    left = [p for p in tmp_path.iterdir() if p != path]
+    assert len(left) == 1 and left[0].name.startswith('.q_table.json.') and \
+        left[0].name.endswith('.tmp') and left[0].stat().st_size == 1_000_000
+
+
+# -- 5. the report folder's disk full ----------------------------------------------------------
+
+def _complete_or_absent(folder):
+    """Every file in ``folder`` is whole: no temporary or incomplete file or folder, each
+    PNG ends with its IEND chunk, each CSV is rectangular, each JSON parses."""
+    import csv
+    import json
+    for path in sorted(folder.rglob('*')):
+        relative = str(path.relative_to(folder))
+        assert not path.name.startswith('.') and 'incomplete' not in relative, relative
+        if path.suffix == '.png':
+            data = path.read_bytes()
+            assert data[:8] == b'\x89PNG\r\n\x1a\n' and data[-12:-4] == b'\0\0\0\0IEND', relative
+        elif path.suffix == '.csv':
+            with open(path, newline='') as handle:
+                rows = list(csv.reader(handle))
+            assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows), relative
+        elif path.suffix == '.json':
+            json.loads(path.read_text())
+
+
+def _report(command, timeout=60):
+    import subprocess
+    from rostest_utils import ros_subprocess_env
+    try:
+        return subprocess.run(command, env=ros_subprocess_env(), stdin=subprocess.DEVNULL,
+                              capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        def tail(b):
+            return (b or b'').decode(errors='replace')[-3000:]
+        pytest.fail(f'aifi report not done in {timeout} s:\n{tail(exc.stdout)}\n{tail(exc.stderr)}')
+
+
+REPORT = ['report', '--pg-episodes', '2', '--trials', '4', '--repeats', '1', '--trips', '4',
+          '--steps', '8', '--lap-duration', '12', '--workers', '1']
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('limit, fails_on', [(20_000, 'figure_6_3_sharp_turn.png'),
+                                             (300_000, 'lap_recording')])
+def test_a_full_disk_stops_the_report_naming_the_file_and_leaves_only_whole_files(
+        tmp_path, limit, fails_on):
+    """``aifi report`` (shrunk stages) in a child with RLIMIT_FSIZE = ``limit`` and SIGXFSZ
+    ignored: a write(2) past the limit fails with EFBIG in the kernel, whoever makes it
+    (our writers, matplotlib's PNG encoder, rosbags' MCAP writer, json), so a writer that
+    bypassed atomic_open would be caught too, which an in-process patch of our own write
+    path could not show; and it needs no privileges, unlike mounting a small filesystem for
+    a true ENOSPC (the same path in the code: an OSError from write; ENOSPC itself is
+    injected in-process above). The limit is per file, so it plays a disk that fills
+    during the first file bigger than the limit: the first figure (32 kB) at 20 kB; the
+    lap's 1 MB recording at 300 kB, after every figure of the learning stages.
+
+    Then, room again: the same command on the same folder finishes the report."""
+    import sys
+    out = tmp_path / 'report'
+
+    command = [sys.executable, '-m', 'aifi_learning.cli', *REPORT, '--out', str(out)]
+    # The limit is set by a launcher that then execs the job (an ignored signal and the
+    # limits survive exec), not by preexec_fn, which can deadlock in a threaded parent.
+    launcher = ('import os, resource, signal, sys\n'
+                'signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n'
+                f'resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))\n'
+                'os.execv(sys.executable, [sys.executable, *sys.argv[1:]])\n')
+    result = _report([sys.executable, '-c', launcher, *command[1:]])
+    assert result.returncode == 2, result.stdout + result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last == f"aifi report: [Errno 27] File too large: '{out / fails_on}'", \
+        result.stderr[-3000:]
+    assert not (out / fails_on).exists() and not (out / 'summary.json').exists()
+    _complete_or_absent(out)
+    if limit == 20_000:
+        again = _report(command)
+        assert again.returncode == 0, again.stdout + again.stderr
+        assert 'resumed' in again.stdout and (out / 'summary.json').is_file()
+        _complete_or_absent(out)

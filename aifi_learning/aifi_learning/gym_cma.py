@@ -114,9 +114,8 @@ def main(argv=None):
         result = run_cma(args.generations, args.popsize, args.sigma, args.seed,
                          args.check_runs, log=lambda line: print(line, flush=True))
         if args.out:
-            with open(args.out, 'w') as handle:
-                json.dump(result, handle, indent=2)
-                handle.write('\n')
+            from aifi_msgs_py.files import atomic_write
+            atomic_write(args.out, json.dumps(result, indent=2) + '\n')
     except (ValueError, OSError) as exc:
         print(f'aifi gym-cma: {exc}', file=sys.stderr)
         return 2

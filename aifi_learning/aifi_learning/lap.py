@@ -144,7 +144,8 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
             # Last, so that its first discovery (in its constructor) sees every publisher;
             # stamped on simulated time, as rosbag2 stamps receive times on the node's clock.
             from aifi_learning.recording import BagRecorderNode
-            graph.add(BagRecorderNode, parameters={'output': str(record)}, sim_time=True)
+            recorder = graph.add(BagRecorderNode, parameters={'output': str(record)},
+                                 sim_time=True)
         probe = graph.node('lap_recorder')
         probe.create_subscription(
             Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
@@ -156,6 +157,8 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
             ros_qos.for_topic(topics.COGNITIVE_STATE))
         graph.spin_until_sim_time(duration, timeout_sec=max(300.0, 10 * duration))
         bumps = sim.sim.bumps('aifi')
+    if record is not None and recorder.failure is not None:
+        raise recorder.failure   # the recording was lost (disk full): not a finished lap
     return track, states, bumps
 
 

@@ -159,8 +159,17 @@ def _own_domain(domain_id):
         yield domain_id
         return
     import domain_coordinator
+    failure = None
     with domain_coordinator.domain_id() as free:
-        yield free
+        try:
+            yield free
+        except BaseException as exc:
+            # Not thrown on into domain_id(): it takes an OSError at its yield for a port
+            # in use and tries the next, so a disk-full error in the lap ended as
+            # "RuntimeError: generator didn't stop after throw()".
+            failure = exc
+    if failure is not None:
+        raise failure
 
 
 def _plain(value):

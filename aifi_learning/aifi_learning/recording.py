@@ -215,15 +215,32 @@ class BagWriter:
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise RecordingError(f'{topic}: data must be serialized bytes, got {type(data).__name__}')
         connection = self.add_topic(topic, msgtype)
-        self._writer.write(connection, stamp_ns, bytes(data))
+        try:
+            self._writer.write(connection, stamp_ns, bytes(data))
+        except OSError as exc:
+            raise self._failed(exc) from exc
         self.counts[topic] += 1
+
+    def _failed(self, exc):
+        """A write failed (disk full, file too large): the incomplete bag is removed, and
+        the error names the bag (``[Errno 28] No space left on device: '<output>'``)."""
+        self.closed = True
+        try:
+            self._writer.abort()   # its open file handles
+        except Exception:  # noqa: BLE001 -- the write already failed; the files go anyway
+            pass
+        shutil.rmtree(self.temp_root, ignore_errors=True)
+        return OSError(exc.errno, exc.strerror, str(self.path)) if exc.errno else exc
 
     def close(self):
         """Finish the bag and move it to ``output``; return ``output``. Idempotent."""
         if self.closed:
             return self.path
         self.closed = True
-        self._writer.close()
+        try:
+            self._writer.close()
+        except OSError as exc:
+            raise self._failed(exc) from exc
         try:
             os.rename(self.temp_path, self.path)  # onto nothing or an empty directory only
         except OSError as exc:
@@ -316,6 +333,7 @@ class BagRecorderNode(Node):
         self.wanted = self._wanted_topics()
         self.writer = BagWriter(self.get_parameter('output').value)
         self.bag_path = None  # the final path, once closed
+        self.failure = None   # the OSError that lost the bag (disk full, ...), if one did
         self._recording = {}  # topic -> Subscription
         self._skipped = set()  # topics warned about once and left out
         try:
@@ -406,7 +424,11 @@ class BagRecorderNode(Node):
 
         def on_message(data):
             if not writer.closed:
-                writer.write(topic, msgtype, data, clock.now().nanoseconds)
+                try:
+                    writer.write(topic, msgtype, data, clock.now().nanoseconds)
+                except OSError as exc:   # disk full: the bag is gone, say so once, go on
+                    self.failure = exc
+                    self._say('error', f'recording stopped, the incomplete bag removed: {exc}')
         return on_message
 
     def close(self):
@@ -424,6 +446,10 @@ class BagRecorderNode(Node):
             self.bag_path = self.writer.close()
         except RecordingError as exc:
             self._say('error', str(exc))
+            return None
+        except OSError as exc:           # disk full while finishing: the bag is removed
+            self.failure = exc
+            self._say('error', f'the bag could not be finished and was removed: {exc}')
             return None
         self._say('info', f'bag {self.bag_path}: {total} messages on '
                           f'{len(self.writer.counts)} topics')

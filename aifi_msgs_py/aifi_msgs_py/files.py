@@ -21,7 +21,10 @@ def atomic_open(path, mode='w'):
         raise ValueError(f'atomic_open writes whole files: mode must be w or wb, not {mode!r}')
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path, None) from exc
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; a user's file gets the usual mode
         with os.fdopen(fd, mode) as handle:
@@ -29,10 +32,21 @@ def atomic_open(path, mode='w'):
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise _naming(exc, path, tmp) from exc
         raise
+
+
+def _naming(exc, path, tmp):
+    """``exc`` naming ``path``: a write (disk full, file too large) fails with an OSError
+    that names no file, or the temporary one; the user is told which of theirs it was
+    (``[Errno 28] No space left on device: '<path>'``)."""
+    if exc.errno is None or exc.filename not in (None, tmp):
+        return exc
+    return OSError(exc.errno, exc.strerror, str(path))
 
 
 def _umask():
