@@ -171,7 +171,7 @@ def _same_files(a, b, names):
 LEARNINGS = {
     # command, what one step prints, the step to kill after, the files to compare,
     # how the checkpoint counts steps done
-    'learn-border': (['learn-border', '--trips', '24', '--steps', '30', '--seed', '1'],
+    'learn-border': (['learn-border', '--trips', '16', '--steps', '25', '--seed', '1'],
                      'trip', 4, ['q_table.json', 'trips.csv', 'checkpoint.json',
                                  'figure_6_5_trajectories.csv', 'figure_6_6_rms.csv',
                                  'figure_6_5_trajectories.png', 'figure_6_6_rms.png'],

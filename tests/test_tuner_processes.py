@@ -72,6 +72,21 @@ def tuner_graph(ros_domain_id):
         rclpy.try_shutdown(context=context)
 
 
+def bounded(client, seconds):
+    """Make ``client`` fail with TimeoutError once ``seconds`` of wall time have passed, so
+    that a trial that is never finished (an interrupted run dropped instead of repeated)
+    fails this test in bounded time rather than at pytest's timeout."""
+    deadline = time.monotonic() + seconds
+    spin_once = client.executor.spin_once
+
+    def spin_once_until_the_deadline(*args, **kwargs):
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'the learning did not finish within {seconds:g} s '
+                               f'({sum(client.runs_by_pair.values())} runs done)')
+        return spin_once(*args, **kwargs)
+    client.executor.spin_once = spin_once_until_the_deadline
+
+
 def same(a, b):
     """Equal, to 1e-9 (deg, or theta units). A run with a seed is exact through ROS; what is
     left differs in the last bits between processes (pymunk's collision bookkeeping)."""
@@ -118,6 +133,7 @@ def test_a_killed_simulator_is_waited_for_and_the_interrupted_trial_repeated(
         killer = threading.Thread(target=kill_the_simulator_mid_run, daemon=True)
         killer.start()
         checkpoint = tmp_path / 'checkpoint.json'
+        bounded(client, 90.0)
         _, history, _ = tune_via_ros(client, log=log.info, checkpoint=checkpoint, **small)
         killer.join(timeout=30)
         text = log.text()
