@@ -3,11 +3,17 @@
 A thin adapter over :class:`~aifi_behaviours.arbiter.Arbiter`. It listens to
 the fish's own sensors — ``ir/front|left|right|down``, ``pressure``,
 ``imu`` (never the overhead camera: the fish cannot localise itself) —
-and to the cognitive layer's choice on ``behaviour/command``. On a timer of
-``decision_rate`` on simulated time it asks the arbiter for a decision and
-publishes the tail and vertical patterns on ``swim_pattern/command`` when
-they change (and once a second, so a restarted swim-pattern node catches
-up) and the behaviour in control on ``behaviour/active``.
+and to the cognitive layer's choice on ``behaviour/command``. Every
+``1/decision_rate`` simulated seconds (counted off ``/clock`` by
+:class:`~aifi_msgs_py.ros_ticks.ControlTicks`, not a sim-time timer: from the
+node's start, the first decision one period after it) it asks the arbiter for a
+decision and publishes the tail and vertical patterns on ``swim_pattern/command``
+when they change (and once a second, so a restarted swim-pattern node catches
+up) and the behaviour in control on ``behaviour/active``; then it answers the
+tick on ``lockstep/answer`` (the lockstep protocol of :mod:`aifi_sim.sim_node`):
+a decision at tick n sees every reading stamped up to n and none later, a
+``behaviour/command`` the planner sent at tick n counts from the first decision
+after n, and the patterns it sends at tick n run from the simulator's tick n + 1.
 
 If the IR sensors fall silent for longer than ``arbiter.sensor_timeout``
 simulated seconds it commands ``stop`` and ``level``, says so, and resumes
@@ -25,6 +31,7 @@ from std_msgs.msg import String
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, float_range, serve_setting_groups
+from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import PARAMETER_GROUPS
 
@@ -65,8 +72,11 @@ class BehaviourNode(Node):
         self._sent = (None, None, None)
         self._last_repeat = None
         self._silent = False
-        self.timer = self.create_timer(1.0 / self.get_parameter('decision_rate').value,
-                                       self._decide)
+        # From /clock itself, not a sim-time timer: the time source's /clock subscription is
+        # BEST_EFFORT depth 1 and may skip a tick, and rclpy 7.1.6's EventsExecutor can
+        # dispatch such a timer twice (aifi_msgs_py.ros_ticks); it also answers the lockstep.
+        self.ticks = ControlTicks(self, 1.0 / self.get_parameter('decision_rate').value,
+                                  self._decide, answer=True, upstream=('planner_node',))
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
 
     def _check(self, accepted, topic):
@@ -85,14 +95,18 @@ class BehaviourNode(Node):
             imu.stamp, imu.yaw, imu.angular_velocity[2], imu.linear_acceleration[0]), topics.IMU)
 
     def _on_command(self, msg):
+        # at the planner's tick it belongs to (lockstep; at once without a planner answering)
+        self.ticks.deliver(lambda now: self._select(msg.data))
+
+    def _select(self, name):
         try:
-            self.arbiter.select(msg.data)
+            self.arbiter.select(name)
         except ValueError as exc:
             self.get_logger().warn(f'{topics.BEHAVIOUR_COMMAND}: refused: {exc}; keeping '
                                    f'{self.arbiter.selected.value}', throttle_duration_sec=2.0)
 
-    def _decide(self):
-        now = self.get_clock().now().nanoseconds * 1e-9
+    def _decide(self, now):
+        """One arbiter decision at (simulated) time ``now``, s."""
         decision = self.arbiter.decide(now)
         if decision.silent and not self._silent:
             self.get_logger().warn(

@@ -7,7 +7,10 @@ when all three of one stamp have arrived) and the accelerometer on
 :class:`~aifi_msgs_py.ros_ticks.ControlTicks`, not a sim-time timer) it takes one step of
 Algorithm 6.2 and publishes the chosen behaviour on ``behaviour/command``,
 the state on ``cognitive/state`` and the reward of the previous action on
-``cognitive/reward``.
+``cognitive/reward``, then answers the tick on ``lockstep/answer`` (the lockstep
+protocol of :mod:`aifi_sim.sim_node`: a decision at tick n sees the IR samples
+stamped up to n and none later; behaviour_node takes it from its first decision
+after n).
 
 Modes: ``learn`` (epsilon-greedy, updates by equation 6.15, saves the table
 every ``save_every`` decisions and at shutdown) and ``deploy`` (greedy on a
@@ -122,7 +125,7 @@ class PlannerNode(Node):
         # From /clock itself, not a sim-time timer: rclpy 7.1.6's EventsExecutor can dispatch
         # such a timer twice for one tick and then miss a decision (aifi_msgs_py.ros_ticks).
         self.ticks = ControlTicks(self, self.get_parameter('decision_period').value,
-                                  self._decide)
+                                  self._decide, answer=True)
         self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
         self.get_logger().info(f'planner_node ready: {mode}, table '
                                f'{self.path or "in memory"} ({learner.updates} updates so far)')
@@ -212,10 +215,11 @@ class PlannerNode(Node):
             response.message = f'trip ended, but the table could not be saved: {exc}'
             self.get_logger().error(response.message)
             return response
-        self.ticks.restart()     # the next decision one decision_period from now
-        now = self.ticks.last_tick if self.ticks.sim_time else \
+        self.ticks.begin_out_of_turn()   # what follows belongs to this tick (lockstep)
+        now = self.ticks.now if self.ticks.sim_time else \
             self.get_clock().now().nanoseconds * 1e-9
-        self._decide(now)        # and the new trip's first decision at once
+        self._decide(now)        # the new trip's first decision at once
+        self.ticks.restart()     # and the next one decision_period from now
         response.success = True
         response.message = (f'trip started at t = {now:.3f} s, decision {self.decisions}; '
                              + (f'table saved to {saved}' if saved is not None else

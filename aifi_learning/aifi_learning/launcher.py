@@ -103,8 +103,8 @@ RECORDER_MODULE = 'aifi_learning.recording'
 # What each node publishes once it is up (relative to its fish's namespace).
 READY_PUBLISHERS = {
     'swim_pattern_node': ('swim_pattern/active', 'tail_controller/commands'),
-    'behaviour_node': ('behaviour/active', 'swim_pattern/command'),
-    'planner_node': ('cognitive/state', 'behaviour/command'),
+    'behaviour_node': ('behaviour/active', 'swim_pattern/command', 'lockstep/answer'),
+    'planner_node': ('cognitive/state', 'behaviour/command', 'lockstep/answer'),
 }
 # What the recorder subscribes to once it is up (of every fish; /clock is absolute).
 READY_SUBSCRIPTIONS = {

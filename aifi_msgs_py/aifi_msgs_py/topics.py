@@ -50,6 +50,11 @@ COGNITIVE_REWARD = 'cognitive/reward'
 # progress and begin the next at once (see aifi_cognitive.planner_node).
 COGNITIVE_END_TRIP_SERVICE = 'cognitive/end_trip'
 
+# Lockstep (not in DESIGN.md section 2: the simulator's own protocol, see aifi_sim.sim_node).
+# std_msgs/Header: a controller that answers ticks at its own period says on it when it
+# next has to be waited for (stamp: that simulated time; frame_id: the node's full name).
+LOCKSTEP_ANSWER = 'lockstep/answer'
+
 TAIL_JOINT_NAMES = ('tail_joint_1', 'tail_joint_2', 'tail_joint_3')
 
 
@@ -67,6 +72,9 @@ COMMAND_QOS = QosSpec(depth=10)
 STATUS_QOS = QosSpec(depth=10)
 CLOCK_QOS = QosSpec(depth=10)
 MARKER_QOS = QosSpec(depth=1, transient_local=True)
+# The latest answer of each controller is all the simulator needs, also when it joins late;
+# depth 10, not 1: a KEEP_LAST reader keeps that many samples of ALL its writers together.
+LOCKSTEP_QOS = QosSpec(depth=10, transient_local=True)
 
 # Which spec each topic uses: the one table nodes consult.
 TOPIC_QOS = {
@@ -77,6 +85,7 @@ TOPIC_QOS = {
     SWIM_PATTERN_COMMAND: COMMAND_QOS, SWIM_PATTERN_ACTIVE: STATUS_QOS,
     SWIM_PATTERN_DONE: STATUS_QOS, BEHAVIOUR_COMMAND: COMMAND_QOS,
     BEHAVIOUR_ACTIVE: STATUS_QOS, COGNITIVE_STATE: STATUS_QOS, COGNITIVE_REWARD: STATUS_QOS,
+    LOCKSTEP_ANSWER: LOCKSTEP_QOS,
 }
 
 # Topics a controller (swim-pattern, behaviour, cognitive code) may subscribe to.

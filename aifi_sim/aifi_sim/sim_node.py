@@ -13,8 +13,9 @@ Time. The simulator owns time: ``/clock`` advances one control tick
 (``1/control_rate``) at a time. *Free-running*: ticks follow the wall clock
 scaled by ``real_time_factor``. *Lockstep*: after publishing tick k >= 1 the
 node waits until every fish's ``tail_controller/commands`` has answered (a
-controller answers each ``/clock`` tick), so
-a run with a seed is reproducible and as fast as the graph. Tick 0 (start
+controller answers each ``/clock`` tick) and every slower controller of the fish
+that is due at tick k has answered on ``lockstep/answer`` (below), so a run with
+a seed is reproducible, composed or as processes, and as fast as the graph. Tick 0 (start
 or reset) needs no answer, since sim-time timers first fire one period
 after they start; but the first tick is taken only once every fish's
 command topic has a matched publisher and ``/clock`` a matched subscriber,
@@ -29,6 +30,25 @@ true no tick is taken, in either mode (``/clock`` stands still); a reset
 while paused rebuilds the world and holds it at its tick 0 until
 ``paused`` is set false. That is how a client starts a trial on an exact
 tick: pause, reset, command, unpause.
+
+The lockstep protocol, tick by tick. For tick k (simulated time t_k) the node
+publishes the readings stamped t_k, then ``/clock`` t_k; it takes tick k + 1 only
+once (a) every fish's ``tail_controller/commands`` answer has come (swim_pattern_node
+answers each ``/clock`` as it arrives, with the pattern that was running) and (b) every
+answerer on a fish's ``lockstep/answer`` (std_msgs/Header: ``frame_id`` the node,
+``stamp`` the earliest time of its next tick; behaviour_node every decision, 0.1 s,
+planner_node every decision period; see :mod:`aifi_msgs_py.ros_ticks`) has said it is
+next due after t_k, and the node has heard from as many answerers as publish on that
+topic. A controller publishes what a tick decided before it answers the tick, and on
+one host DDS delivers one participant's messages to another in the order they were
+sent, so by the time anyone sees ``/clock`` t_k+1 everything decided at t_k has
+arrived, and nothing of t_k+1 was there when t_k was decided. Hence, in every
+deployment (composed, processes, any executor): a decision at tick k sees exactly
+the readings stamped up to t_k; behaviour_node's patterns of tick k run from tick
+k + 1 (swim_pattern_node applies a command at the latest tick it has answered); a
+planner decision at tick k counts from behaviour_node's first decision after k.
+An answerer silent for ``lockstep_timeout`` is forgotten until it answers again
+(the tick is taken with a warning, as for a missing tail command).
 
 Bad input never reaches the physics: a command that is malformed (wrong
 length, NaN, inf) is refused with a warning; one beyond the servo, pump or
@@ -47,7 +67,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
 from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64, Float64MultiArray
+from std_msgs.msg import Float64, Float64MultiArray, Header
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
@@ -74,6 +94,7 @@ _TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', '
            'paused'}
 _DISPLAY = {'desired_path_inset'}  # drawn only: takes effect at once, the world untouched
 _MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
+_DUE_SLACK_NS = 1000  # an answerer due within this of a tick is due at it (float -> ns rounding)
 
 
 class _FishPort:
@@ -92,6 +113,10 @@ class _FishPort:
             MarkerArray, prefix + topics.MARKERS, ros_qos.for_topic(topics.MARKERS))
         self.marker_source = None  # built from the simulator at the first publish
         self.answered = False
+        self.due = {}  # lockstep answerer -> the earliest time of its next tick (ns)
+        self.answer_subscription = node.create_subscription(
+            Header, prefix + topics.LOCKSTEP_ANSWER, lambda msg: node.on_answer(self, msg),
+            ros_qos.for_topic(topics.LOCKSTEP_ANSWER))
         qos = ros_qos.for_topic(topics.TAIL_COMMANDS)
         self.tail_subscription = node.create_subscription(
             Float64MultiArray, prefix + topics.TAIL_COMMANDS,
@@ -126,6 +151,7 @@ class SimNode(Node):
         self._last_marker_tick = None
         self._timer = None
         self.lockstep_timeouts = 0  # lockstep ticks taken without every answer (timed out)
+        self._answerers_settled = False  # every answerer on the graph heard (start-up)
         self._publish_tick()  # tick 0: the world as it starts
         self._restart_timer()
         self.get_logger().info(
@@ -267,12 +293,25 @@ class SimNode(Node):
             self._waiting_since = now
             return
         if self.lockstep:
-            if all(p.answered for p in self.ports) and self._controllers_matched():
+            if self._all_answered() and self._controllers_matched():
                 self._advance()
-            elif now - self._waiting_since >= self.lockstep_timeout:
+                return
+            if all(p.answered for p in self.ports) and not self._waiting_for_any():
+                # Waiting for an answerer's first answer: it announces once /clock
+                # reaches it, so say the time again (the same stamp: nothing ticks).
+                self.clock_pub.publish(self._clock_msg)
+            if now - self._waiting_since >= self.lockstep_timeout:
                 missing = [p.name for p in self.ports if not p.answered]
+                waiting = [name for p in self.ports for name in self._waiting_for(p)]
+                unheard = sum(max(0, p.answer_subscription.get_publisher_count() - len(p.due))
+                              for p in self.ports)
                 what = (f'no tail command from {missing}' if missing else
+                        f'no lockstep answer from {waiting}' if waiting else
+                        f'no first lockstep answer from {unheard} answerer(s)' if unheard else
                         'no controller subscribed to /clock and publishing tail commands')
+                for port in self.ports:   # forgotten until they answer again
+                    for name in self._waiting_for(port):
+                        port.due.pop(name, None)
                 self.get_logger().warn(
                     f'lockstep: {what} within {self.lockstep_timeout:g} s; advancing anyway',
                     throttle_duration_sec=10.0)
@@ -293,8 +332,33 @@ class SimNode(Node):
             self._ticks_run += 1
 
     def _lockstep_ready(self):
-        return (self.lockstep and not self.paused and all(p.answered for p in self.ports)
+        return (self.lockstep and not self.paused and self._all_answered()
                 and self._controllers_matched())
+
+    def _waiting_for_any(self):
+        return any(self._waiting_for(p) for p in self.ports)
+
+    def _waiting_for(self, port):
+        """The lockstep answerers of ``port``'s fish due at the current tick."""
+        now_ns = self._tick_ns + _DUE_SLACK_NS
+        return [name for name, due in port.due.items() if due <= now_ns]
+
+    def _all_answered(self):
+        """Every fish's tail command in, and every answerer due at this tick answered."""
+        now_ns = self._tick_ns + _DUE_SLACK_NS
+        for port in self.ports:
+            if not port.answered:
+                return False
+            for due in port.due.values():
+                if due <= now_ns:
+                    return False
+            if port.answer_subscription.get_publisher_count() > len(port.due):
+                return False   # an answerer matched whose first answer is still on its way
+            if not self._answerers_settled and self.count_publishers(
+                    port.answer_subscription.topic_name) > len(port.due):
+                return False   # one on the graph, not matched yet (start-up only)
+        self._answerers_settled = True
+        return True
 
     def _controllers_matched(self):
         return (self.clock_pub.get_subscription_count() > 0 and
@@ -328,6 +392,7 @@ class SimNode(Node):
             port.answered = at_start
         self._waiting_since = time.monotonic()
         convert.set_time(self._clock_msg.clock, self.sim.time)
+        self._tick_ns = self._clock_msg.clock.sec * 1_000_000_000 + self._clock_msg.clock.nanosec
         self.clock_pub.publish(self._clock_msg)
 
     @staticmethod
@@ -359,7 +424,13 @@ class SimNode(Node):
                 f'{port.name}: tail targets {list(command.angles)} clamped to the joint limit '
                 f'+-{self.sim.fish_config.joint_limit:.3f} rad', throttle_duration_sec=2.0)
         port.answered = True
-        if self.lockstep and not self.paused and all(p.answered for p in self.ports):
+        if self.lockstep and not self.paused and self._all_answered():
+            self._advance()
+
+    def on_answer(self, port, msg):
+        """A lockstep answer: ``msg.frame_id`` is next due at ``msg.stamp``."""
+        port.due[msg.frame_id] = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        if self.lockstep and not self.paused and self._all_answered():
             self._advance()
 
     def on_scalar_command(self, port, msg, which):

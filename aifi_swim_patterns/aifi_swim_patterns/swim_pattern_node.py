@@ -27,7 +27,13 @@ its ``/clock`` message arrives, so a command is applied at the latest tick
 the node has seen (and answered with what ran before), and the next tick is
 the new pattern's first. (A sim-time timer answered later than the ``/clock``
 message; under the EventsExecutor it could be dispatched twice and skip the
-next tick, which sim_node then waited ``lockstep_timeout`` for.)
+next tick, which sim_node then waited ``lockstep_timeout`` for.) With a
+``behaviour_node`` answering the lockstep in its namespace (``lockstep/answer``,
+see :mod:`aifi_msgs_py.ros_ticks`), its commands are placed by its answers rather
+than by when they happen to arrive: a pattern it decided at tick m is applied
+at m (after the node answered m) and runs from tick m + 1, and the node answers
+tick t only once behaviour_node has answered every tick before t, so the same
+seed gives the same run composed or as processes.
 
 If simulated time jumps back (a simulator restarted: its ``/clock`` starts
 again from 0) the node says so and starts afresh from stop, with its
@@ -88,7 +94,8 @@ class SwimPatternNode(Node):
         self._last_active = None
         self._last_repeat = None
         self.ticks = ControlTicks(self, 1.0 / self.get_parameter('control_rate').value,
-                                  self._tick, on_jump_back=self._restart)
+                                  self._tick, on_jump_back=self._restart,
+                                  upstream=('behaviour_node',))
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
 
     # -- patterns -------------------------------------------------------------------
@@ -104,9 +111,13 @@ class SwimPatternNode(Node):
         self._last_vertical = self._last_active = self._last_repeat = None
 
     def _on_command(self, msg):
-        now = self.ticks.now   # the latest tick seen, answered already: see the module docstring
+        # At the latest tick answered (see the module docstring); from behaviour_node in
+        # lockstep, at the tick its command belongs to (ControlTicks.deliver).
+        self.ticks.deliver(lambda now: self._command(msg.data, now))
+
+    def _command(self, name, now):
         try:
-            self.generator.command(msg.data, now)
+            self.generator.command(name, now)
         except ValueError as exc:
             self.get_logger().warn(f'{topics.SWIM_PATTERN_COMMAND}: refused: {exc}; keeping '
                                    f'{self.generator.tail.value}', throttle_duration_sec=2.0)
