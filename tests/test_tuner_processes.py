@@ -72,19 +72,29 @@ def tuner_graph(ros_domain_id):
         rclpy.try_shutdown(context=context)
 
 
+class _BoundedExecutor:
+    """The client's executor, whose ``spin_once`` raises TimeoutError after a deadline
+    (a proxy: rclpy's EventsExecutor does not let its methods be replaced)."""
+
+    def __init__(self, executor, client, seconds):
+        self._executor, self._client, self._seconds = executor, client, seconds
+        self._deadline = time.monotonic() + seconds
+
+    def spin_once(self, *args, **kwargs):
+        if time.monotonic() > self._deadline:
+            raise TimeoutError(f'the learning did not finish within {self._seconds:g} s '
+                               f'({sum(self._client.runs_by_pair.values())} runs done)')
+        return self._executor.spin_once(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self._executor, name)
+
+
 def bounded(client, seconds):
     """Make ``client`` fail with TimeoutError once ``seconds`` of wall time have passed, so
     that a trial that is never finished (an interrupted run dropped instead of repeated)
     fails this test in bounded time rather than at pytest's timeout."""
-    deadline = time.monotonic() + seconds
-    spin_once = client.executor.spin_once
-
-    def spin_once_until_the_deadline(*args, **kwargs):
-        if time.monotonic() > deadline:
-            raise TimeoutError(f'the learning did not finish within {seconds:g} s '
-                               f'({sum(client.runs_by_pair.values())} runs done)')
-        return spin_once(*args, **kwargs)
-    client.executor.spin_once = spin_once_until_the_deadline
+    client.executor = _BoundedExecutor(client.executor, client, seconds)
 
 
 def same(a, b):
