@@ -29,7 +29,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import String
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, float_range, serve_setting_groups
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_behaviours.arbiter import Arbiter
@@ -55,14 +55,14 @@ class BehaviourNode(Node):
         self.arbiter = Arbiter(settings, seed=self.get_parameter('seed').value)
         self.arbiter.select(self.get_parameter('initial_behaviour').value)
         qos = ros_qos.for_topic
-        seen = self.arbiter.perception
+        # raw=True: the few fields used are read off the CDR bytes (aifi_msgs_py.cdr), no
+        # message is built per sample (most of a sensor callback's cost when it was)
         for which, topic in topics.IR_TOPICS.items():
             self.create_subscription(
-                Range, topic, lambda m, w=which: self._on_range(w, m), qos(topic))
-        self.create_subscription(FluidPressure, topics.PRESSURE, lambda m: self._check(
-            seen.add_pressure(convert.time_to_stamp(m.header.stamp), m.fluid_pressure),
-            topics.PRESSURE), qos(topics.PRESSURE))
-        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU))
+                Range, topic, lambda m, w=which: self._on_range(w, m), qos(topic), raw=True)
+        self.create_subscription(FluidPressure, topics.PRESSURE, self._on_pressure,
+                                 qos(topics.PRESSURE), raw=True)
+        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU), raw=True)
         self.create_subscription(String, topics.BEHAVIOUR_COMMAND, self._on_command,
                                  qos(topics.BEHAVIOUR_COMMAND))
         self.pattern_pub = self.create_publisher(String, topics.SWIM_PATTERN_COMMAND,
@@ -85,14 +85,32 @@ class BehaviourNode(Node):
                                    f'({self.arbiter.perception.rejected} so far)',
                                    throttle_duration_sec=5.0)
 
-    def _on_range(self, which, msg):
-        self._check(self.arbiter.perception.add_ir(
-            which, convert.time_to_stamp(msg.header.stamp), msg.range), topics.IR_TOPICS[which])
+    def _undecodable(self, topic, exc):
+        self.get_logger().warn(f'{topic}: dropped an undecodable message: {exc}',
+                               throttle_duration_sec=5.0)
 
-    def _on_imu(self, msg):
-        imu = convert.imu_from_msg(msg)
-        self._check(self.arbiter.perception.add_imu(
-            imu.stamp, imu.yaw, imu.angular_velocity[2], imu.linear_acceleration[0]), topics.IMU)
+    def _on_range(self, which, data):
+        try:
+            sec, nanosec, value = cdr.range_fields(data)
+        except ValueError as exc:
+            return self._undecodable(topics.IR_TOPICS[which], exc)
+        self._check(self.arbiter.perception.add_ir(which, sec + nanosec / 1_000_000_000, value),
+                    topics.IR_TOPICS[which])
+
+    def _on_pressure(self, data):
+        try:
+            stamp, value = cdr.pressure_fields(data)
+        except ValueError as exc:
+            return self._undecodable(topics.PRESSURE, exc)
+        self._check(self.arbiter.perception.add_pressure(stamp, value), topics.PRESSURE)
+
+    def _on_imu(self, data):
+        try:
+            stamp, yaw, yaw_rate, forward_accel = cdr.imu_fields(data)
+        except ValueError as exc:
+            return self._undecodable(topics.IMU, exc)
+        self._check(self.arbiter.perception.add_imu(stamp, yaw, yaw_rate, forward_accel),
+                    topics.IMU)
 
     def _on_command(self, msg):
         # at the planner's tick it belongs to (lockstep; at once without a planner answering)

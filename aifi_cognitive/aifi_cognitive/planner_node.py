@@ -49,7 +49,7 @@ from sensor_msgs.msg import Imu, Range
 from std_msgs.msg import Float64, String, UInt8
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import ros_qos, topics
+from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
@@ -111,9 +111,10 @@ class PlannerNode(Node):
         self._ir = {}
         for which in ('front', 'left', 'right'):
             topic = topics.IR_TOPICS[which]
+            # raw: the stamp and range read off the CDR bytes (aifi_msgs_py.cdr), no message built
             self.create_subscription(Range, topic, lambda m, w=which: self._on_range(w, m),
-                                     qos(topic))
-        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU))
+                                     qos(topic), raw=True)
+        self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU), raw=True)
         self.command_pub = self.create_publisher(String, topics.BEHAVIOUR_COMMAND,
                                                  qos(topics.BEHAVIOUR_COMMAND))
         self.state_pub = self.create_publisher(UInt8, topics.COGNITIVE_STATE,
@@ -194,17 +195,27 @@ class PlannerNode(Node):
 
     # -- sensing and deciding ------------------------------------------------------------
 
-    def _on_range(self, which, msg):
-        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self._ir[which] = (stamp, msg.range)
+    def _undecodable(self, topic, exc):
+        self.get_logger().warn(f'{topic}: dropped an undecodable message: {exc}',
+                               throttle_duration_sec=5.0)
+
+    def _on_range(self, which, data):
+        try:
+            sec, nanosec, value = cdr.range_fields(data)
+        except ValueError as exc:
+            return self._undecodable(topics.IR_TOPICS[which], exc)
+        self._ir[which] = ((sec, nanosec), value)
         if len(self._ir) == 3 and len({s for s, _ in self._ir.values()}) == 1:
             if not self.planner.observe_ir(self._ir['front'][1], self._ir['left'][1],
                                            self._ir['right'][1]):
                 self.get_logger().warn('dropped a malformed IR sample', throttle_duration_sec=5.0)
             self._ir = {}
 
-    def _on_imu(self, msg):
-        self.planner.observe_accel(msg.linear_acceleration.x)
+    def _on_imu(self, data):
+        try:
+            self.planner.observe_accel(cdr.imu_acceleration_x(data))
+        except ValueError as exc:
+            self._undecodable(topics.IMU, exc)
 
     def _on_end_trip(self, request, response):
         self.planner.end_trip()

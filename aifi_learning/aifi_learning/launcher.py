@@ -47,7 +47,8 @@ Parameters. Every node gets ``--params-file FILE`` first, then the parameters
 the launcher sets (as ``-p``; in rcl the later of two settings wins): sim_node's
 ``seed``, ``lockstep``, ``real_time_factor`` (with ``--realtime``), ``tank_file``
 (with ``--tank``), ``start_poses`` (with ``--start`` or ``--fish N``),
-``fish_namespaces`` (N > 1) and ``paused``; behaviour_node's ``seed``;
+``fish_namespaces`` (N > 1), ``paused`` and, in lockstep, ``lockstep_expect`` (every
+controller's full name: no tick before each has heard ``/clock``); behaviour_node's ``seed``;
 planner_node's ``mode``, ``q_table`` and ``seed``. So the launcher's options
 always mean what they say (a params file listing every default, such as the
 shipped ``config/<node>.yaml``, does not undo ``--tank`` or lockstep), and the file
@@ -219,6 +220,9 @@ def graph_specs(config):
         sim_parameters['start_poses'] = [float(v) for pose in config.starts for v in pose]
     if len(config.namespaces) > 1:    # one fish: the default, sim_node's own namespace
         sim_parameters['fish_namespaces'] = list(config.namespaces)
+    if not config.realtime:   # no tick before every controller hears /clock (sim_node docs)
+        sim_parameters['lockstep_expect'] = [_join(ns, name) for ns in config.namespaces
+                                             for name in READY_PUBLISHERS]
     specs = [NodeSpec('sim_node', config.sim_namespace, sim_parameters,
                       fish=tuple(config.namespaces))]
     for ns in config.namespaces:
@@ -530,9 +534,40 @@ class GraphWatcher:
         self.clock = None          # latest /clock (s)
         self._clients = {}
 
+        self._waiting = None       # (simulated end, wall deadline, Future) of spin_until_clock
+
         def on_clock(msg):
             self.clock = msg.clock.sec + msg.clock.nanosec * 1e-9
+            if self._waiting is not None:
+                end, deadline, future = self._waiting
+                if (self.clock >= end - 1e-9 or time.monotonic() >= deadline) and \
+                        not future.done():
+                    future.set_result(self.clock)
         node.create_subscription(Clock, topics.CLOCK, on_clock, ros_qos.for_topic(topics.CLOCK))
+
+    def spin_until_clock(self, end, timeout_sec):
+        """Spin until ``/clock`` reaches ``end``, ``timeout_sec`` wall s pass or :meth:`wake`;
+        True if simulated time reached ``end``.
+
+        The executor's own loop (C++ for the EventsExecutor) instead of one ``spin_once``
+        call per message from Python: a composed graph runs its callbacks without a Python
+        round trip each (about 10 % of its time). That loop returns only once its future
+        is done (on a busy graph its timeout is not enough), so the /clock callback also
+        ends it at the wall deadline, and a signal through :meth:`wake`."""
+        from rclpy.task import Future
+        future = Future()
+        self._waiting = (end, time.monotonic() + timeout_sec, future)
+        try:
+            self.executor.spin_until_future_complete(future, timeout_sec=timeout_sec)
+        finally:
+            self._waiting = None
+        return self.clock is not None and self.clock >= end - 1e-9
+
+    def wake(self):
+        """End a :meth:`spin_until_clock` now (from a signal handler)."""
+        waiting = self._waiting
+        if waiting is not None and not waiting[2].done():
+            waiting[2].set_result(self.clock)
 
     def _client(self, srv_type, name):
         if name not in self._clients:
@@ -618,6 +653,7 @@ class _Stop:
         self.reason = None
         self.count = 0
         self.reported = False
+        self.wake = None            # called on a signal: ends the main loop's spin at once
         self._previous = {}
 
     def __enter__(self):
@@ -628,6 +664,8 @@ class _Stop:
     def _on_signal(self, signum, frame):
         self.count += 1
         self.reason = self.reason or f'{signal.Signals(signum).name} received'
+        if self.wake is not None:
+            self.wake()
         if self.count > 1 and signum == signal.SIGINT:
             raise KeyboardInterrupt
 
@@ -659,10 +697,11 @@ def _run_loop(watcher, config, stop, check, say):
     t0 = watcher.clock or 0.0
     end = t0 + config.duration
     reported = started
+    stop.wake = watcher.wake
     while stop.reason is None:
-        watcher.executor.spin_once(timeout_sec=0.05)
+        reached = watcher.spin_until_clock(end, timeout_sec=0.05)
         check()
-        if watcher.clock is not None and watcher.clock >= end - 1e-9:
+        if reached or (watcher.clock is not None and watcher.clock >= end - 1e-9):
             stop.reason = f'--duration {config.duration:g} s of simulated time reached'
         now = time.monotonic()
         if now - reported >= 10.0 and watcher.clock is not None:

@@ -14,7 +14,9 @@ command answered ahead of the timer, or at random with nodes in separate
 processes.
 
 :class:`ControlTicks` avoids the timer: with ``use_sim_time`` it subscribes
-to ``/clock`` itself and calls ``on_tick(now)`` from that subscription, with
+to ``/clock`` itself (raw: the two integers read off the CDR bytes, no message
+built; and in place of the node's TimeSource subscription, whose job of setting
+the node's clock it takes over, so a message is taken once per node) and calls ``on_tick(now)`` from that subscription, with
 the message's time (the node's own clock may not have taken the same message
 yet), for each ``/clock`` time at least one period after the last one
 answered. Without ``use_sim_time`` it calls ``on_tick`` from a wall timer of
@@ -31,7 +33,9 @@ earliest ``/clock`` time its next tick can fall on (``stamp``) and its full node
 name (``frame_id``): once when the first ``/clock`` reaches it, after each ``on_tick`` has run (so after
 everything the tick published), at :meth:`restart` and after a jump back.
 ``sim_node`` in lockstep does not take the tick after time t until every answerer
-it knows has said it is next due after t.
+it knows has said it is next due after t. ``answer=LISTENING`` (swim_pattern_node,
+which answers every tick with its tail command) publishes only the first
+announcement, with ``stamp.sec`` = -1: "I hear /clock".
 
 Upstream (``upstream=('behaviour_node',)``): the answerers, in the node's
 namespace, whose commands this node takes. Their answers say which tick a command
@@ -47,17 +51,47 @@ executor, process layout or scheduling. See :mod:`aifi_sim.sim_node` for the who
 protocol.
 """
 
+import struct
+
+from rclpy.clock import ClockType
+from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
 from aifi_msgs_py import convert, ros_qos, topics
 
+LISTENING = 'listening'   # answer=LISTENING: announce once, answer ticks by other means
 _TOLERANCE = 1e-3  # of a period: /clock stamps are whole nanoseconds of a float time
 _SLACK_NS = 1000   # a due time within this of a /clock time is due at it (float -> ns)
 
 
+_CLOCK_CDR = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}  # after the 4-byte CDR header
+
+
 def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _take_over_time_source(node):
+    """Drop the node's own ``/clock`` subscription (its TimeSource's) and return a
+    ``feed(sec, nanosec)`` that sets the node's clock as that subscription did, or None.
+
+    One subscription per node instead of two: each ``/clock`` message is taken and
+    handled once (the TimeSource's was BEST_EFFORT depth 1 besides; ours is RELIABLE)."""
+    source = getattr(node, '_time_source', None)
+    subscription = getattr(source, '_clock_sub', None)
+    if subscription is None or not hasattr(source, '_associated_clocks'):
+        return None
+    node.destroy_subscription(subscription)
+    source._clock_sub = None
+
+    def feed(sec, nanosec):
+        time = Time(seconds=sec, nanoseconds=nanosec, clock_type=ClockType.ROS_TIME)
+        source._last_time_set = time
+        for clock in source._associated_clocks:
+            clock.set_ros_time_override(time)
+    feed.source = source
+    return feed
 
 
 class ControlTicks:
@@ -70,14 +104,19 @@ class ControlTicks:
         self.sim_time = bool(node.get_parameter('use_sim_time').value)
         self.now = self._clock_now()       # the latest time seen (s)
         self.last_tick = self.now          # the latest time answered (s)
+        self._feed_clock = None
         if self.sim_time:
+            # raw: a /clock message is two integers; read them without building a message
             self.subscription = node.create_subscription(
-                Clock, topics.CLOCK, self._on_clock, ros_qos.for_topic(topics.CLOCK))
+                Clock, topics.CLOCK, self._on_raw_clock, ros_qos.for_topic(topics.CLOCK),
+                raw=True)
+            self._feed_clock = _take_over_time_source(node)
             self.timer = None
         else:
             self.subscription = None
             self.timer = node.create_timer(self.period, self._on_timer)
         self.answers = None
+        self._listening_only = answer == LISTENING
         if answer and self.sim_time:
             self.answers = node.create_publisher(Header, topics.LOCKSTEP_ANSWER,
                                                  ros_qos.for_topic(topics.LOCKSTEP_ANSWER))
@@ -134,6 +173,8 @@ class ControlTicks:
         return self.last_tick + self.period * (1.0 - _TOLERANCE)
 
     def _publish_answer(self):
+        if self._listening_only:
+            return
         if self.answers is not None and self._heard_clock:
             convert.set_time(self._answer.stamp, self.next_due)
             self.answers.publish(self._answer)
@@ -144,6 +185,12 @@ class ControlTicks:
     def _on_clock(self, msg):
         self._at(convert.time_to_stamp(msg.clock))
 
+    def _on_raw_clock(self, data):
+        sec, nanosec = _CLOCK_CDR[data[1] & 1].unpack_from(data, 4)
+        if self._feed_clock is not None:
+            self._feed_clock(sec, nanosec)
+        self._at(sec + nanosec / 1_000_000_000)   # == convert.time_to_stamp
+
     def _on_timer(self):
         self._at(self._clock_now())
 
@@ -152,6 +199,9 @@ class ControlTicks:
             # Announce only once /clock reaches this node: the simulator holds its ticks
             # until every answerer it has matched has announced, so none misses a tick.
             self._heard_clock = True
+            if self._listening_only and self.answers is not None:
+                self._answer.stamp.sec, self._answer.stamp.nanosec = -1, 0
+                self.answers.publish(self._answer)
             if now <= self.now + 1e-9 or now - self.last_tick < self.period * (1 - _TOLERANCE):
                 self._publish_answer()
         if now < self.now - 1e-9:
@@ -186,13 +236,16 @@ class ControlTicks:
     def begin_out_of_turn(self):
         """Say that what this node publishes next belongs to the current tick (answered
         by the :meth:`restart` that follows)."""
-        if self.answers is not None and self._heard_clock:
+        if self.answers is not None and self._heard_clock and not self._listening_only:
             convert.set_time(self._answer.stamp, self.now)
             self.answers.publish(self._answer)
 
     def destroy(self):
         if self.subscription is not None:
             self.node.destroy_subscription(self.subscription)
+        if self._feed_clock is not None:   # give the node its own /clock subscription back
+            self._feed_clock.source._subscribe_to_clock_topic()
+            self._feed_clock = None
         if self.timer is not None:
             self.node.destroy_timer(self.timer)
         if self.answers is not None:

@@ -5,7 +5,9 @@ parameters, the clock, the publishers and the subscriptions, and nothing of
 the physics. For every fish in the tank (parameter ``fish_namespaces``) it
 publishes, under that fish's namespace, ``ir/front|left|right|down``,
 ``imu``, ``pressure``, ``joint_states``, ``battery``, ``ground_truth/odom``
-and ``markers``, each at its sensor's rate, and subscribes to
+and ``markers``, each at its sensor's rate (a topic with no subscriber is not
+converted nor published: every reading is drawn all the same, so the noise
+streams and the run do not depend on who listens), and subscribes to
 ``tail_controller/commands``, ``buoyancy/command`` and ``cog/command``. It
 publishes ``/clock`` and serves ``reset`` (std_srvs/Trigger).
 
@@ -48,7 +50,13 @@ the readings stamped up to t_k; behaviour_node's patterns of tick k run from tic
 k + 1 (swim_pattern_node applies a command at the latest tick it has answered); a
 planner decision at tick k counts from behaviour_node's first decision after k.
 An answerer silent for ``lockstep_timeout`` is forgotten until it answers again
-(the tick is taken with a warning, as for a missing tail command).
+(the tick is taken with a warning, as for a missing tail command). Start-up: an
+answerer announces once the first ``/clock`` reaches it (swim_pattern_node too,
+"listening", ``stamp.sec`` -1), and no tick is taken while a node named in
+``lockstep_expect`` (``aifi launch`` lists every controller) or a matched publisher of
+``lockstep/answer`` has not announced; meanwhile the node says the current time again
+on ``/clock`` every 50 ms, so that late subscribers hear it. So no controller misses a
+tick, however slowly the graph's discovery goes.
 
 Bad input never reaches the physics: a command that is malformed (wrong
 length, NaN, inf) is refused with a warning; one beyond the servo, pump or
@@ -91,7 +99,7 @@ _CONFIG_GROUPS = (('fish', sim_config.FishConfig), ('sensors', sim_config.Sensor
                   ('physics', sim_config.PhysicsConfig))
 # Parameters that take effect at once; every other one at the next reset.
 _TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate',
-           'paused'}
+           'paused', 'lockstep_expect'}
 _DISPLAY = {'desired_path_inset'}  # drawn only: takes effect at once, the world untouched
 _MAX_CATCH_UP = 1000  # ticks a free-running timer firing may run before it gives up on catching up
 _DUE_SLACK_NS = 1000  # an answerer due within this of a tick is due at it (float -> ns rounding)
@@ -114,6 +122,7 @@ class _FishPort:
         self.marker_source = None  # built from the simulator at the first publish
         self.answered = False
         self.due = {}  # lockstep answerer -> the earliest time of its next tick (ns)
+        self.listening = set()  # nodes that said they hear /clock and answer otherwise
         self.answer_subscription = node.create_subscription(
             Header, prefix + topics.LOCKSTEP_ANSWER, lambda msg: node.on_answer(self, msg),
             ros_qos.for_topic(topics.LOCKSTEP_ANSWER))
@@ -178,6 +187,11 @@ class SimNode(Node):
         d('lockstep_timeout', 2.0, ParameterDescriptor(
             description='wall seconds to wait for a lockstep answer before advancing anyway',
             floating_point_range=float_range(0.001, 3600.0)))
+        d('lockstep_expect', [''], ParameterDescriptor(
+            description="lockstep: full names of the nodes (e.g. '/aifi/behaviour_node') that "
+                        'must have announced on lockstep/answer (they hear /clock) before the '
+                        "first tick is taken; '' entries are ignored",
+            type=ParameterType.PARAMETER_STRING_ARRAY))
         d('paused', False, ParameterDescriptor(
             description='hold simulated time: no tick is taken while true (a reset holds at tick 0)'))
         d('marker_rate', 5.0, ParameterDescriptor(
@@ -259,6 +273,7 @@ class SimNode(Node):
         self.real_time_factor = self.get_parameter('real_time_factor').value
         self.lockstep_timeout = self.get_parameter('lockstep_timeout').value
         self.paused = self.get_parameter('paused').value
+        self.lockstep_expect = {n for n in self.get_parameter('lockstep_expect').value if n}
         self.steps_per_tick = max(1, round(self.sim.physics.physics_rate / self.control_rate))
         marker_rate = self.get_parameter('marker_rate').value
         self.marker_every = max(1, round(self.control_rate / marker_rate))
@@ -303,8 +318,11 @@ class SimNode(Node):
             if now - self._waiting_since >= self.lockstep_timeout:
                 missing = [p.name for p in self.ports if not p.answered]
                 waiting = [name for p in self.ports for name in self._waiting_for(p)]
-                unheard = sum(max(0, p.answer_subscription.get_publisher_count() - len(p.due))
-                              for p in self.ports)
+                unheard = sum(max(0, p.answer_subscription.get_publisher_count() - len(p.due)
+                                  - len(p.listening)) for p in self.ports)
+                if self.lockstep_expect and not self._expected_heard():
+                    unheard = sorted(self.lockstep_expect - {
+                        n for p in self.ports for n in (*p.due, *p.listening)})
                 what = (f'no tail command from {missing}' if missing else
                         f'no lockstep answer from {waiting}' if waiting else
                         f'no first lockstep answer from {unheard} answerer(s)' if unheard else
@@ -335,6 +353,16 @@ class SimNode(Node):
         return (self.lockstep and not self.paused and self._all_answered()
                 and self._controllers_matched())
 
+    def _expected_heard(self):
+        heard = set()
+        for port in self.ports:
+            heard.update(port.due)
+            heard.update(port.listening)
+        if self.lockstep_expect <= heard:
+            self.lockstep_expect = set()   # (heard for good: not checked again)
+            return True
+        return False
+
     def _waiting_for_any(self):
         return any(self._waiting_for(p) for p in self.ports)
 
@@ -346,16 +374,19 @@ class SimNode(Node):
     def _all_answered(self):
         """Every fish's tail command in, and every answerer due at this tick answered."""
         now_ns = self._tick_ns + _DUE_SLACK_NS
+        if self.lockstep_expect and not self._expected_heard():
+            return False
         for port in self.ports:
             if not port.answered:
                 return False
             for due in port.due.values():
                 if due <= now_ns:
                     return False
-            if port.answer_subscription.get_publisher_count() > len(port.due):
+            heard = len(port.due) + len(port.listening)
+            if port.answer_subscription.get_publisher_count() > heard:
                 return False   # an answerer matched whose first answer is still on its way
             if not self._answerers_settled and self.count_publishers(
-                    port.answer_subscription.topic_name) > len(port.due):
+                    port.answer_subscription.topic_name) > heard:
                 return False   # one on the graph, not matched yet (start-up only)
         self._answerers_settled = True
         return True
@@ -377,12 +408,18 @@ class SimNode(Node):
         sim-time timers first fire one period after they start.
         """
         for port in self.ports:
+            publishers = port.publishers
             for kind, reading in self.sim.drain(port.name):
-                port.publishers[kind].publish(self._to_msg(port, kind, reading))
+                # Every reading is drawn (the noise streams do not depend on who listens),
+                # but one nobody subscribes to is neither converted nor published.
+                if publishers[kind].get_subscription_count():
+                    publishers[kind].publish(self._to_msg(port, kind, reading))
         tick = self.sim.tick // self.steps_per_tick
         if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
             self._last_marker_tick = tick
             for port in self.ports:
+                if not port.markers.get_subscription_count():
+                    continue   # (TRANSIENT_LOCAL: a viewer that comes gets the next ones)
                 if port.marker_source is None or port.marker_source.sim is not self.sim:
                     port.marker_source = TankMarkers(
                         self.sim, port.name, self.get_parameter('desired_path_inset').value)
@@ -429,7 +466,10 @@ class SimNode(Node):
 
     def on_answer(self, port, msg):
         """A lockstep answer: ``msg.frame_id`` is next due at ``msg.stamp``."""
-        port.due[msg.frame_id] = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        if msg.stamp.sec < 0:   # "I hear /clock" (answers ticks otherwise)
+            port.listening.add(msg.frame_id)
+        else:
+            port.due[msg.frame_id] = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
         if self.lockstep and not self.paused and self._all_answered():
             self._advance()
 

@@ -50,7 +50,7 @@ from std_msgs.msg import Float64, Float64MultiArray, String
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import (default_to_sim_time, float_range, load_params_file,
                                      serve_setting_groups)
-from aifi_msgs_py.ros_ticks import ControlTicks
+from aifi_msgs_py.ros_ticks import LISTENING, ControlTicks
 from aifi_swim_patterns.generator import SwimOutput, SwimPatternGenerator
 from aifi_swim_patterns.params import PARAMETER_GROUPS
 
@@ -95,7 +95,7 @@ class SwimPatternNode(Node):
         self._last_repeat = None
         self.ticks = ControlTicks(self, 1.0 / self.get_parameter('control_rate').value,
                                   self._tick, on_jump_back=self._restart,
-                                  upstream=('behaviour_node',))
+                                  upstream=('behaviour_node',), answer=LISTENING)
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
 
     # -- patterns -------------------------------------------------------------------

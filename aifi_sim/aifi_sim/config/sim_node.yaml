@@ -70,6 +70,8 @@
     fish_namespaces: ['']
     # advance a tick only after every fish answered with a tail command
     lockstep: false
+    # lockstep: full names of the nodes (e.g. '/aifi/behaviour_node') that must have announced on lockstep/answer (they hear /clock) before the first tick is taken; '' entries are ignored
+    lockstep_expect: ['']
     # wall seconds to wait for a lockstep answer before advancing anyway [0.001, 3600]
     lockstep_timeout: 2.0
     # markers per simulated second (Hz) [0.1, 50]
