@@ -1,23 +1,94 @@
-"""``aifi bench``: how fast the simulator runs, alone and behind its node.
+"""``aifi bench``: how fast the simulator, the node graph and the learning protocols run.
 
-* ``sim_rtf`` — simulated seconds per wall second of the core alone: one
-  fish, 200 Hz physics, every sensor sampled at its rate and every reading
-  drained (what ``sim_node`` would publish), a scripted tail beat at 50 Hz.
-* ``node_rtf`` — the same through ``sim_node`` in lockstep with the scripted
-  ``tail_beat`` node, composed in one process on the EventsExecutor, with
-  every topic published (sensors, camera, markers, clock).
+One command, every figure measured in one run (each the median of ``repeats`` runs
+where it is cheap enough to repeat); a table, then a JSON object on the last line:
 
-Numbers are measured, never asserted by tests; the README carries a table.
+* ``sim_rtf`` — simulated seconds per wall second of the core alone: one fish,
+  200 Hz physics, every sensor sampled at its rate and every reading drained
+  (what ``sim_node`` would publish), a scripted tail beat at 50 Hz.
+* ``graph_rtf_composed`` / ``graph_rtf_processes`` — the full four-node graph
+  (``sim_node``, ``swim_pattern_node``, ``behaviour_node``, ``planner_node``
+  deployed on the shipped Q-table) in lockstep, exactly as ``aifi launch
+  [--composed] --duration S`` runs it (the launcher in a subprocess, on a ROS
+  domain of its own); the real-time factor is the launcher's own, from unpause to
+  the end of ``--duration`` (bring-up not counted).
+* ``graph_peak_rss_mb_composed`` — the composed process's peak resident memory
+  (``wait4``'s ``ru_maxrss``); ``graph_peak_rss_mb_processes`` — the sum over the
+  four node processes of their peak (``VmHWM`` in ``/proc/<pid>/status``, read
+  until each exits; the launcher's own process not counted).
+* ``ros_hop_us_composed`` / ``ros_hop_us_processes`` — one message hop between
+  two nodes (std_msgs/Float64 ping-pong, RELIABLE depth 10, EventsExecutor): half
+  a round trip, in one process and between two processes.
+* ``q_300_trips_s`` — wall seconds of the 300-trip Q-learning run in-process
+  (:func:`aifi_learning.border_learning.learn_border`, ``BorderLearningConfig()``).
+* ``pg_protocol_s`` — wall seconds of the chapter's sharp-turn protocol (50
+  episodes, m = 30, k = 3) in-process on every core
+  (:func:`aifi_learning.swim_learning.learn_swim_pattern`).
+* ``pg_protocol_ros_s`` (only with ``--full``: about 5 minutes) — the same through
+  the graph, ``aifi learn-sharp-turn --via-ros`` (sim_node + swim_pattern_node
+  composed, tuned by the policy_gradient_tuner client).
+
+The learning runs are measured once (they are long; their own RNG makes them
+reproducible, not their wall time). Numbers are measured, never asserted by
+tests; the README carries a table with the targets.
 """
 
 import json
 import os
 import platform
+import re
 import statistics
+import subprocess
+import sys
+import tempfile
+import threading
 import time
 
 from aifi_sim.tail_beat import TailBeat
 from aifi_sim.world import Simulator
+
+TARGETS = {'sim_rtf': ('>=', 150), 'graph_rtf_composed': ('>=', 50),
+           'graph_rtf_processes': ('>=', 15), 'pg_protocol_s': ('<=', 90),
+           'pg_protocol_ros_s': ('<=', 900), 'q_300_trips_s': ('<=', 120)}
+MEANINGS = {
+    'sim_rtf': 'simulator core alone, 200 Hz physics, all sensors',
+    'graph_rtf_composed': 'four-node graph, lockstep, composed (aifi launch --composed)',
+    'graph_rtf_processes': 'four-node graph, lockstep, one process per node (aifi launch)',
+    'graph_peak_rss_mb_composed': 'peak RSS of the composed process (MB)',
+    'graph_peak_rss_mb_processes': 'sum of the four node processes\' peak RSS (MB)',
+    'ros_hop_us_composed': 'one message hop, two nodes in one process (us)',
+    'ros_hop_us_processes': 'one message hop, two processes (us)',
+    'q_300_trips_s': 'Q-learning, 300 trips of 50 decisions, in-process (s)',
+    'pg_protocol_s': 'sharp turn, 50 episodes, m = 30, k = 3, in-process, every core (s)',
+    'pg_protocol_ros_s': 'the same through ROS, learn-sharp-turn --via-ros (s)',
+}
+_RTF = re.compile(r'simulated in [\d.]+ s of wall time \(real-time factor ([\d.]+)\)')
+_PIDS = re.compile(r"pids (\{.*\})")
+
+
+def _ros_env(domain_id):
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env
+
+
+class _domain:
+    """A free ROS domain (domain_coordinator), or the one in ROS_DOMAIN_ID if set."""
+
+    def __enter__(self):
+        preset = os.environ.get('ROS_DOMAIN_ID', '').strip()
+        if preset:
+            self._held = None
+            return int(preset)
+        import domain_coordinator
+        self._held = domain_coordinator.domain_id()
+        return self._held.__enter__()
+
+    def __exit__(self, *exc):
+        if self._held is not None:
+            self._held.__exit__(*exc)
 
 
 def measure_sim_rtf(seconds=60.0, seed=0):
@@ -33,30 +104,228 @@ def measure_sim_rtf(seconds=60.0, seed=0):
     return sim.time / (time.perf_counter() - start)
 
 
-def measure_node_rtf(seconds=20.0, seed=0, executor='events'):
-    from aifi_learning.launch_composed import run_tail_beat
-    _, wall = run_tail_beat(seconds, seed=seed, executor=executor)
-    return seconds / wall
+def _vm_hwm_kb(pid):
+    try:
+        with open(f'/proc/{pid}/status') as handle:
+            for line in handle:
+                if line.startswith('VmHWM:'):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
 
 
-def run(sim_seconds=60.0, node_seconds=20.0, repeats=3, out=print):
-    """Measure each figure ``repeats`` times and report the median (this VM's speed wanders)."""
+def measure_graph(composed, seconds=30.0, seed=0):
+    """One ``aifi launch [--composed] --duration seconds``: {'rtf', 'peak_rss_mb'}."""
+    with _domain() as domain_id, tempfile.TemporaryDirectory(prefix='aifi-bench-') as logs:
+        command = [sys.executable, '-m', 'aifi_learning.launcher', '--quiet', '--seed',
+                   str(seed), '--duration', str(seconds), '--log-dir', logs]
+        if composed:
+            command.append('--composed')
+        process = subprocess.Popen(command, env=_ros_env(domain_id), stdin=subprocess.DEVNULL,
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        lines, peaks = [], {}
+
+        def read():
+            for line in process.stderr:
+                lines.append(line)
+                found = _PIDS.search(line)
+                if found:   # processes mode: {'sim_node (/aifi)': pid, ...}
+                    for pid in json.loads(found.group(1).replace("'", '"')).values():
+                        peaks.setdefault(pid, 0)
+        reader = threading.Thread(target=read, daemon=True)
+        reader.start()
+        while True:   # wait4, not poll(): its rusage is the child's peak RSS
+            pid, status, usage = os.wait4(process.pid, os.WNOHANG)
+            if pid:
+                process.returncode = os.waitstatus_to_exitcode(status)
+                break
+            for pid in list(peaks):
+                hwm = _vm_hwm_kb(pid)
+                if hwm is not None:
+                    peaks[pid] = max(peaks[pid], hwm)
+            time.sleep(0.1)
+        reader.join(5.0)
+    text = ''.join(lines)
+    found = _RTF.search(text)
+    if process.returncode != 0 or not found:
+        raise RuntimeError(f'aifi launch {"--composed " if composed else ""}failed:\n{text}')
+    rtf = float(found.group(1))
+    if composed:
+        peak_kb = usage.ru_maxrss
+    else:
+        peak_kb = sum(peaks.values())
+    return {'rtf': rtf, 'peak_rss_mb': peak_kb / 1024.0}
+
+
+# -- one message hop ----------------------------------------------------------------------------
+
+_PING, _PONG = '/aifi_bench/ping', '/aifi_bench/pong'
+
+
+def _echo_node(context):
+    import rclpy
+    from std_msgs.msg import Float64
+    node = rclpy.create_node('aifi_bench_echo', context=context)
+    pub = node.create_publisher(Float64, _PONG, 10)
+    node.create_subscription(Float64, _PING, pub.publish, 10)
+    return node
+
+
+def run_echo():
+    """``python -m aifi_learning.bench --echo``: answer every ping until stdin closes."""
+    import rclpy
+    from rclpy.context import Context
+    from aifi_msgs_py.ros_runtime import make_executor
+    context = Context()
+    rclpy.init(context=context)
+    executor = make_executor('events', context=context)
+    node = _echo_node(context)
+    executor.add_node(node)
+    print('ready', flush=True)
+    done = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), done.set()), daemon=True).start()
+    while not done.is_set():
+        executor.spin_once(timeout_sec=0.1)
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def measure_hop_us(processes, round_trips=2000):
+    """Half the mean round trip of a Float64 ping-pong between two nodes (us)."""
+    import rclpy
+    from rclpy.context import Context
+    from std_msgs.msg import Float64
+    from aifi_msgs_py.ros_runtime import make_executor
+    with _domain() as domain_id:
+        context = Context()
+        rclpy.init(context=context, domain_id=domain_id)
+        executor = make_executor('events', context=context)
+        echo = None
+        if processes:
+            echo = subprocess.Popen([sys.executable, '-m', 'aifi_learning.bench', '--echo'],
+                                    env=_ros_env(domain_id), stdin=subprocess.PIPE,
+                                    stdout=subprocess.PIPE, text=True)
+            echo.stdout.readline()
+        else:
+            executor.add_node(_echo_node(context))
+        node = rclpy.create_node('aifi_bench_ping', context=context)
+        executor.add_node(node)
+        pub = node.create_publisher(Float64, _PING, 10)
+        count = [0]
+        msg = Float64()
+
+        def on_pong(_):
+            count[0] += 1
+            if count[0] < total:
+                pub.publish(msg)
+        node.create_subscription(Float64, _PONG, on_pong, 10)
+        deadline = time.monotonic() + 30.0
+        while (pub.get_subscription_count() == 0 or
+               node.count_publishers(_PONG) == 0) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        total = 200   # warm-up (discovery done, matched both ways)
+        while count[0] == 0 and time.monotonic() < deadline:
+            pub.publish(msg)
+            executor.spin_once(timeout_sec=0.2)
+        while count[0] < total and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        count[0], total = 0, round_trips
+        start = time.perf_counter()
+        pub.publish(msg)
+        while count[0] < total and time.monotonic() < deadline + 60.0:
+            executor.spin_once(timeout_sec=0.1)
+        wall = time.perf_counter() - start
+        if echo is not None:
+            echo.stdin.close()
+            echo.wait(10.0)
+        for each in executor.get_nodes():
+            executor.remove_node(each)
+            each.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+    if count[0] < total:
+        raise RuntimeError(f'ping-pong: {count[0]} of {total} round trips')
+    return wall / total / 2 * 1e6
+
+
+# -- learning runs ------------------------------------------------------------------------------
+
+def measure_pg_protocol_s(workers=None):
+    from aifi_learning.swim_learning import learn_swim_pattern
+    _, _, wall = learn_swim_pattern(50, 30, 3, 0, workers=workers, log=lambda *_: None)
+    return wall
+
+
+def measure_q_300_trips_s():
+    from aifi_learning.border_learning import BorderLearningConfig, learn_border
+    start = time.perf_counter()
+    learn_border(BorderLearningConfig(), out=None, log=lambda *_: None)
+    return time.perf_counter() - start
+
+
+def measure_pg_protocol_ros_s():
+    """``aifi learn-sharp-turn --via-ros --out ''`` in a subprocess on a domain of its own."""
+    with _domain() as domain_id:
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, '-m', 'aifi_learning.cli', 'learn-sharp-turn',
+                               '--via-ros', '--out', ''], env=_ros_env(domain_id),
+                              stdin=subprocess.DEVNULL, capture_output=True, text=True)
+        wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f'learn-sharp-turn --via-ros failed:\n{done.stdout}{done.stderr}')
+    found = re.search(r'episodes of sharp_turn \(ros\) in ([\d.]+) s', done.stdout)
+    return float(found.group(1)) if found else wall
+
+
+# -- the command --------------------------------------------------------------------------------
+
+def _load():
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:
+        return None
+
+
+def run(sim_seconds=60.0, graph_seconds=30.0, repeats=3, full=False, learning=True,
+        out=print):
+    """Measure everything; print a table and, last, one JSON line. Returns the results."""
     def median(measure, *args, **kwargs):
-        return round(statistics.median(measure(*args, **kwargs) for _ in range(repeats)), 1)
+        return statistics.median(measure(*args, **kwargs) for _ in range(repeats))
 
-    results = {
-        'sim_rtf': median(measure_sim_rtf, sim_seconds),
-        'node_rtf': median(measure_node_rtf, node_seconds),
-        'node_rtf_single_threaded': median(measure_node_rtf, node_seconds, executor='single'),
-    }
-    meta = {'date': time.strftime('%Y-%m-%d'), 'python': platform.python_version(),
+    load_before = _load()
+    results = {'sim_rtf': round(median(measure_sim_rtf, sim_seconds), 1)}
+    for mode, composed in (('composed', True), ('processes', False)):
+        runs = [measure_graph(composed, graph_seconds) for _ in range(repeats)]
+        results[f'graph_rtf_{mode}'] = round(statistics.median(r['rtf'] for r in runs), 1)
+        results[f'graph_peak_rss_mb_{mode}'] = round(max(r['peak_rss_mb'] for r in runs), 1)
+    for mode, processes in (('composed', False), ('processes', True)):
+        results[f'ros_hop_us_{mode}'] = round(median(measure_hop_us, processes), 1)
+    if learning:
+        results['q_300_trips_s'] = round(measure_q_300_trips_s(), 1)
+        results['pg_protocol_s'] = round(measure_pg_protocol_s(), 1)
+    if full:
+        results['pg_protocol_ros_s'] = round(measure_pg_protocol_ros_s(), 1)
+    meta = {'date': time.strftime('%Y-%m-%d %H:%M'), 'python': platform.python_version(),
             'machine': platform.machine(), 'cpus': os.cpu_count(),
-            'sim_seconds': sim_seconds, 'node_seconds': node_seconds, 'repeats': repeats}
-    out(f'{"measure":<28}{"value":>10}  meaning')
-    out(f'{"sim_rtf":<28}{results["sim_rtf"]:>10}  core alone, 200 Hz physics, all sensors')
-    out(f'{"node_rtf":<28}{results["node_rtf"]:>10}  sim_node + tail_beat, lockstep, EventsExecutor')
-    out(f'{"node_rtf_single_threaded":<28}{results["node_rtf_single_threaded"]:>10}  '
-        'the same on SingleThreadedExecutor')
+            'load_before': load_before, 'load_after': _load(), 'sim_seconds': sim_seconds,
+            'graph_seconds': graph_seconds, 'repeats': repeats}
+    out(f'{"measure":<30}{"value":>10}  {"target":<14}  meaning')
+    for name, value in results.items():
+        target = TARGETS.get(name)
+        mark = ''
+        if target is not None:
+            ok = value >= target[1] if target[0] == '>=' else value <= target[1]
+            mark = f'{target[0]} {target[1]}' + ('' if ok else ' NOT MET')
+        out(f'{name:<30}{value:>10}  {mark:<14}  {MEANINGS.get(name, "")}')
+    out(f'(load average {load_before} before, {meta["load_after"]} after; '
+        f'{meta["cpus"]} cores, Python {meta["python"]})')
     out(json.dumps({**results, **meta}))
     return results
 
+
+if __name__ == '__main__':
+    if sys.argv[1:] == ['--echo']:
+        run_echo()
+    else:
+        run()

@@ -100,8 +100,8 @@ def _gym_cma(args):
 
 def _bench(args):
     from aifi_learning import bench
-    bench.run(sim_seconds=args.sim_seconds, node_seconds=args.node_seconds,
-              repeats=args.repeats)
+    bench.run(sim_seconds=args.sim_seconds, graph_seconds=args.graph_seconds,
+              repeats=args.repeats, full=args.full, learning=not args.no_learning)
     return 0
 
 
@@ -324,10 +324,20 @@ def build_parser():
                       help='start pose (default 1.5 1.7 0 0.5: the circle is centred in the tank)')
     demo.add_argument('--tank', default='', help='tank YAML file (default: built-in tank)')
     demo.set_defaults(func=_demo)
-    bench = sub.add_parser('bench', help='measure simulator speed (JSON on the last line)')
-    bench.add_argument('--sim-seconds', type=float, default=60.0)
-    bench.add_argument('--node-seconds', type=float, default=20.0)
-    bench.add_argument('--repeats', type=int, default=3, help='runs per figure; the median is reported')
+    bench = sub.add_parser('bench', help='measure the simulator, the node graph and the '
+                                         'learning protocols (a table; JSON on the last line)')
+    bench.add_argument('--sim-seconds', type=float, default=60.0,
+                       help='simulated s of the core-alone run (default 60)')
+    bench.add_argument('--graph-seconds', type=float, default=30.0,
+                       help='simulated s of each graph run (default 30)')
+    bench.add_argument('--repeats', type=int, default=3,
+                       help='runs per speed figure; the median is reported (default 3)')
+    bench.add_argument('--full', action='store_true',
+                       help='also the sharp-turn protocol through ROS (learn-sharp-turn '
+                            '--via-ros: about 5 minutes more)')
+    bench.add_argument('--no-learning', action='store_true',
+                       help='skip the in-process learning runs (Q-learning 300 trips, the '
+                            'sharp-turn protocol)')
     bench.set_defaults(func=_bench)
     explore = sub.add_parser('explore-sharp-turn',
                              help='random search of the sharp-turn ranges (in-process)')
