@@ -16,6 +16,7 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from aifi_msgs_py.env import confine_dds
 
@@ -82,11 +83,14 @@ def run_nodes(factories, argv=None, description=''):
         executor = make_executor(options.executor)
         for node in nodes:
             executor.add_node(node)
-        # Not executor.spin(): rclpy 7.1.6's EventsExecutor.spin() ignores
-        # SIGINT once spinning and keeps a core busy; spin_once in a loop
-        # does neither, on both executors.
+        # Not executor.spin(): rclpy 7.1.6's EventsExecutor.spin() ignores SIGINT once
+        # spinning and keeps a core busy. Spinning towards a future that never completes,
+        # 0.1 s at a time, stays in the executor's own (C++) loop between messages, where a
+        # spin_once per message went back through Python each time, and still sees ``stop``
+        # (set by a signal) within 0.1 s.
+        never = Future()
         while rclpy.ok() and not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
