@@ -287,7 +287,7 @@ def _load():
         return None
 
 
-def run(sim_seconds=60.0, graph_seconds=30.0, repeats=3, full=False, learning=True,
+def run(sim_seconds=60.0, graph_seconds=120.0, repeats=3, full=False, learning=True,
         out=print):
     """Measure everything; print a table and, last, one JSON line. Returns the results."""
     def median(measure, *args, **kwargs):

@@ -328,8 +328,9 @@ def build_parser():
                                          'learning protocols (a table; JSON on the last line)')
     bench.add_argument('--sim-seconds', type=float, default=60.0,
                        help='simulated s of the core-alone run (default 60)')
-    bench.add_argument('--graph-seconds', type=float, default=30.0,
-                       help='simulated s of each graph run (default 30)')
+    bench.add_argument('--graph-seconds', type=float, default=120.0,
+                       help='simulated s of each graph run (default 120: the steady state; '
+                            'the first seconds after bring-up run slower)')
     bench.add_argument('--repeats', type=int, default=3,
                        help='runs per speed figure; the median is reported (default 3)')
     bench.add_argument('--full', action='store_true',
