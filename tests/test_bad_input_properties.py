@@ -65,7 +65,10 @@ from rostest_utils import spin_until  # noqa: E402
 pytestmark = pytest.mark.ros
 
 EXAMPLES = int(os.environ.get('AIFI_PROPERTY_EXAMPLES', '200'))
+# In CI (``CI`` set, as .ci/run does) the examples are derandomised: the same 200+ each run,
+# so a red CI is reproducible; elsewhere every run explores new ones.
 PROPERTY = settings(max_examples=EXAMPLES, deadline=None, database=None,
+                    derandomize=bool(os.environ.get('CI')),
                     suppress_health_check=[HealthCheck.function_scoped_fixture,
                                            HealthCheck.too_slow, HealthCheck.data_too_large])
 TIMEOUT = 5.0   # wall seconds for any one callback to run / answer to come
@@ -480,10 +483,7 @@ def sim_ticks(rig, angles_list):
         start, seen = node.sim.tick, node.seen['tail']
         rig.tail.publish(Float64MultiArray(data=[float(a) for a in angles]))
         assert rig.spin_until(lambda: node.seen['tail'] > seen), 'tail command not taken'
-        # At least the tick it answered (exact one-tick-per-answer accounting is
-        # tests/test_sim_node.py's; here the world only has to move on and stay sane: once,
-        # in a full-suite run, a reset's tick 0 was taken with the first command's).
-        assert node.sim.tick >= start + node.steps_per_tick, 'a valid command did not tick'
+        assert node.sim.tick == start + node.steps_per_tick, 'a valid command did not tick'
 
 
 ANGLES = st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3)
@@ -493,8 +493,10 @@ def test_sim_node_parameters(make_rig, tank_files):
     good, bad = tank_files
     rig = sim_rig(make_rig)
     node = rig.node
+    # Restored before the world is stepped: settings that may rightly hold the clock
+    # (paused, or lockstep_expect naming a node that never announces itself).
     timing = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout',
-              'marker_rate', 'paused', 'use_sim_time'}
+              'marker_rate', 'paused', 'lockstep_expect', 'use_sim_time'}
     pose = st.lists(st.floats(-1.0, 4.0), min_size=4, max_size=4)
     extras = {
         'tank_file': st.sampled_from(good + bad + ['']),
