@@ -713,8 +713,8 @@ class ProbedBehaviour(BehaviourNode):
         self.seen = collections.Counter()
         super().__init__(**kwargs)
 
-    def _check(self, accepted, topic):
-        super()._check(accepted, topic)
+    def _check(self, accepted, topic, *what):
+        super()._check(accepted, topic, *what)
         self.seen['reading'] += 1
 
     def _on_command(self, msg):

@@ -39,6 +39,8 @@ class IrRelay:
     def __init__(self, node, namespace='/aifi/'):
         self.mute_from = self.mute_until = float('inf')
         self.dropped = 0
+        self.future_lead = None   # s: the first muted reading goes on, stamped this far ahead
+        self.sent_from_the_future = 0
         self._publishers = []
         for topic in topics.IR_TOPICS.values():
             qos = ros_qos.for_topic(topic)
@@ -50,14 +52,25 @@ class IrRelay:
     def _forward(self, publisher, msg):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if self.mute_from <= stamp < self.mute_until:
+            if self.future_lead is not None and not self.sent_from_the_future:
+                # A reading from a driver with a clock far ahead (a bad stamp): taken as
+                # fresh, it would hold off the stop on silence until the clock caught up.
+                ahead = stamp + self.future_lead
+                msg.header.stamp.sec, msg.header.stamp.nanosec = \
+                    int(ahead), int(round((ahead % 1.0) * 1e9)) % 1_000_000_000
+                publisher.publish(msg)
+                self.sent_from_the_future += 1
+                return
             self.dropped += 1
         else:
             publisher.publish(msg)
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize('future_lead', [None, 1000.0],
+                         ids=['silent', 'silent after a reading stamped 1000 s ahead'])
 def test_silent_ir_sensors_stop_the_tail_within_the_timeout_are_logged_and_recovered(
-        ros_domain_id):
+        ros_domain_id, future_lead):
     timeout = default_params()['arbiter'].sensor_timeout
     remaps = [arg for topic in topics.IR_TOPICS.values()
               for arg in ('-r', f'{topic}:={RELAYED}{topic}')]
@@ -82,12 +95,17 @@ def test_silent_ir_sensors_stop_the_tail_within_the_timeout_are_logged_and_recov
         assert tails and tails[-1][1] == P.CRUISE_STRAIGHT.value, tails
         silent_from = fish.sim.sim.time
         relay.mute_from, relay.mute_until = silent_from, silent_from + 2.0
+        relay.future_lead = future_lead
         fish.run_for(2.0)
         back_at = fish.sim.sim.time
         tail_while_silent = list(fish.sim.sim.fish('aifi').joint_targets)
         fish.run_for(1.0)
 
     assert relay.dropped > 0
+    assert relay.sent_from_the_future == (0 if future_lead is None else 1)
+    if future_lead is not None:
+        assert any(level == Log.WARN and 'ahead of the clock' in text
+                   for t, level, text in logs), logs
     tails = [(t, c) for t, c in commands if not P.parse(c).is_vertical]
     stops = [t for t, c in tails if t >= silent_from and c == P.STOP.value]
     assert stops, tails

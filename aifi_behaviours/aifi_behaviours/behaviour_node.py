@@ -79,9 +79,9 @@ class BehaviourNode(Node):
                                   self._decide, answer=True, upstream=('planner_node',))
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
 
-    def _check(self, accepted, topic):
+    def _check(self, accepted, topic, what='a malformed reading'):
         if not accepted:
-            self.get_logger().warn(f'{topic}: dropped a malformed reading '
+            self.get_logger().warn(f'{topic}: dropped {what} '
                                    f'({self.arbiter.perception.rejected} so far)',
                                    throttle_duration_sec=5.0)
 
@@ -94,8 +94,17 @@ class BehaviourNode(Node):
             sec, nanosec, value = cdr.range_fields(data)
         except ValueError as exc:
             return self._undecodable(topics.IR_TOPICS[which], exc)
-        self._check(self.arbiter.perception.add_ir(which, sec + nanosec / 1_000_000_000, value),
-                    topics.IR_TOPICS[which])
+        stamp = sec + nanosec / 1_000_000_000
+        # A reading stamped further ahead of this node's clock than the sensor timeout is
+        # refused: kept, it would count as fresh until the clock caught up with it and hold
+        # off the stop on silent sensors that long. (A reading may rightly be a tick ahead:
+        # the driver publishes a tick's readings just before that tick's /clock.)
+        now = self.get_clock().now().nanoseconds / 1_000_000_000
+        lead = self.arbiter.params['arbiter'].sensor_timeout
+        what = (f'a reading stamped {stamp:.3f} s, {stamp - now:.3f} s ahead of the clock'
+                if stamp > now + lead else 'a malformed reading')
+        self._check(self.arbiter.perception.add_ir(which, stamp, value, now=now, max_lead=lead),
+                    topics.IR_TOPICS[which], what)
 
     def _on_pressure(self, data):
         try:

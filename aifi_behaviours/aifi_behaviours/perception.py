@@ -31,8 +31,12 @@ class Perception:
         self.last_seen = {'front': None, 'left': None, 'right': None, 'down': None}
         self.rejected = 0
 
-    def add_ir(self, which, stamp, value):
-        if not (math.isfinite(value) and value >= 0.0 and math.isfinite(stamp)):
+    def add_ir(self, which, stamp, value, now=None, max_lead=math.inf):
+        """Take one IR reading; False (and counted in ``rejected``) if it is not finite,
+        negative, or stamped more than ``max_lead`` s ahead of ``now`` (when given): a
+        reading from the future would count as fresh until the clock caught up with it."""
+        if not (math.isfinite(value) and value >= 0.0 and math.isfinite(stamp)) or \
+                (now is not None and stamp > now + max_lead):
             self.rejected += 1
             return False
         value = min(value, self.max_range)
