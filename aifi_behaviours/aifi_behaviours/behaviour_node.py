@@ -31,6 +31,7 @@ from std_msgs.msg import String
 
 from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, float_range, serve_setting_groups
+from aifi_msgs_py.ros_runtime import warn_undecodable
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import PARAMETER_GROUPS
@@ -85,15 +86,11 @@ class BehaviourNode(Node):
                                    f'({self.arbiter.perception.rejected} so far)',
                                    throttle_duration_sec=5.0)
 
-    def _undecodable(self, topic, exc):
-        self.get_logger().warn(f'{topic}: dropped an undecodable message: {exc}',
-                               throttle_duration_sec=5.0)
-
     def _on_range(self, which, data):
         try:
             sec, nanosec, value = cdr.range_fields(data)
         except ValueError as exc:
-            return self._undecodable(topics.IR_TOPICS[which], exc)
+            return warn_undecodable(self, topics.IR_TOPICS[which], exc)
         stamp = sec + nanosec / 1_000_000_000
         # A reading stamped further ahead of this node's clock than the sensor timeout is
         # refused: kept, it would count as fresh until the clock caught up with it and hold
@@ -110,14 +107,14 @@ class BehaviourNode(Node):
         try:
             stamp, value = cdr.pressure_fields(data)
         except ValueError as exc:
-            return self._undecodable(topics.PRESSURE, exc)
+            return warn_undecodable(self, topics.PRESSURE, exc)
         self._check(self.arbiter.perception.add_pressure(stamp, value), topics.PRESSURE)
 
     def _on_imu(self, data):
         try:
             stamp, yaw, yaw_rate, forward_accel = cdr.imu_fields(data)
         except ValueError as exc:
-            return self._undecodable(topics.IMU, exc)
+            return warn_undecodable(self, topics.IMU, exc)
         self._check(self.arbiter.perception.add_imu(stamp, yaw, yaw_rate, forward_accel),
                     topics.IMU)
 

@@ -51,6 +51,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py.ros_runtime import warn_undecodable
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import (declare_settings, default_to_sim_time, float_range,
                                      refuse_non_finite, refuse_undeclared,
@@ -195,15 +196,11 @@ class PlannerNode(Node):
 
     # -- sensing and deciding ------------------------------------------------------------
 
-    def _undecodable(self, topic, exc):
-        self.get_logger().warn(f'{topic}: dropped an undecodable message: {exc}',
-                               throttle_duration_sec=5.0)
-
     def _on_range(self, which, data):
         try:
             sec, nanosec, value = cdr.range_fields(data)
         except ValueError as exc:
-            return self._undecodable(topics.IR_TOPICS[which], exc)
+            return warn_undecodable(self, topics.IR_TOPICS[which], exc)
         self._ir[which] = ((sec, nanosec), value)
         if len(self._ir) == 3 and len({s for s, _ in self._ir.values()}) == 1:
             if not self.planner.observe_ir(self._ir['front'][1], self._ir['left'][1],
@@ -215,7 +212,7 @@ class PlannerNode(Node):
         try:
             self.planner.observe_accel(cdr.imu_acceleration_x(data))
         except ValueError as exc:
-            self._undecodable(topics.IMU, exc)
+            warn_undecodable(self, topics.IMU, exc)
 
     def _on_end_trip(self, request, response):
         self.planner.end_trip()

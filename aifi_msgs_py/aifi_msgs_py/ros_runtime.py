@@ -38,6 +38,13 @@ def make_executor(kind='events', context=None):
     raise ValueError(f'unknown executor {kind!r}; choose one of {EXECUTORS}')
 
 
+def warn_undecodable(node, topic, exc):
+    """A node's warning for a raw message its CDR reader (:mod:`aifi_msgs_py.cdr`) could not
+    decode: the message is dropped, the node goes on."""
+    node.get_logger().warn(f'{topic}: dropped an undecodable message: {exc}',
+                           throttle_duration_sec=5.0)
+
+
 def split_ros_args(argv, description):
     """Parse our own ``--help``/``--executor`` and hand the rest (``--ros-args`` ...) to rclpy."""
     argv = list(sys.argv if argv is None else argv)
