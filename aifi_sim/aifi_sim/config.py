@@ -34,7 +34,7 @@ class FishConfig:
     head_mass: float = setting(3.6, 0.5, 20.0, 'dry mass of the head+trunk (kg)')
     link_masses: tuple = (0.5, 0.3, 0.15)
     hydrodynamics: str = option(
-        'resistive', "the water's forces: 'resistive' (quadratic drag per link, linear skin "
+        'reactive', "the water's forces: 'resistive' (quadratic drag per link, linear skin "
         "friction, added mass folded into mass equally in all directions) or 'reactive' "
         "(added mass across and along each link, the momentum shed at the caudal fin's "
         "trailing edge after Lighthill 1971, flat-plate skin friction; docs/physics.md)",

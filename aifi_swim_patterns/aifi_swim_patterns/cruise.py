@@ -16,7 +16,9 @@ ends:
 A cruise turn adds the same offset to every joint, toward the turn
 (positive joint angles swing the tail right and turn the fish right). The
 amplitude ramps up over the first tail beat, so the wave starts without a
-sideways kick.
+sideways kick. The generator moves the offset gradually when the fish
+changes between the cruise patterns (``generator.turn_offset_rate``): the
+wave keeps its phase and only the mean bend of the tail changes.
 """
 
 import math
@@ -45,11 +47,17 @@ def body_wave_angles(t, params, links=TAIL_LINKS, ramp=True):
     return angles
 
 
-def cruise_angles(t, params, turn=0, turn_params=None, ramp=True, veer=False):
-    """The cruise wave, with ``turn`` -1 (left), 0 (straight) or +1 (right);
-    ``veer`` takes the small ``veer_offset`` instead of ``offset``."""
-    angles = body_wave_angles(t, params, ramp=ramp)
-    if turn:
-        offset = turn * (turn_params.veer_offset if veer else turn_params.offset)
-        angles = [a + offset for a in angles]
-    return angles
+def turn_offset(turn, turn_params, veer=False):
+    """The joint offset (rad) of a cruise pattern: ``turn`` -1 (left), 0 (straight) or +1
+    (right); ``veer`` takes the small ``veer_offset`` instead of ``offset``."""
+    if not turn:
+        return 0.0
+    return turn * (turn_params.veer_offset if veer else turn_params.offset)
+
+
+def cruise_angles(t, params, turn=0, turn_params=None, ramp=True, veer=False, offset=None):
+    """The cruise wave plus the turn's offset on every joint (see :func:`turn_offset`);
+    ``offset`` (rad), when given, is used instead (the generator's gradually moving one)."""
+    if offset is None:
+        offset = turn_offset(turn, turn_params, veer)
+    return [a + offset for a in body_wave_angles(t, params, ramp=ramp)]

@@ -10,7 +10,13 @@ Two channels run side by side:
 so that keep_level can descend while follow_wall steers. Rules:
 
 * A command for the running continuous pattern changes nothing (its wave
-  keeps its phase); a different tail pattern starts at once, except that a
+  keeps its phase). A change between the cruise patterns (straight, turns,
+  veers) keeps the running wave too and moves its joint offset toward the
+  new pattern's at ``turn_offset_rate``: restarting the wave, or swinging
+  the bent tail across at the servos' speed, would flick the tail, and with
+  the reactive hydrodynamics a flick is a thrust stroke (a follow-wall run
+  that switched its turns that way swam at twice the cruise speed and
+  yawed +-25 deg). Any other tail pattern starts at once, except that a
   sharp turn, once started, runs its bend and return stroke to the end: a
   tail command received meanwhile is kept (the latest one) and starts when
   the stroke is over, cutting short the glide that otherwise follows it.
@@ -96,6 +102,7 @@ class SwimPatternGenerator:
         self._joints = [0.0, 0.0, 0.0]
         self._last_time = None
         self._control_period = control_period
+        self._offset = 0.0  # the cruise wave's joint offset now (rad)
 
     @property
     def params(self):
@@ -121,6 +128,9 @@ class SwimPatternGenerator:
                 self._queued = pattern
             return
         if pattern is self.tail:
+            return
+        if pattern in _TURN_SIDE and self.tail in _TURN_SIDE:
+            self.tail = pattern
             return
         self._start_tail(pattern, now)
 
@@ -169,6 +179,7 @@ class SwimPatternGenerator:
                 t = _since(self._start, now)
                 beat = math.floor(t * p['cruise'].frequency)
             self._beat = beat
+        self._move_offset(p, dt)
         wanted = self._tail_targets(p, t)
         limit = p['generator'].servo_rate_limit * dt
         self._joints = [prev + max(-limit, min(limit, want - prev))
@@ -177,10 +188,18 @@ class SwimPatternGenerator:
         return SwimOutput(joints=tuple(self._joints), pump=pump, cog=cog,
                           tail_pattern=self.tail, vertical_pattern=self.vertical, done=done)
 
+    def _move_offset(self, p, dt):
+        """Move the cruise offset toward the running cruise pattern's (0 for any other)."""
+        target = 0.0
+        if self.tail in _TURN_SIDE:
+            target = cruise.turn_offset(_TURN_SIDE[self.tail], p['cruise_turn'],
+                                        veer=self.tail in _VEER)
+        step = p['generator'].turn_offset_rate * dt
+        self._offset += max(-step, min(step, target - self._offset))
+
     def _tail_targets(self, p, t):
         if self.tail is SwimPattern.STOP:
             return (0.0, 0.0, 0.0)
         if self.tail.is_finite:
             return sharp_turn.sharp_turn_angles(t, p['sharp_turn'], _SHARP_SIDE[self.tail])
-        return cruise.cruise_angles(t, p['cruise'], _TURN_SIDE[self.tail], p['cruise_turn'],
-                                    ramp=self._ramp, veer=self.tail in _VEER)
+        return cruise.cruise_angles(t, p['cruise'], ramp=self._ramp, offset=self._offset)

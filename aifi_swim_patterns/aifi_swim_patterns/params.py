@@ -24,9 +24,9 @@ JOINT_LIMIT = 1.0  # rad; the servos' stop is 60 deg = 1.047 rad
 class CruiseParams:
     """The travelling body wave y(x, t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)."""
 
-    frequency: float = setting(1.5, 0.3, 3.0, 'tail-beat frequency f (Hz)')
-    c1: float = setting(0.25, 0.0, 1.0, 'linear amplitude coefficient c1 of the body wave (m/m)')
-    c2: float = setting(1.6, 0.0, 6.0, 'quadratic amplitude coefficient c2 of the body wave (1/m)')
+    frequency: float = setting(0.8, 0.3, 3.0, 'tail-beat frequency f (Hz)')
+    c1: float = setting(0.135, 0.0, 1.0, 'linear amplitude coefficient c1 of the body wave (m/m)')
+    c2: float = setting(0.86, 0.0, 6.0, 'quadratic amplitude coefficient c2 of the body wave (1/m)')
     wave_number: float = setting(8.0, 0.0, 30.0, 'body wave number k (rad/m)')
 
 
@@ -34,9 +34,9 @@ class CruiseParams:
 class TurnParams:
     """cruise_turn_left/right: the cruise wave plus a joint offset toward the turn."""
 
-    offset: float = setting(0.45, 0.0, 0.6, 'offset added to every joint, toward the turn (rad)')
+    offset: float = setting(0.6, 0.0, 0.8, 'offset added to every joint, toward the turn (rad)')
     veer_offset: float = setting(
-        0.15, 0.0, 0.6, 'offset of cruise_veer_left/right: a wide turn, tail near the centre line')
+        0.2, 0.0, 0.8, 'offset of cruise_veer_left/right: a wide turn, tail near the centre line')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +81,10 @@ class GeneratorParams:
         8.0, 0.5, 30.0, 'largest joint-target change per second (rad/s): smooth transitions')
     turn_settle_time: float = setting(
         1.0, 0.0, 5.0, 'glide after a sharp turn before it reports done (s)')
+    turn_offset_rate: float = setting(
+        1.0, 0.05, 30.0, 'how fast the cruise turns\' joint offset moves when the fish changes '
+        'between cruise patterns (rad/s): a quick swing of the bent tail is a tail flick, '
+        'which pushes the fish forward and yaws it (docs/physics.md)')
 
 
 # Parameter prefix -> dataclass: the one table the node and the learner read.

@@ -41,7 +41,7 @@
       # width of the head seen from above (m) [0.05, 0.3]
       head_width: 0.12
       # the water's forces: 'resistive' (quadratic drag per link, linear skin friction, added mass folded into mass equally in all directions) or 'reactive' (added mass across and along each link, the momentum shed at the caudal fin's trailing edge after Lighthill 1971, flat-plate skin friction; docs/physics.md)
-      hydrodynamics: resistive
+      hydrodynamics: reactive
       # joint angle limit (rad, +-) [0.1, 1.5]
       joint_limit: 1.0471975511965976
       # reactive model: the water's kinematic viscosity (m^2/s; 1.0e-6 at 20 C) [3e-07, 2e-06]

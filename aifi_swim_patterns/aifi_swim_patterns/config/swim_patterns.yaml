@@ -4,20 +4,18 @@
 # your own overrides any of it. Ranges and meanings: aifi_swim_patterns/params.py
 # (or `ros2 param describe /aifi/swim_pattern_node <name>`).
 #
-# Measured in the default tank (tests/test_swim_patterns*.py): cruise_straight
-# swims at about 0.48 body lengths per second; the sharp turn turns the head
-# about 45-50 degrees from rest, against up to about 130 degrees found inside
-# the ranges by random search.
+# What these swim like on the default (reactive) hydrodynamics, measured by
+# `aifi physics`: docs/physics.md.
 /**:
   ros__parameters:
     cruise:
-      frequency: 1.5       # Hz
-      c1: 0.25             # y(x,t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)
-      c2: 1.6
+      frequency: 0.8       # Hz
+      c1: 0.135            # y(x,t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)
+      c2: 0.86
       wave_number: 8.0     # rad/m
     cruise_turn:
-      offset: 0.45         # rad on every joint, toward the turn (radius ~0.1 m)
-      veer_offset: 0.15    # rad, cruise_veer_left/right: a wide turn
+      offset: 0.6          # rad on every joint, toward the turn
+      veer_offset: 0.2     # rad, cruise_veer_left/right: a wide turn
     sharp_turn:
       bend_1: 0.5          # rad, toward the turn
       bend_2: 0.8
@@ -33,3 +31,4 @@
     generator:
       servo_rate_limit: 8.0   # rad/s
       turn_settle_time: 1.0   # s of glide before a sharp turn is done
+      turn_offset_rate: 1.0   # rad/s: how fast a cruise turn's offset comes and goes
