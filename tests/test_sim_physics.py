@@ -39,18 +39,28 @@ def path_speed(trace):
 
 def test_symmetric_wave_swims_forward_straight():
     assert BL == pytest.approx(0.50)
-    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0)])
-    trace = swim(sim, TailBeat(frequency=1.5), 10.0)
+    # A fish-like wave swims about a body length a second at 1.5 Hz (the reactive model):
+    # the default 3 m tank would end the swim after about 7 s, so a 10 m long one (as
+    # wide: a drift still meets the side walls) lets it reach its cruising speed.
+    long_tank = tank_from_dict({'tank': {'length': 10.0, 'width': 2.0, 'depth': 1.0}})
+    sim = Simulator(tank=long_tank, seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0)])
+    beat = TailBeat(frequency=1.5)
+    trace = swim(sim, beat, 10.0)
     cruise = trace[len(trace) // 2:]  # after the start-up transient
     speed_bl = path_speed(cruise) / BL
-    assert 0.3 <= speed_bl <= 1.0, speed_bl
-    assert trace[-1].x - trace[0].x > 1.0  # it went forward (+x), a metre or more
+    # A fish's stride, 0.5-0.9 L a beat (docs/physics.md): 0.75-1.35 BL/s at 1.5 Hz
+    # (measured 1.16 BL/s; the resistive model's 0.3-1.0 BL/s was a stride of 0.2-0.67 L).
+    assert 0.5 * beat.frequency <= speed_bl <= 0.9 * beat.frequency, speed_bl
+    assert trace[-1].x - trace[0].x > 3.0  # it went forward (+x), several metres (4.4)
     drift = math.degrees(heading_change([g.yaw for g in trace]))
     assert abs(drift) < 10.0, drift
     assert sim.bumps() == 0
 
 
-@pytest.mark.parametrize('bias, sign', [(0.2, -1), (-0.2, +1)])
+# A bias of 0.3 rad: the reactive fish swims faster at a given bias than the resistive one
+# did, and 0.2 rad (the resistive model's) circles 3 m across in open water (a radius of
+# 2.95 BL), wider than the 2 m tank; 0.3 rad circles 1.4 m across (a radius of 1.43 BL).
+@pytest.mark.parametrize('bias, sign', [(0.3, -1), (-0.3, +1)])
 def test_biased_wave_turns_steadily_in_the_sign_of_the_bias(bias, sign):
     # Positive joint angles swing the tail to the right, so a positive bias turns right.
     # Start off-centre so that the circle (about 1.4 m across) is centred in the tank.
@@ -76,20 +86,26 @@ def test_fast_one_sided_bend_and_return_turns_the_head_tens_of_degrees(side, cru
     0.3 s return stroke past straight, then glide: the head turns toward the
     bend (positive angles bend the tail right: a right turn), from rest or
     from cruising."""
-    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0, yaw=0.0)])
+    # The return stroke kicks the reactive fish into a glide at 0.8-0.9 m/s: it starts on
+    # the side of the tank away from the turn, and the turn is read 1.5 s after the bend
+    # began (the yaw rate is below 2 deg/s by then), before the glide meets a wall.
+    sim = Simulator(seed=3, fish=[FishSetup(x=0.4, y=1.0 + 0.4 * side, yaw=0.0)])
     if cruise:
         swim(sim, TailBeat(frequency=1.5), cruise)
     sim.set_tail_targets('aifi', [0.0, 0.0, 0.0])
     sim.advance(0.5)  # tail straight: the same start whatever the beat's phase was
     yaws = [sim.ground_truth().yaw]
-    for tick in range(150):
+    for tick in range(75):
         shape = (0.5, 0.8, 1.0) if tick < 20 else (-0.3, -0.3, -0.3) if tick < 35 else (0, 0, 0)
         sim.set_tail_targets('aifi', [side * a for a in shape])
         sim.step(CONTROL_STEPS)
         yaws.append(sim.ground_truth().yaw)
     turn = math.degrees(heading_change(yaws))
-    assert -side * turn >= 30.0, turn
-    assert abs(turn) < 180.0
+    # Measured (reactive): 41.7 deg from rest, 62-64 deg after cruising; the head turns
+    # furthest (54 deg, 75-76 deg) early in the return stroke, which takes back about 12.
+    assert -side * turn >= 35.0, turn
+    assert -side * turn < 90.0, turn
+    assert sim.bumps() == 0
 
 
 def test_filling_the_pump_sinks_and_emptying_it_rises():

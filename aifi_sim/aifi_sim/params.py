@@ -63,7 +63,7 @@ class TailBeatNodeParams:
 
     frequency: float = setting(1.5, 0.1, 5.0, 'tail-beat frequency (Hz)')
     amplitude_scale: float = setting(
-        1.0, 0.0, 2.0, 'scale on the default joint amplitudes (0.30, 0.45, 0.60) rad')
+        1.0, 0.0, 2.0, 'scale on the default joint amplitudes (0.20, 0.30, 0.40) rad')
     phase_lag: float = setting(
         math.pi / 3, 0.0, math.pi, 'phase lag between consecutive joints (rad)')
     bias: float = setting(0.0, -1.0, 1.0, 'bias on every joint (rad); positive turns right')

@@ -14,6 +14,14 @@ on at full amplitude kicks the head sideways once and leaves a heading
 offset that a symmetric wave never takes back.
 This is the driver-level test signal of issue 2 and the demo; the swim
 patterns proper live in ``aifi_swim_patterns``.
+
+The default amplitudes make a fish-like wave for the reactive hydrodynamics
+(docs/physics.md): the tail tip swings about 0.19 L peak to peak (fish:
+about one fifth of the length, Bainbridge 1958), and at 1.5 Hz the fish
+cruises in open water at 1.23 BL/s, Strouhal 0.24 and a stride of 0.82 L
+a beat (fish: St 0.2-0.4, stride 0.5-0.9 L). The earlier (0.30, 0.45, 0.60)
+rad, sized for the resistive model, swing the tip 0.42 L in the reactive
+model (St 0.30 but a stride of 1.4 L).
 """
 
 import dataclasses
@@ -23,7 +31,7 @@ import math
 @dataclasses.dataclass(frozen=True)
 class TailBeat:
     frequency: float = 1.5                        # Hz
-    amplitudes: tuple = (0.30, 0.45, 0.60)        # rad, head to tail
+    amplitudes: tuple = (0.20, 0.30, 0.40)        # rad, head to tail: tip 0.19 L p-p
     phase_lag: float = math.pi / 3                # rad between consecutive joints
     bias: float = 0.0                             # rad, same on every joint
     ramp: float = 1.0                             # s to reach full amplitude

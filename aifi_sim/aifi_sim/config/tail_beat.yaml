@@ -3,7 +3,7 @@
 # Use: tail_beat --ros-args --params-file THIS_FILE
 /**:
   ros__parameters:
-    # scale on the default joint amplitudes (0.30, 0.45, 0.60) rad [0, 2]
+    # scale on the default joint amplitudes (0.20, 0.30, 0.40) rad [0, 2]
     amplitude_scale: 1.0
     # bias on every joint (rad); positive turns right [-1, 1]
     bias: 0.0
