@@ -149,7 +149,8 @@ def _right_distance_along_wall(fish, since):
 
 @pytest.mark.parametrize('appointed', [0.15, 0.25])
 def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointed):
-    tank = tank_from_dict({'tank': {'length': 6.0, 'width': 2.0, 'depth': 1.0}})
+    # Long enough for 25 s of cruising (about 0.3 m/s) without meeting the end wall.
+    tank = tank_from_dict({'tank': {'length': 10.0, 'width': 2.0, 'depth': 1.0}})
     params = default_params()
     params['follow_wall'] = dataclasses.replace(params['follow_wall'],
                                                 appointed_distance=appointed)
@@ -166,7 +167,7 @@ def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointe
 
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():
-    tank = tank_from_dict({'tank': {'length': 8.0, 'width': 2.0, 'depth': 1.0}})
+    tank = tank_from_dict({'tank': {'length': 15.0, 'width': 2.0, 'depth': 1.0}})  # 40 s of wall
     default = default_params()['follow_wall'].appointed_distance
     fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=default + SHOULDER, yaw=0.0), seed=2)
     fish.select('follow_wall')

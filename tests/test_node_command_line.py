@@ -24,7 +24,7 @@ NODES = {
                  1000.0),
     'tail_beat': ('frequency', 'frequency (a number, default 1.5, range [0.1, 5.0])', 9.0),
     'swim_pattern_node': ('cruise.frequency',
-                          'cruise.frequency (a number, default 1.5, range [0.3, 3.0])', 9.0),
+                          'cruise.frequency (a number, default 0.8, range [0.3, 3.0])', 9.0),
     'behaviour_node': ('follow_wall.appointed_distance',
                        'follow_wall.appointed_distance (a number, default 0.25, '
                        'range [0.08, 0.35])', 0.9),
