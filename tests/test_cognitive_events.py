@@ -83,7 +83,7 @@ def test_event_config_defaults_are_ranged_settings():
     assert fields['in_range_fraction'][0] == 0.8
     assert fields['bump_range'][0] == 0.05
     assert fields['bump_side_range'][0] == 0.03
-    assert fields['bump_deceleration'][0] == 4.5
+    assert fields['bump_deceleration'][0] == 8.0
     assert set(fields) == {f.name for f in dataclasses.fields(EventConfig)}
 
 
@@ -279,10 +279,10 @@ def test_side_bump():
 
 def test_deceleration_spike_is_a_bump():
     extractor = EventExtractor()
-    assert extractor.add_accel(-3.3)  # the tail beat's surge at its strongest: not a bump
-    assert extractor.add_accel(5.0)  # speeding up is not an impact
+    assert extractor.add_accel(-5.0)  # the tail beat's surge at its strongest: not a bump
+    assert extractor.add_accel(9.0)  # speeding up is not an impact
     assert not extractor.bumped()
-    assert extractor.add_accel(-6.0)  # a head-on bump in the simulator
+    assert extractor.add_accel(-13.0)  # a head-on bump at swimming speed (aifi physics)
     assert extractor.bumped()
     assert not extractor.add_accel(math.nan)
     assert extractor.rejected == 1 and not extractor.bumped()

@@ -163,12 +163,16 @@ class EventConfig:
         0.05, 0.0, 0.2, 'front IR at or below this is a bump (m)')
     bump_side_range: float = setting(
         0.03, 0.0, 0.2, 'left or right IR at or below this is a bump (m)')
-    # Measured in the simulator: swimming, turning and sharp turns reach about
-    # -3.3 m/s^2 of forward specific force, a head-on bump -6 to -8.5: 4.5 keeps
-    # the tail beat from passing for an impact (3.0 did, and taught the planner
-    # that every behaviour bumps).
+    # Between the tail beat's surge and a head-on bump, both measured on the simulator
+    # by `aifi physics` (physics.json's bump section; docs/physics.md;
+    # aifi_learning.experiments.bump_threshold): the geometric mean of free swimming's
+    # most negative forward specific force (every pattern, from rest, cruising and
+    # switching) and of the weakest head-on bump at swimming speed, rounded to 0.5.
+    # Too low, the tail beat passes for an impact and teaches the planner that every
+    # behaviour bumps; slow nudges and oblique scrapes fall under it, and the IR bump
+    # ranges above catch those. tests/test_bump_threshold.py checks both sides.
     bump_deceleration: float = setting(
-        4.5, 0.1, 100.0, 'forward specific force below minus this is an impact (m/s^2)')
+        8.0, 0.1, 100.0, 'forward specific force below minus this is an impact (m/s^2)')
 
 
 def _reading(value):

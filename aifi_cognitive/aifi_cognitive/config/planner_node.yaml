@@ -13,7 +13,7 @@
     epsilon: 0.01
     events:
       # forward specific force below minus this is an impact (m/s^2) [0.1, 100]
-      bump_deceleration: 4.5
+      bump_deceleration: 8.0
       # front IR at or below this is a bump (m) [0, 0.2]
       bump_range: 0.05
       # left or right IR at or below this is a bump (m) [0, 0.2]

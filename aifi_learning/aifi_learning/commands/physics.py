@@ -5,7 +5,10 @@ against frequency and amplitude, the glide) and :mod:`aifi_learning.experiments.
 physics_turn` (the sharp turn) for one or both hydrodynamic models, in-process, and
 writes under ``--out``: ``frequency_sweep.csv``, ``amplitude_sweep.csv``, ``glide.csv``,
 ``glide_drag.csv``, ``sharp_turn.csv``, ``physics.json`` (the protocol, the published
-ranges with their sources, every table and summary) and four figures.
+ranges with their sources, every table and summary) and four figures. Unless
+``--no-bump``, it also measures the accelerometer's bump threshold on the default model
+(:mod:`aifi_learning.experiments.bump_threshold`: free swimming's most negative forward
+specific force, the bumps', the threshold in force), physics.json's ``bump`` section.
 """
 
 import dataclasses
@@ -122,8 +125,9 @@ def _cell(value):
     return value
 
 
-def write_tables(folder, results, protocol, wall):
-    """The CSV tables and physics.json; returns their paths."""
+def write_tables(folder, results, protocol, wall, bump=None):
+    """The CSV tables and physics.json (with ``bump``, a dict, as its ``bump`` section if
+    given); returns their paths."""
     from aifi_msgs_py.files import atomic_write
     from aifi_learning.plots.figures import write_csv
     folder = Path(folder)
@@ -148,9 +152,24 @@ def write_tables(folder, results, protocol, wall):
     summary = {'protocol': dataclasses.asdict(protocol), 'published': PUBLISHED, 'wall_s': wall,
                'models': {m: {k: v for k, v in r.items() if k not in ('glide_trace', 'turn_traces')}
                           for m, r in results.items()}}
+    if bump is not None:
+        summary['bump'] = bump
     written.append(atomic_write(folder / 'physics.json',
                                 json.dumps(_finite(summary), indent=1, allow_nan=False) + '\n'))
     return written
+
+
+def measure_bump(seed, out=print):
+    """The bump threshold's measurement on the default hydrodynamics, seeds ``seed`` to
+    ``seed + 2``: physics.json's ``bump`` section (a dict)."""
+    from aifi_sim.config import FishConfig
+    from aifi_learning.experiments import bump_threshold
+    protocol = bump_threshold.BumpProtocol(seeds=(seed, seed + 1, seed + 2))
+    print(f'aifi physics: bump threshold, {FishConfig().hydrodynamics} model '
+          f'(seeds {seed}-{seed + 2})', flush=True)
+    section = bump_threshold.measure(protocol, out=out).summary(protocol)
+    section['hydrodynamics'] = FishConfig().hydrodynamics
+    return section
 
 
 def physics(args):
@@ -164,8 +183,9 @@ def physics(args):
     for model in models:
         print(f'aifi physics: {model} model (seed {protocol.seed})', flush=True)
         results[model] = measure(model, protocol, learned)
+    bump = None if args.no_bump else measure_bump(protocol.seed)
     wall = time.perf_counter() - begin
-    written = write_tables(args.out, results, protocol, wall)
+    written = write_tables(args.out, results, protocol, wall, bump)
     if not args.no_figures:
         written += physics_figures.draw_all(Path(args.out), results, protocol, PUBLISHED)
     print(f'measured in {wall:.1f} s; wrote {", ".join(str(p) for p in written)}')
@@ -176,7 +196,8 @@ def add_commands(subparsers):
     parser = add_command(subparsers, 'physics',
                          "the simulated fish's swimming physics (speed, amplitude, Strouhal "
                          'number, stride, glide drag, sharp turn) beside published ranges for '
-                         'real fish: tables and figures', physics)
+                         "real fish, and the accelerometer's bump threshold between free "
+                         "swimming and a bump: tables and figures", physics)
     parser.add_argument('--hydrodynamics', choices=MODELS + ('both',), default='both',
                         help='which hydrodynamic model of the simulated fish to measure')
     parser.add_argument('--out', default='runs/physics', help='output folder')
@@ -207,4 +228,7 @@ def add_commands(subparsers):
                         help='results summary whose stages.sharp_turn.learned turn is measured '
                              "too (default: docs/results/summary.json if present; '' skips)")
     parser.add_argument('--no-figures', action='store_true', help='write the tables only')
+    parser.add_argument('--no-bump', action='store_true',
+                        help="skip the bump threshold's measurement (physics.json's bump "
+                             'section: free swimming and bumps into walls and a post, ~6 s)')
     add_seed_option(parser, default=1, what="the simulator's noise")
