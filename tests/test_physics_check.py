@@ -140,7 +140,7 @@ def _parse(argv):
 
 
 TINY = ['--hydrodynamics', 'reactive', '--frequencies', '1.5', '--amplitudes', '0.2',
-        '--window', '1', '--max-time', '3', '--glide-time', '1', '--learned', '']
+        '--window', '1', '--max-time', '3', '--glide-time', '1', '--learned', '', '--no-bump']
 
 
 def test_the_command_writes_its_tables_and_figures(tmp_path, capsys):
