@@ -93,6 +93,7 @@ def measure(model, protocol, learned=None, out=print):
     """Every measurement of one model: a dict of tables, traces and summaries."""
     from aifi_learning.experiments import physics_check as pc
     from aifi_learning.experiments.physics_turn import sharp_turn
+    hand_tuned = pc.hand_tuned_cruise(model, protocol, out=out)
     sweep = pc.frequency_sweep(model, protocol, out=out)
     at = min(sweep, key=lambda r: abs(r.frequency - protocol.sweep_frequency))
     scale = at.scale if abs(at.frequency - protocol.sweep_frequency) < 1e-9 else None
@@ -101,7 +102,7 @@ def measure(model, protocol, learned=None, out=print):
     turns = [sharp_turn(model, protocol, out=out)]
     if learned is not None:
         turns.append(sharp_turn(model, protocol, learned, 'learned', out=out))
-    return {'frequency_sweep': [r.row() for r in sweep],
+    return {'hand_tuned_cruise': hand_tuned.row(), 'frequency_sweep': [r.row() for r in sweep],
             'amplitude_sweep': [r.row() for r in amplitudes],
             'exponents': pc.speed_exponents(sweep, amplitudes),
             'glide': glide, 'glide_trace': trace, 'glide_drag': local,

@@ -381,6 +381,17 @@ def frequency_sweep(hydrodynamics, protocol, out=print):
     return results
 
 
+def hand_tuned_cruise(hydrodynamics, protocol, out=print):
+    """:func:`swim_steady` on the hand-tuned cruise wave itself (the swim-pattern
+    defaults, ``config/swim_patterns.yaml``), from rest: what ``cruise_straight`` does."""
+    frequency = default_params()['cruise'].frequency
+    r = swim_steady(make_simulator(hydrodynamics, protocol), frequency, 1.0, protocol)
+    out(f'  {hydrodynamics} hand-tuned cruise ({frequency:g} Hz): U {r.speed:.3f} m/s, '
+        f'A/L {r.amplitude_l:.3f}, St {r.strouhal:.2f}, stride {r.stride:.2f}'
+        f'{"" if r.steady else " (not steady)"}')
+    return r
+
+
 def amplitude_sweep(hydrodynamics, protocol, scale_at_target=None, out=print):
     """:func:`swim_steady` at ``protocol.sweep_frequency`` for each of ``protocol.amplitudes``
     (first guess: proportional to the scale found at the target amplitude)."""

@@ -272,8 +272,45 @@ def block_physics(results):
     lines += ['', f'Published: glide C_D {points}. Fast-start turning rates '
                   f'{turning.get("range_deg_s")} deg/s ({turning.get("source", "—")}).', '']
     lines += _physics_gaps(models, published)
+    lines += [''] + _hand_tuned_lines(models) + _bump_lines(data.get('bump'))
     lines += ['', _source_line('physics.json', results)]
     return lines
+
+
+def _hand_tuned_lines(models):
+    """The hand-tuned cruise wave itself (``cruise_straight``), steady from rest."""
+    rows = [(name, _f(r.get('frequency'), 2), _f(r.get('c1'), 3), _f(r.get('c2'), 2),
+             _f(r.get('speed_bl'), 2), _f(r.get('amplitude_l'), 3), _f(r.get('strouhal'), 2),
+             _f(r.get('stride'), 2))
+            for name, model in models.items()
+            for r in [model.get('hand_tuned_cruise')] if r]
+    if not rows:
+        return []
+    return (['The hand-tuned cruise wave (`cruise.*` of `config/swim_patterns.yaml`), steady '
+             'speed from rest in open water:', '']
+            + _table(('model', 'f (Hz)', 'c1', 'c2', 'U (BL/s)', 'A / L', 'St', 'stride (L)'),
+                     rows) + [''])
+
+
+def _bump_lines(bump):
+    """The accelerometer's bump threshold between free swimming and a bump."""
+    if not bump:
+        return []
+    lines = [f'The accelerometer\'s bump threshold (`events.bump_deceleration`, '
+             f'{bump.get("hydrodynamics", "")} model): free swimming, every pattern and '
+             f'random switching between them, reaches {_f(bump.get("swimming_extreme"), 2)} '
+             f'm/s^2 of forward specific force ({bump.get("swimming_extreme_run", "")}); the '
+             f'weakest head-on bump at swimming speed {_f(bump.get("head_on_weakest"), 1)} '
+             f'm/s^2; the threshold in force is -{_f(bump.get("threshold"), 1)} m/s^2 '
+             f'(rule: {bump.get("rule", "")}; '
+             f'{"it separates them" if bump.get("separates") else "it does NOT separate them"}).']
+    unfelt = bump.get('unfelt') or []
+    if unfelt:
+        lines += ['', 'Hits the accelerometer does not feel (the IR bump rule catches those '
+                      'marked so):', '']
+        lines += [f'- {hit}' for hit in unfelt]
+    return lines + ['']
+
 
 
 def _outside(values, low, high):
