@@ -1,5 +1,6 @@
 """The chapter's sharp-turn protocol in-process (issue 5): 50 episodes, m = 30, k = 3,
-from the hand-tuned turn (about 45 deg). About 40 s on two cores."""
+from the hand-tuned turn (about 55 deg on the reactive model; the chapter's about 50).
+About 80 s on two cores: 55 -> 210 deg, stopped by (6.9) after 30 episodes (seed 0)."""
 
 import numpy as np
 import pytest

@@ -11,20 +11,23 @@ from aifi_learning.harness.swim_trials import RunSamples
 
 
 def _samples(t0=5.0):
-    """10 s of a cruise: 0.1 m/s while it settles (6 s), then 0.3 m/s; the servos draw
-    2 A each while it settles and 0.5, 0.4, 0.3 A after; the battery reads 7.0 V."""
+    """One cruise run as the objectives time it (``settle`` then ``window`` s): 0.1 m/s while
+    it settles, then 0.3 m/s; the servos draw 2 A each while it settles and 0.5, 0.4,
+    0.3 A after; the battery reads 9.0 V while it settles, 7.0 V after."""
+    cruise = OBJECTIVES['cruise_speed']
+    settle, duration = cruise.settle, cruise.duration
     track, currents, voltages = [], [], []
     x = 1.0
-    for i in range(251):                       # the camera at 25 Hz
+    for i in range(round(duration * 25) + 1):          # the camera at 25 Hz
         t = t0 + i * 0.04
         if i:
-            x += 0.04 * (0.1 if t <= t0 + 6.0 + 1e-9 else 0.3)
+            x += 0.04 * (0.1 if t <= t0 + settle + 1e-9 else 0.3)
         track.append((t, x, 2.0))
-    for i in range(501):                       # the servo current sensors at 50 Hz
+    for i in range(round(duration * 50) + 1):          # the servo current sensors at 50 Hz
         t = t0 + i * 0.02
-        currents.append((t, (2.0, 2.0, 2.0) if t < t0 + 6.0 - 1e-9 else (0.5, 0.4, 0.3)))
-    for i in range(11):                        # the battery at 1 Hz
-        voltages.append((t0 + i, 9.0 if i < 6 else 7.0))
+        currents.append((t, (2.0, 2.0, 2.0) if t < t0 + settle - 1e-9 else (0.5, 0.4, 0.3)))
+    for i in range(round(duration) + 1):               # the battery at 1 Hz
+        voltages.append((t0 + i, 9.0 if i < settle else 7.0))
     return RunSamples(t0=t0, track=track, currents=currents, voltages=voltages)
 
 
@@ -44,14 +47,45 @@ def test_the_sharp_turn_payoff_is_the_final_turning_angle_from_the_compass():
         pytest.approx(math.degrees(0.8))
 
 
+@pytest.mark.parametrize('scale, within', [(1.0, 0.005), (0.5, 0.03)])
+def test_the_cruise_window_measures_the_steady_speed_even_of_a_slow_wave(scale, within):
+    """The payoff's window (after ``settle``) against the speed 50-60 s from rest, for the
+    hand-tuned wave and for it at half its amplitude (about half its speed, 0.14 m/s:
+    the slowest a learning plausibly tries). The reactive model's fish takes 3-4 m to get
+    up to speed, so the old 6-10 s window measured 80 % and 57 % of these."""
+    from aifi_learning.experiments.swim_objectives import LANE_START, _tank
+    from aifi_learning.harness.swim_trials import run_pattern_trial
+    from aifi_sim.world import FishSetup
+    from aifi_swim_patterns import payoff
+    objective = OBJECTIVES['cruise_speed']
+    f, c1, c2, k = objective.theta0()
+    x, y, yaw, depth = LANE_START
+    lane = _tank(objective.tank_path())
+    run = run_pattern_trial('cruise_straight', objective.swim_params([f, c1 * scale, c2 * scale, k]),
+                            duration=60.0, max_duration=61.0, tank=lane,
+                            start=FishSetup(x=x, y=y, yaw=yaw, depth=depth))
+
+    def speed(begin, end):
+        return payoff.track_speed([s for s in run.track
+                                   if run.start + begin - 1e-4 <= s[0] <= run.start + end + 1e-4])
+    steady = speed(50.0, 60.0)
+    assert steady > 0.1 and run.track[-1][1] < lane.length - 1.0     # no wall met
+    measured = objective.payoff(run.samples())        # the first 30 s of the same run
+    assert measured == pytest.approx(speed(objective.settle, objective.duration), rel=1e-9)
+    assert abs(measured / steady - 1) < within, (measured, steady)
+    assert speed(6.0, 10.0) / steady < 0.85        # the old window would not have held
+
+
 def test_each_objective_learns_its_own_group_from_the_hand_tuned_values():
     turn, cruise = OBJECTIVES['sharp_turn'], OBJECTIVES['cruise_speed']
     assert len(turn.names) == 8 and turn.pattern == 'sharp_turn_left' and turn.duration is None
     assert cruise.parameter_names == ['cruise.frequency', 'cruise.c1', 'cruise.c2',
                                       'cruise.wave_number']
-    assert cruise.theta0() == [1.5, 0.25, 1.6, 8.0]
+    assert cruise.theta0() == [0.8, 0.135, 0.86, 8.0]   # the hand-tuned cruise (params.py)
     assert cruise.bounds[0] == (0.3, 3.0) and cruise.pattern == 'cruise_straight'
-    assert OBJECTIVES['efficiency'].names == cruise.names and cruise.duration == 10.0
+    # 25 s to settle, 5 s measured (the reactive model's start-up; swim_objectives' docstring)
+    assert OBJECTIVES['efficiency'].names == cruise.names and cruise.duration == 30.0
+    assert OBJECTIVES['efficiency'].duration == cruise.duration
     with pytest.raises(ValueError, match="'bogus'"):
         get_objective('bogus')
 
@@ -66,7 +100,7 @@ def test_two_episodes_of_cruise_speed_learning_in_process_stay_inside_the_ranges
                                        log=lambda *a: None)
     assert len(history.payoffs) == 2
     assert history.payoffs[0] == pytest.approx(objective.run_in_process(objective.theta0(), 0))
-    assert all(0.1 < p < 0.7 for p in history.payoffs)     # m/s: the hand-tuned 0.19
+    assert all(0.1 < p < 0.7 for p in history.payoffs)     # m/s: the hand-tuned 0.28
     for theta in history.thetas:
         assert all(lo <= v <= hi for v, (lo, hi) in zip(theta, objective.bounds))
     # the checkpoint knows its objective: another one refuses it by name, and leaves it
@@ -91,3 +125,51 @@ def test_the_command_lines_refuse_an_unknown_objective(command, capsys):
             main(['policy_gradient_tuner', '--objective', 'fastest'])
     assert exit_.value.code == 2
     assert "'fastest'" in capsys.readouterr().err
+
+
+def test_a_cruise_learnings_record_has_its_waves_strouhal_stride_and_amplitude(tmp_path):
+    """The JSON of ``aifi learn-swim --objective efficiency``: the start and the learned
+    wave as ``aifi physics`` measures them (St, stride, tail-tip amplitude), and the run's
+    settle and window; from a start given as ``theta0``."""
+    import json
+    from aifi_learning.experiments.swim_learning import (learn_swim_pattern, wave_physics,
+                                                          write_swim_outputs)
+    start = [1.5, 0.25, 1.6, 8.0]
+    _, history, wall = learn_swim_pattern(episodes=1, trials=2, repeats=1, seed=0, workers=1,
+                                          objective='efficiency', theta0=start,
+                                          log=lambda *a: None)
+    assert history.thetas[0] == start
+    write_swim_outputs(tmp_path, 'efficiency', history, wall, 'in-process', 2, 1, seed=0)
+    record = json.loads((tmp_path / 'efficiency_learning.json').read_text())
+    assert (record['settle_s'], record['window_s']) == (25.0, 5.0)
+    assert (record['trials'], record['repeats'], record['seed']) == (2, 1, 0)
+    physics = record['physics']
+    assert physics['published_strouhal'] == [0.2, 0.4]
+    for which, theta in (('start', start), ('learned', history.thetas[-1])):
+        measured = physics[which]
+        assert measured['theta'] == dict(zip(OBJECTIVES['efficiency'].names, theta))
+        expected = wave_physics(theta)
+        for key in ('strouhal', 'stride', 'amplitude_l', 'speed'):
+            assert measured[key] == pytest.approx(expected[key])
+        assert measured['strouhal'] == pytest.approx(
+            theta[0] * measured['amplitude'] / measured['speed'])
+    # the old hand-tuned cruise: its tail tip swings 0.39 L (the published 0.2 L)
+    assert physics['start']['amplitude_l'] > 0.3 and physics['start']['steady']
+    sharp = learn_swim_pattern(episodes=1, trials=1, repeats=1, workers=1,
+                               log=lambda *a: None)[1]
+    write_swim_outputs(tmp_path, 'sharp_turn', sharp, 0.0, 'in-process', 1, 1)
+    assert 'physics' not in json.loads((tmp_path / 'sharp_turn_learning.json').read_text())
+
+
+def test_a_start_outside_the_ranges_is_refused_by_name(capsys):
+    from aifi_learning.cli import main
+    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    with pytest.raises(ValueError, match=r'cruise\.c2 = 7 is outside its range \[0, 6\]'):
+        learn_swim_pattern(episodes=1, objective='efficiency', theta0=[1.0, 0.1, 7.0, 8.0],
+                           workers=1, log=lambda *a: None)
+    with pytest.raises(ValueError, match='theta has 3 values'):
+        learn_swim_pattern(episodes=1, objective='efficiency', theta0=[1.0, 0.1, 1.0],
+                           workers=1, log=lambda *a: None)
+    assert main(['learn-swim', '--objective', 'efficiency', '--theta0', '5', '0.1', '1', '8',
+                 '--out', '']) == 2
+    assert 'cruise.frequency = 5 is outside its range' in capsys.readouterr().err

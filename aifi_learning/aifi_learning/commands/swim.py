@@ -58,17 +58,32 @@ def _swim_via_ros(args, checkpoint, objective):
 
 def learn_swim(args):
     """``aifi learn-swim --objective X`` (and ``learn-sharp-turn``, its sharp_turn alias)."""
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern, write_swim_outputs
+    from aifi_learning.experiments.swim_learning import (check_theta, format_wave,
+                                                          learn_swim_pattern,
+                                                          learned_wave_physics,
+                                                          write_swim_outputs)
     from aifi_learning.experiments.swim_objectives import get_objective
     objective = get_objective(args.objective)
     name = objective.name
     out = _out_folder(args)
+    theta0 = getattr(args, 'theta0', None)
+    if theta0 is not None:
+        if args.via_ros:
+            print(f'aifi {args.command}: --theta0 is for the in-process learning only',
+                  file=sys.stderr)
+            return 2
+        try:
+            theta0 = check_theta(objective, theta0)
+        except ValueError as exc:
+            print(f'aifi {args.command}: --theta0: {exc}', file=sys.stderr)
+            return 2
     if args.via_ros:
         history, wall = _swim_via_ros(args, out / 'checkpoint_ros.json' if out else None, name)
     else:
         _, history, wall = learn_swim_pattern(
             args.episodes, args.trials, args.repeats, args.seed, workers=args.workers,
-            checkpoint=out / 'checkpoint.json' if out else None, objective=name)
+            checkpoint=out / 'checkpoint.json' if out else None, objective=name,
+            theta0=theta0)
     first, last, best = history.payoffs[0], history.payoffs[-1], max(history.payoffs)
     via = 'ros' if args.via_ros else 'in-process'
     ratio = f', {last / first:.2f} x' if first > 0 else ''
@@ -77,8 +92,13 @@ def learn_swim(args):
           f'(best {objective.format(best)}{ratio})')
     print('learned: ' + ', '.join(f'{n} = {v:.3f}'
                                   for n, v in zip(objective.names, history.thetas[-1])))
+    physics = learned_wave_physics(objective, history)
+    if physics is not None:   # a cruise wave: how fish-like, as aifi physics measures it
+        for which in ('start', 'learned'):
+            print(f'{which} wave: {format_wave(physics[which])}')
     if out:
-        written = write_swim_outputs(out, objective, history, wall, via, args.trials, args.repeats)
+        written = write_swim_outputs(out, objective, history, wall, via, args.trials,
+                                     args.repeats, physics=physics, seed=args.seed)
         print(f'wrote {", ".join(str(p) for p in written)}')
     return 0
 
@@ -161,6 +181,10 @@ def add_commands(subparsers):
                            'camera) or efficiency (speed per watt, servo currents)')
     for parser in (sharp, swim):
         _add_swim_learning_options(parser)
+    swim.add_argument('--theta0', type=float, nargs='+', default=None, metavar='V',
+                      help="in-process: start from these values of the objective's "
+                           'parameters, in order (cruise: frequency c1 c2 wave_number; '
+                           'default: the hand-tuned ones)')
     explore = add_command(subparsers, 'explore-sharp-turn',
                           'random search of the sharp-turn ranges (in-process)',
                           explore_sharp_turn)

@@ -9,11 +9,16 @@ the objective's (the sharp turn's final angle from the compass, the cruise
 speed from the overhead camera, speed per watt from the servo currents).
 Every run gets its own seed, so the sensor noise differs from run to run
 as on the real fish. Runs are spread over a process pool (every core).
-The chapter's experiment 6.5.1 is :data:`learn_sharp_turn`.
+The chapter's experiment 6.5.1 is :data:`learn_sharp_turn`. A learning may
+start elsewhere (``theta0``). For the cruise objectives the record also
+says how fish-like the start and the learned wave swim
+(:func:`wave_physics`: Strouhal number, stride, tail-tip amplitude, as
+``aifi physics`` measures them).
 """
 
 import functools
 import json
+import math
 import time
 from pathlib import Path
 
@@ -47,6 +52,8 @@ class SwimRuns:
 
 
 CHECKPOINT_FORMAT = 'aifi-sharp-turn-checkpoint'   # the first objective's name; kept for old files
+# Cruising fish (Taylor, Nudds & Thomas 2003; aifi_learning.commands.physics.PUBLISHED)
+FISH_STROUHAL = (0.2, 0.4)
 
 
 def load_checkpoint(path):
@@ -77,14 +84,30 @@ def resume_checkpoint(path, learner, objective=DEFAULT_OBJECTIVE):
         return int(state['next_seed'])
 
 
+def check_theta(objective, theta):
+    """``theta`` as floats if it is one value per parameter of ``objective``, each finite and
+    inside its range; else ``ValueError`` naming the parameter."""
+    objective = get_objective(objective)
+    values = [float(v) for v in theta]
+    if len(values) != len(objective.names):
+        raise ValueError(f'theta has {len(values)} values; {objective.name} learns '
+                         f'{len(objective.names)} ({", ".join(objective.names)})')
+    for name, value, (lo, hi) in zip(objective.parameter_names, values, objective.bounds):
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise ValueError(f'{name} = {value:g} is outside its range [{lo:g}, {hi:g}]')
+    return values
+
+
 def learn_swim_pattern(episodes=50, trials=30, repeats=3, seed=0, workers=None, log=print,
                        checkpoint=None, on_episode=None, evaluator=None,
-                       objective=DEFAULT_OBJECTIVE, **hyper):
+                       objective=DEFAULT_OBJECTIVE, theta0=None, **hyper):
     """Algorithm 6.1 on ``objective`` (a name of
     :data:`~aifi_learning.experiments.swim_objectives.OBJECTIVES`). With ``checkpoint`` (a path), the
     state is written atomically after every episode and an existing checkpoint is resumed:
     a run stopped at any point and started again ends with the same result as one never
-    stopped. ``tau`` (6.9) defaults to the objective's.
+    stopped. ``tau`` (6.9) defaults to the objective's. ``theta0``: the start (the
+    objective's ``names``, inside its bounds; ``ValueError`` otherwise), by default the
+    hand-tuned values.
 
     ``evaluator`` runs the batches instead of a :class:`SwimRuns` of ``workers``
     processes (the ROS client :class:`~aifi_learning.ros_clients.policy_gradient_tuner.SwimTrialClient`
@@ -96,10 +119,11 @@ def learn_swim_pattern(episodes=50, trials=30, repeats=3, seed=0, workers=None, 
     """
     objective = get_objective(objective)
     hyper.setdefault('tau', objective.tau)
-    evaluate = evaluator if evaluator is not None else SwimRuns(workers, seed, objective)
     bounds = objective.bounds
+    start = objective.theta0() if theta0 is None else check_theta(objective, theta0)
+    evaluate = evaluator if evaluator is not None else SwimRuns(workers, seed, objective)
     learner = PolicyGradientLearner(
-        lambda t: evaluate([t])[0], objective.theta0(), [lo for lo, _ in bounds],
+        lambda t: evaluate([t])[0], start, [lo for lo, _ in bounds],
         [hi for _, hi in bounds], trials=trials, repeats=repeats, max_episodes=episodes,
         seed=seed, evaluate=evaluate, **hyper)
     try:
@@ -134,15 +158,94 @@ learn_sharp_turn = functools.partial(learn_swim_pattern, objective='sharp_turn')
 """The chapter's experiment 6.5.1: Algorithm 6.1 on the sharp turn (m = 30, k = 3 by default)."""
 
 
-def write_swim_outputs(out, objective, history, wall, via, trials, repeats):
+def wave_physics(theta, objective='efficiency', hydrodynamics=None, protocol=None):
+    """How fish-like a cruise wave ``theta`` (the objective's ``names``) swims: steady speed,
+    tail-tip amplitude, Strouhal number and stride, measured as ``aifi physics`` measures
+    them (:mod:`aifi_learning.experiments.physics_check`: open water, the samples of
+    ``control_tick``, ``window_speed``, ``tip_amplitude``, ``strouhal``, ``stride``; steady
+    when the mean speeds of the last two windows differ by less than
+    ``protocol.steady_tolerance``, at most ``protocol.max_time`` s). The tail targets are the
+    swim-pattern generator's for ``cruise_straight``, as in the learning's runs (the
+    physics check's sweeps command the wave itself; the two differ only where the
+    generator's rate limit binds). ``hydrodynamics``: the simulator's default if None.
+    A dict (SI units; ``amplitude_l``, ``speed_bl`` in body lengths)."""
+    from aifi_learning.experiments import physics_check as pc
+    from aifi_sim.config import FishConfig
+    from aifi_swim_patterns.generator import SwimPatternGenerator
+    objective = get_objective(objective)
+    protocol = protocol or pc.PhysicsProtocol()
+    hydrodynamics = hydrodynamics or FishConfig().hydrodynamics
+    params = objective.swim_params(theta)
+    cruise = params[objective.group]
+    frequency = cruise.frequency
+    sim = pc.make_simulator(hydrodynamics, protocol)
+    generator = SwimPatternGenerator(params, control_period=1.0 / pc.CONTROL_RATE)
+    generator.command('cruise_straight', sim.time)
+    window = pc.whole_beats(frequency, protocol.window)
+    per_window = round(window * pc.CONTROL_RATE)
+    start, samples, change = sim.time, [], math.inf
+    while True:
+        samples.append(pc.control_tick(sim, generator.update(sim.time).joints))
+        if not math.isfinite(samples[-1].cx):
+            raise FloatingPointError(f'the fish left the numbers at t = {sim.time:.2f} s')
+        elapsed = sim.time - start
+        done = elapsed >= protocol.max_time - 1e-9
+        if not done and (elapsed < 2 * window - 1e-9 or len(samples) % per_window):
+            continue
+        u1 = pc.window_speed(samples, window)
+        u0 = pc.window_speed(samples, window, sim.time - window)
+        change = abs(u1 - u0) / u1 if u1 > 0 else math.inf
+        if change < protocol.steady_tolerance or done:
+            break
+    length = sim.fish('aifi').config.length
+    amplitude = pc.tip_amplitude(samples, frequency, window)
+    return {'hydrodynamics': hydrodynamics, 'theta': dict(zip(objective.names, map(float, theta))),
+            'speed': u1, 'speed_bl': u1 / length, 'amplitude': amplitude,
+            'amplitude_l': amplitude / length, 'strouhal': pc.strouhal(frequency, amplitude, u1),
+            'stride': pc.stride(u1, frequency, length),
+            'servo_power': pc.mean_of(samples, 'servo_power', sim.time - window),
+            'steady': change < protocol.steady_tolerance, 'sim_time': elapsed,
+            'speed_change': change}
+
+
+def learned_wave_physics(objective, history, measure=None):
+    """For a cruise objective: :func:`wave_physics` of the first and the last episode's
+    theta (``{'start': ..., 'learned': ...}``); None for another objective."""
+    objective = get_objective(objective)
+    if objective.group != 'cruise' or not history.thetas:
+        return None
+    measure = measure or wave_physics
+    return {'start': measure(history.thetas[0], objective),
+            'learned': measure(history.thetas[-1], objective),
+            'published_strouhal': list(FISH_STROUHAL)}
+
+
+def format_wave(physics):
+    """One line of :func:`wave_physics`' result: St, stride, A/L, speed."""
+    return (f'St {physics["strouhal"]:.3f}, stride {physics["stride"]:.2f} L, tail-tip '
+            f'amplitude {physics["amplitude_l"]:.3f} L, {physics["speed"]:.3f} m/s '
+            f'({physics["speed_bl"]:.2f} BL/s), servo power {physics["servo_power"]:.1f} W')
+
+
+def write_swim_outputs(out, objective, history, wall, via, trials, repeats, physics=None,
+                       seed=None):
     """The learning's record (JSON) and its curve (PNG + CSV; Figure 6.3 for the sharp turn)
-    under ``out``; returns the paths written."""
+    under ``out``; returns the paths written. For a cruise objective the record has
+    ``physics`` (:func:`learned_wave_physics`: St, stride, amplitude of the start and the
+    learned wave, as ``aifi physics`` measures them; computed here unless given) and the
+    run's ``settle_s`` and ``window_s``."""
     from aifi_learning.plots.figures import learning_curve, sharp_turn_curve
     objective = get_objective(objective)
     name, out = objective.name, Path(out)
+    extra = {}
+    if objective.group == 'cruise':
+        extra.update(trials=trials, repeats=repeats, **({} if seed is None else {'seed': seed}),
+                     settle_s=objective.settle, window_s=objective.window,
+                     tank_file=objective.tank_file,
+                     physics=physics or learned_wave_physics(objective, history))
     record = atomic_write(out / f'{name}_learning.json',
                           json.dumps({'wall_s': wall, 'via': via, 'objective': name,
-                                      'names': objective.names, **history.to_dict()},
+                                      'names': objective.names, **extra, **history.to_dict()},
                                      indent=1) + '\n')
     if name == 'sharp_turn':
         figure = out / 'figure_6_3_sharp_turn'

@@ -15,25 +15,39 @@ learning problem, and the one place both learning paths (in-process,
     angle once sharp-turning finishes" (deg) from the head compass.
 ``cruise_speed``
     theta: the four ``cruise.*`` (frequency, c1, c2, wave_number).
-    ``cruise_straight`` from rest along a 10 m lane
-    (``aifi_sim/tanks/cruise_lane.yaml``) for 10 s of simulated time;
+    ``cruise_straight`` from rest along a 50 m lane
+    (``aifi_sim/tanks/cruise_lane.yaml``) for 30 s of simulated time;
     payoff: the speed (m/s) along the overhead camera's track
-    (:func:`~aifi_swim_patterns.payoff.track_speed`) over the last 4 s.
+    (:func:`~aifi_swim_patterns.payoff.track_speed`) over the last 5 s.
 ``efficiency``
     theta as cruise_speed, the same run; payoff: that speed per watt of
     servo power (m/s/W = m/J): the servo currents (``joint_states``
-    effort) times the battery voltage, over the same 4 s.
+    effort) times the battery voltage, over the same 5 s.
 
-Why 6 s of settling, then 4 s measured. The payoff must be the *steady*
-cruise speed, not the start from rest. The hand-tuned wave (1.5 Hz) speeds
-up with a time constant of about 2.5 s (0.12 m/s after 2 s, 0.185 after 6,
-0.197 steady); fast waves (about 0.6 m/s) settle within 3 s. After 6 s the
-slowest plausible start is within 6 % of its steady speed and the 6-10 s
-mean within 3 %; a 2 s settle would measure 70 % of it and reward quick
-starts over speed. 4 s is six beats at the hand-tuned frequency (more than
-one even at the lowest, 0.3 Hz). The fastest waves inside the ranges cover
-under 6.5 m in the 10 s, so the lane's far wall is never reached; in the
-3 m tank a fast fish would hit the wall before it is steady.
+Why 25 s of settling, then 5 s measured. The payoff must be the *steady*
+cruise speed, not the start from rest. On the reactive model the fish
+takes a roughly constant *distance*, 3-4 m (7 body lengths), to reach 95 %
+of its steady speed, so slow waves take longest. Measured with
+:func:`~aifi_learning.harness.swim_trials.run_pattern_trial` (seed 0, a
+200 m tank; steady: the camera-track speed over 70-80 s; the mean speed
+over whole beats, about 2 s, against time): the hand-tuned wave (0.8 Hz,
+0.276 m/s steady) reaches 90 % of it after 11.7 s, 95 % after 14.1 s,
+98 % after 17.4 s; the slowest plausible waves, the hand-tuned wave at
+half its amplitude (0.142 m/s) or at 0.5 Hz (0.169 m/s), reach 95 % after
+22.9 s and 21.1 s. The 25-30 s window measures 99.9 % of the hand-tuned
+steady speed and 98.1 % and 98.7 % of those two; waves of 0.3 m/s and more
+are within 0.2 %. The old 6-10 s window (from a 1.5 Hz wave on the
+resistive model, which settled in 2.5 s) measured 80 % of the hand-tuned
+speed and 57 % of the half-amplitude wave's, rewarding quick starts over
+speed. Only much slower waves still (0.1 m/s: the hand-tuned amplitude at
+0.3 Hz, or half of it at 0.5 Hz) are measured short, by 9-10 %. 5 s is
+four beats at the hand-tuned frequency (1.5 even at the lowest, 0.3 Hz).
+The fastest waves inside the ranges (3 Hz, about 1.4 m/s) cover 45.5 m in
+the 30 s (the longest of 105 waves, 100 of them random across the ranges),
+so the lane is 50 m; the waves the learnings visit drift under 1 m
+sideways in the 30 s, and only large amplitudes at high frequency swim
+curves wide enough (several metres) to reach the side walls of the 10 m
+wide lane. A 30 s run costs about 0.25 s of one core.
 
 Gymnasium-style, one run of an objective is a one-step episode::
 
@@ -51,9 +65,9 @@ the ROS client collects the same :class:`RunSamples` from ``imu``,
 controller reads it.
 
 ``tau`` is the termination threshold of (6.9) in the payoff's own unit
-(1 deg for the turn, as before; about 1 % of the hand-tuned payoff for the
-others), since |E[r_t] - E[r_t-1]| < 1 would otherwise hold at once for a
-speed in m/s.
+(1 deg for the turn, as before; under 1 % of the hand-tuned payoff for the
+others: 0.7 % of its speed, 0.35 % of its speed per watt), since
+|E[r_t] - E[r_t-1]| < 1 would otherwise hold at once for a speed in m/s.
 """
 
 import dataclasses
@@ -71,7 +85,7 @@ from aifi_learning.harness.swim_trials import run_pattern_trial
 
 WINDOW_EPS = 1e-4   # s: stamps on a window edge count in (physics steps are 5 ms apart)
 DEFAULT_START = (1.5, 1.0, 0.0, 0.5)   # x, y (m), yaw (rad), depth (m): sim_node's default
-LANE_START = (0.6, 2.0, 0.0, 0.5)      # the lane's start: tail clear of the wall at x = 0
+LANE_START = (0.6, 5.0, 0.0, 0.5)      # the lane's start: tail clear of the wall at x = 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,9 +155,11 @@ class SwimObjective:
     def run_in_process(self, theta, seed):
         """One run on the simulator core (:func:`~aifi_learning.harness.swim_trials.run_pattern_trial`)."""
         x, y, yaw, depth = self.start
+        # a cruise run may last longer than run_pattern_trial's default limit (20 s)
+        limit = {} if self.duration is None else {'max_duration': self.duration + 1.0}
         result = run_pattern_trial(self.pattern, self.swim_params(theta), seed=seed,
                                    duration=self.duration, tank=_tank(self.tank_path()) if self.tank_file else None,
-                                   start=FishSetup(x=x, y=y, yaw=yaw, depth=depth))
+                                   start=FishSetup(x=x, y=y, yaw=yaw, depth=depth), **limit)
         return self.payoff(result.samples())
 
     # -- the payoff -------------------------------------------------------------------
@@ -172,7 +188,7 @@ class SwimObjective:
 
 
 _CRUISE = dict(group='cruise', pattern='cruise_straight', tank_file='cruise_lane.yaml',
-               start=LANE_START, settle=6.0, window=4.0)
+               start=LANE_START, settle=25.0, window=5.0)
 
 OBJECTIVES = {objective.name: objective for objective in (
     SwimObjective('sharp_turn', 'sharp_turn', 'sharp_turn_left', 'turn', 'turning angle',
