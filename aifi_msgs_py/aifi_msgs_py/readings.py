@@ -17,7 +17,36 @@ import math
 from typing import Tuple
 
 
-@dataclasses.dataclass(frozen=True)
+def _record(cls):
+    """``dataclasses.dataclass(frozen=True)``, with an ``__init__`` that fills the
+    instance's ``__dict__`` in one call.
+
+    For speed only: the simulator builds over 200 records per simulated second, and
+    the frozen dataclass's own ``__init__`` sets each field through
+    ``object.__setattr__``, one call a field, which made building a record a third to
+    a half of each sensor reading's cost (2-3 times this one's). The class is
+    otherwise the dataclass (fields, defaults, signature, equality, hash, repr,
+    immutability, ``dataclasses.replace``, pickling); this ``__init__`` is generated
+    from its fields the way ``dataclasses`` generates its own.
+    """
+    cls = dataclasses.dataclass(frozen=True)(cls)
+    fields = dataclasses.fields(cls)
+    defaults = {f'_default_{f.name}': f.default for f in fields
+                if f.default is not dataclasses.MISSING}
+    params = ', '.join(f'{f.name}=_default_{f.name}' if f'_default_{f.name}' in defaults
+                       else f.name for f in fields)
+    assigned = ', '.join(f'{f.name}={f.name}' for f in fields)
+    namespace = {}
+    exec(f'def __init__(self, {params}):\n    self.__dict__.update({assigned})\n',
+         defaults, namespace)
+    init = namespace['__init__']
+    init.__qualname__ = f'{cls.__qualname__}.__init__'
+    init.__annotations__ = dict(cls.__init__.__annotations__)
+    cls.__init__ = init
+    return cls
+
+
+@_record
 class RangeReading:
     """One infrared range sample (sensor_msgs/Range, INFRARED)."""
 
@@ -33,7 +62,7 @@ class RangeReading:
         return self.range < self.max_range
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class ImuReading:
     """Inclinometer (roll, pitch), head compass (yaw), gyro and accelerometer."""
 
@@ -45,7 +74,7 @@ class ImuReading:
     linear_acceleration: Tuple[float, float, float]
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class PressureReading:
     """Water pressure in pascals (absolute: atmosphere plus water column)."""
 
@@ -54,7 +83,7 @@ class PressureReading:
     variance: float = 0.0
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class JointReading:
     """Servo angle sensors (rad), rates (rad/s) and servo currents (A)."""
 
@@ -64,7 +93,7 @@ class JointReading:
     currents: Tuple[float, ...]
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class BatteryReading:
     stamp: float
     voltage: float
@@ -72,7 +101,7 @@ class BatteryReading:
     percentage: float
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class GroundTruth:
     """Where the fish really is: the overhead camera (evaluation only)."""
 
@@ -92,7 +121,7 @@ class GroundTruth:
         return math.hypot(self.vx, self.vy)
 
 
-@dataclasses.dataclass(frozen=True)
+@_record
 class TailCommand:
     """Three tail-joint angle targets (rad), ros2_control forward-command style."""
 

@@ -35,6 +35,9 @@ from pymunk._chipmunk import lib as _cp
 from aifi_sim import hydro
 
 _set_motor_rate = _cp.cpSimpleMotorSetRate
+_get_angle = _cp.cpBodyGetAngle
+_get_angular_velocity = _cp.cpBodyGetAngularVelocity
+_get_impulse = _cp.cpConstraintGetImpulse
 
 FISH_COLLISION_TYPE = 1
 
@@ -140,6 +143,9 @@ class SimulatedFish:
         # Raw chipmunk handles for the per-step servo loop (see hydro.apply_drag).
         self._motor_handles = [motor._constraint for motor in self.motors]
         self._body_handles = [body._body for body in self.bodies]
+        self.head_handle = self._body_handles[0]   # for the sensors and the ground truth
+        # (back body, motor) of each joint, head to tail (joint_readouts)
+        self._joint_handles = list(zip(self._body_handles[1:], self._motor_handles))
         self._angles = [0.0] * len(self.bodies)
         self._servo_gain = config.servo_gain
         self._servo_rate_limit = config.servo_rate_limit
@@ -205,8 +211,9 @@ class SimulatedFish:
         pitch += (self.cog * cfg.cog_pitch_max - pitch) * dt / cfg.pitch_time_constant
         self.pitch = pitch
         sink = self.sink_speed
+        # hydro.quadratic_drag(k, sink), subtracted inline (the same number; every step)
         sink += (self.pump_fill * cfg.buoyancy_force_max
-                 + hydro.quadratic_drag(self._k_vertical, sink)) / self._vertical_mass * dt
+                 - self._k_vertical * abs(sink) * sink) / self._vertical_mass * dt
         # The head's forward speed as measured by the drag pass just before the step.
         depth = self.depth + (sink + self._head_forward * math.sin(pitch)) * dt
         lo, hi = self._depth_margin, self._depth_floor
@@ -229,6 +236,21 @@ class SimulatedFish:
     def servo_torques(self, dt):
         """Torque each servo applied over the last step (N m), from the motor impulse."""
         return [_cp.cpConstraintGetImpulse(m) / dt for m in self._motor_handles]
+
+    def joint_readouts(self, dt):
+        """``(joint_angles(), joint_rates(), servo_torques(dt))`` in one pass over the
+        bodies: the joint sensors read all three 50 times a simulated second, and one
+        loop costs less than half as much as the three methods."""
+        front = self._body_handles[0]
+        front_angle, front_rate = _get_angle(front), _get_angular_velocity(front)
+        angles, rates, torques = [], [], []
+        for back, motor in self._joint_handles:
+            back_angle, back_rate = _get_angle(back), _get_angular_velocity(back)
+            angles.append(back_angle - front_angle)
+            rates.append(back_rate - front_rate)
+            torques.append(_get_impulse(motor) / dt)
+            front_angle, front_rate = back_angle, back_rate
+        return angles, rates, torques
 
     def link_poses(self):
         """(x, y, angle, length, width) of each link, head first."""

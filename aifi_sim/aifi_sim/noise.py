@@ -20,16 +20,31 @@ class GaussianNoise:
     def __init__(self, key):
         digest = hashlib.sha256(str(key).encode()).digest()
         self._rng = np.random.default_rng(int.from_bytes(digest[:16], 'little'))
-        self._block = []
-        self._next = 0
+        # The current block as an iterator: next() on a list iterator is the cheapest
+        # way to hand out one value (an index kept in an attribute costs twice as much).
+        self._values = iter(())
+
+    def _draw(self):
+        try:
+            return next(self._values)
+        except StopIteration:
+            self._values = iter(self._rng.standard_normal(_BLOCK).tolist())
+            return next(self._values)
 
     def sample(self, std):
         """One draw from N(0, std^2); exactly 0.0, and no draw used, when ``std`` is 0."""
         if std <= 0.0:
             return 0.0
-        if self._next >= len(self._block):
-            self._block = self._rng.standard_normal(_BLOCK).tolist()
-            self._next = 0
-        value = self._block[self._next]
-        self._next += 1
-        return std * value
+        return std * self._draw()
+
+    def noisy(self, value, std, bias=0.0):
+        """``value + bias + sample(std)``, in one call (the sensors' every reading).
+
+        The same draw from the same stream as :meth:`sample`, added in the same order."""
+        if std <= 0.0:
+            return value + bias + 0.0
+        try:
+            z = next(self._values)   # _draw() inlined: this runs ~750 times a simulated second
+        except StopIteration:
+            z = self._draw()
+        return value + bias + std * z

@@ -34,6 +34,17 @@ from aifi_msgs_py.angles import wrap
 ATMOSPHERE_PA = 101325.0
 GRAVITY = 9.81
 
+# Straight to chipmunk (pymunk 7.4's cffi handles): the attribute wrappers build a
+# Vec2d per read and cost several times more (see aifi_sim.hydro.apply_drag).
+_get_position = _cp.cpBodyGetPosition
+_get_velocity = _cp.cpBodyGetVelocity
+_get_angle = _cp.cpBodyGetAngle
+_get_angular_velocity = _cp.cpBodyGetAngularVelocity
+_segment_query_first = _cp.cpSpaceSegmentQueryFirst
+_NULL = _ffi.NULL
+_cos = math.cos
+_sin = math.sin
+
 
 class FishSensors:
     """Samples the sensors of one :class:`~aifi_sim.fish.SimulatedFish`."""
@@ -46,9 +57,18 @@ class FishSensors:
         self.filter = pymunk.ShapeFilter(group=fish.group)
         # Raycasts are the sensors' main cost: call chipmunk directly with a
         # prebuilt filter and result struct (Space.segment_query_first builds
-        # both and a result object per ray).
+        # both and a result object per ray). The filter is a cffi struct: handing
+        # chipmunk the ShapeFilter tuple converts it on every ray, which costs more
+        # than the raycast itself.
         self._space_handle = space._space
         self._query_info = _ffi.new('cpSegmentQueryInfo *')
+        self._filter_struct = _ffi.new('cpShapeFilter *', {
+            'group': self.filter.group, 'categories': self.filter.categories,
+            'mask': self.filter.mask})
+        self._filter = self._filter_struct[0]   # by value; _filter_struct owns the memory
+        self._head = fish.head_handle
+        # value + bias + a draw, one call a sample (GaussianNoise.noisy)
+        self._noisy = noise.noisy
         head = fish.config.head_length / 2
         shoulder = fish.config.head_width / 2
         # (origin in the head frame, direction angle in the head frame)
@@ -64,45 +84,42 @@ class FishSensors:
         self._last_accel_time = None
         self.last_current = 0.0
 
-    def _noisy(self, value, std, bias=0.0):
-        return value + bias + self.noise.sample(std)
-
     def ir(self, which, stamp):
         cfg = self.config
+        max_range = cfg.ir_max_range
         if which == 'down':
             distance = self.fish.tank_depth - self.fish.depth - self.fish.config.head_height / 2
         else:
             (ox, oy), direction = self.mounts[which]
-            head = self.fish.head._body
-            angle = _cp.cpBodyGetAngle(head)
-            c, s = math.cos(angle), math.sin(angle)
-            position = _cp.cpBodyGetPosition(head)
+            head = self._head
+            angle = _get_angle(head)
+            c, s = _cos(angle), _sin(angle)
+            position = _get_position(head)
             px, py = position.x, position.y
-            start = (px + c * ox - s * oy, py + s * ox + c * oy)
+            sx, sy = px + c * ox - s * oy, py + s * ox + c * oy
+            start = (sx, sy)
+            space, shape_filter, info = self._space_handle, self._filter, self._query_info
             distance = math.inf
             for offset in self.ray_offsets:
                 a = angle + direction + offset
-                end = (start[0] + cfg.ir_max_range * math.cos(a),
-                       start[1] + cfg.ir_max_range * math.sin(a))
-                hit = _cp.cpSpaceSegmentQueryFirst(self._space_handle, start, end, 0.0,
-                                                   self.filter, self._query_info)
-                if hit != _ffi.NULL:
-                    distance = min(distance, self._query_info.alpha * cfg.ir_max_range)
-        if distance >= cfg.ir_max_range:
-            value = cfg.ir_max_range
+                end = (sx + max_range * _cos(a), sy + max_range * _sin(a))
+                if _segment_query_first(space, start, end, 0.0, shape_filter, info) != _NULL:
+                    distance = min(distance, info.alpha * max_range)
+        if distance >= max_range:
+            value = max_range
         else:
             value = min(max(self._noisy(distance, cfg.ir_noise, cfg.ir_bias),
-                            cfg.ir_min_range), cfg.ir_max_range)
+                            cfg.ir_min_range), max_range)
         return readings.RangeReading(
             stamp=stamp, range=value, min_range=cfg.ir_min_range,
-            max_range=cfg.ir_max_range, field_of_view=cfg.ir_field_of_view)
+            max_range=max_range, field_of_view=cfg.ir_field_of_view)
 
     def imu(self, stamp):
         cfg = self.config
-        head = self.fish.head._body
-        velocity = _cp.cpBodyGetVelocity(head)
+        head = self._head
+        velocity = _get_velocity(head)
         vx, vy = velocity.x, velocity.y
-        angle = _cp.cpBodyGetAngle(head)
+        angle = _get_angle(head)
         if self._last_accel_time is None or stamp <= self._last_accel_time:
             ax = ay = 0.0
         else:
@@ -111,22 +128,23 @@ class FishSensors:
             ay = (vy - self._last_accel_velocity[1]) / dt
         self._last_accel_velocity = (vx, vy)
         self._last_accel_time = stamp
-        c, s = math.cos(angle), math.sin(angle)
+        c, s = _cos(angle), _sin(angle)
         pitch = self.fish.pitch
         forward = c * ax + s * ay
         left = -s * ax + c * ay
-        specific_force = (forward - GRAVITY * math.sin(pitch), left,
-                          GRAVITY * math.cos(pitch))
-        an = cfg.accelerometer_noise
+        noisy, an = self._noisy, cfg.accelerometer_noise
+        # The draws in a fixed order (keyword arguments are evaluated as written):
+        # roll, pitch, yaw, yaw rate, then the specific force's three axes.
         return readings.ImuReading(
             stamp=stamp,
-            roll=self._noisy(0.0, cfg.inclinometer_noise),
-            pitch=self._noisy(pitch, cfg.inclinometer_noise),
-            yaw=wrap(self._noisy(angle, cfg.compass_noise, cfg.compass_bias)),
-            angular_velocity=(0.0, 0.0, self._noisy(_cp.cpBodyGetAngularVelocity(head),
-                                                    cfg.gyro_noise,
-                                                    cfg.gyro_bias)),
-            linear_acceleration=tuple(self._noisy(v, an) for v in specific_force))
+            roll=noisy(0.0, cfg.inclinometer_noise),
+            pitch=noisy(pitch, cfg.inclinometer_noise),
+            yaw=wrap(noisy(angle, cfg.compass_noise, cfg.compass_bias)),
+            angular_velocity=(0.0, 0.0, noisy(_get_angular_velocity(head), cfg.gyro_noise,
+                                              cfg.gyro_bias)),
+            linear_acceleration=(noisy(forward - GRAVITY * _sin(pitch), an),   # specific force
+                                 noisy(left, an),
+                                 noisy(GRAVITY * _cos(pitch), an)))
 
     def pressure(self, stamp):
         cfg = self.config
@@ -138,18 +156,21 @@ class FishSensors:
 
     def joint_states(self, stamp, dt, period):
         """Servo sensors; also integrates the charge drawn over ``period`` seconds."""
-        cfg, fcfg = self.config, self.fish.config
-        torques = self.fish.servo_torques(dt)
-        currents = [fcfg.servo_idle_current + abs(t) / fcfg.servo_torque_constant for t in torques]
+        cfg, fcfg, fish = self.config, self.fish.config, self.fish
+        angles, rates, torques = fish.joint_readouts(dt)
+        idle, torque_constant = fcfg.servo_idle_current, fcfg.servo_torque_constant
+        currents = [idle + abs(t) / torque_constant for t in torques]
         total = sum(currents) + fcfg.electronics_current + (
-            fcfg.pump_current if self.fish.pump_running else 0.0)
+            fcfg.pump_current if fish.pump_running else 0.0)
         self.last_current = total
         self.charge_used_ah += total * period / 3600.0
-        return readings.JointReading(
-            stamp=stamp,
-            positions=tuple(self._noisy(a, cfg.joint_angle_noise) for a in self.fish.joint_angles()),
-            velocities=tuple(self.fish.joint_rates()),
-            currents=tuple(max(0.0, self._noisy(i, cfg.current_noise)) for i in currents))
+        noisy, angle_noise, current_noise = self._noisy, cfg.joint_angle_noise, cfg.current_noise
+        # The draws in a fixed order: the three angles, then the three currents.
+        # (List comprehensions, not generators, inside tuple(): they cost half as much.)
+        positions = tuple([noisy(a, angle_noise) for a in angles])
+        measured = tuple([max(0.0, noisy(i, current_noise)) for i in currents])
+        return readings.JointReading(stamp=stamp, positions=positions,
+                                     velocities=tuple(rates), currents=measured)
 
     def battery(self, stamp):
         f = self.fish.config

@@ -11,6 +11,10 @@ Each sensor samples on the physics steps that are multiples of its period
 (``physics_rate / rate``, rounded); its readings go to the fish's
 ``latest`` dict and, when a consumer asked for them (``queue_readings``),
 to ``outbox`` in time order, which is what ``sim_node`` publishes.
+``Simulator(sample_sensors=False)`` steps the physics alone: no sensor is
+sampled (``drain`` returns nothing, ``latest`` has nothing), while
+``ground_truth`` still reads the fish on demand (``aifi bench``'s
+``sim_physics_rtf``).
 
 Minimal use::
 
@@ -21,13 +25,13 @@ Minimal use::
 """
 
 import dataclasses
+import functools
 import math
 
 import pymunk
 from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
-from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.settings import validate
 from aifi_sim import config as sim_config
 from aifi_sim.fish import FISH_COLLISION_TYPE, SimulatedFish
@@ -35,11 +39,21 @@ from aifi_sim.noise import GaussianNoise
 from aifi_sim.sensors import FishSensors
 from aifi_sim.tank import BoxObstacle, CircleObstacle, Tank
 
+_get_position = _cp.cpBodyGetPosition
+_get_velocity = _cp.cpBodyGetVelocity
+_get_angle = _cp.cpBodyGetAngle
+_get_angular_velocity = _cp.cpBodyGetAngularVelocity
+_set_velocity = _cp.cpBodySetVelocity
+
 WALL_COLLISION_TYPE = 2
 OBSTACLE_COLLISION_TYPE = 3
 
 SENSOR_KINDS = ('ir_front', 'ir_left', 'ir_right', 'ir_down', 'imu', 'pressure',
                 'joint_states', 'battery', 'ground_truth')
+# The sampling schedule repeats every lcm(periods) ticks; the plan of each sampling
+# tick (the kinds due, the ticks to the next) is cached by its phase in that cycle
+# when the cycle is at most this long (any default: 200 ticks).
+_PLAN_CYCLE_LIMIT = 100_000
 _KIND_RATE = {'ir_front': 'ir_rate', 'ir_left': 'ir_rate', 'ir_right': 'ir_rate',
               'ir_down': 'ir_rate', 'imu': 'imu_rate', 'pressure': 'pressure_rate',
               'joint_states': 'joint_states_rate', 'battery': 'battery_rate',
@@ -66,6 +80,7 @@ class _Entry:
         self.latest = {}
         self.outbox = []
         self.queue_readings = False
+        self.samplers = {}   # kind -> reading at a stamp (Simulator._samplers)
         self.bumps = 0
         self.fin_touches = 0
         self.last_bump_time = None
@@ -83,10 +98,12 @@ class Simulator:
         seed: fixes every noise sample.
         start_time: simulated time at tick 0 (s); a driver that rebuilds the
             world keeps its clock running by passing the time it had reached.
+        sample_sensors: False steps the physics alone (see the module docstring);
+            the trajectory is the same either way.
     """
 
     def __init__(self, tank=None, fish=None, fish_config=None, sensor_config=None,
-                 physics=None, seed=0, start_time=0.0):
+                 physics=None, seed=0, start_time=0.0, sample_sensors=True):
         self.tank = tank or Tank()
         self.setups = [dataclasses.replace(f) for f in (fish or [FishSetup()])]
         names = [f.name for f in self.setups]
@@ -98,6 +115,7 @@ class Simulator:
         self.dt = 1.0 / self.physics.physics_rate
         self.seed = seed
         self.start_time = float(start_time)
+        self.sample_sensors = bool(sample_sensors)
         self.reset()
 
     # -- building -------------------------------------------------------------
@@ -118,6 +136,7 @@ class Simulator:
         self.space = space
         self._build_tank()
         self.entries = {}
+        self._fishes = []
         self._shape_owner = {}
         for group, setup in enumerate(self.setups, start=1):
             fish = SimulatedFish(space, setup.name, self.fish_config, group, setup.x,
@@ -125,6 +144,7 @@ class Simulator:
             noise = GaussianNoise(f'{self.seed}:{setup.name}')
             entry = _Entry(fish, FishSensors(space, fish, self.sensor_config, noise))
             self.entries[setup.name] = entry
+            self._fishes.append(fish)
             for shape in fish.shapes:
                 self._shape_owner[shape] = entry
         for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, FISH_COLLISION_TYPE):
@@ -132,8 +152,29 @@ class Simulator:
         rate = self.physics.physics_rate
         self._periods = {kind: max(1, round(rate / getattr(self.sensor_config, attr)))
                          for kind, attr in _KIND_RATE.items()}
+        self._cycle = math.lcm(*self._periods.values())
+        self._plans = {}
+        for entry in self.entries.values():
+            entry.samplers = self._samplers(entry)
         space.step(0.0)  # pymunk's checks of every body; chipmunk skips a zero step
-        self._sample_all()
+        if self.sample_sensors:
+            self._sample_all()
+        else:
+            self._next_sample_tick = math.inf
+
+    def _samplers(self, entry):
+        """Each kind's reading of ``entry``'s fish at a stamp (what ``_sample`` calls)."""
+        s = entry.sensors
+        dt, joint_period = self.dt, self._periods['joint_states'] * self.dt
+        return {'ir_front': functools.partial(s.ir, 'front'),
+                'ir_left': functools.partial(s.ir, 'left'),
+                'ir_right': functools.partial(s.ir, 'right'),
+                'ir_down': functools.partial(s.ir, 'down'),
+                'imu': s.imu,
+                'pressure': s.pressure,
+                'joint_states': lambda stamp: s.joint_states(stamp, dt, joint_period),
+                'battery': s.battery,
+                'ground_truth': functools.partial(self._truth, entry)}
 
     def _build_tank(self):
         t = self.tank
@@ -199,7 +240,7 @@ class Simulator:
         """
         angles = list(angles)
         fish = self.fish(name)
-        if len(angles) != len(fish.motors) or not all(math.isfinite(a) for a in angles):
+        if len(angles) != len(fish.motors) or not all(map(math.isfinite, angles)):
             raise ValueError(f'tail targets must be {len(fish.motors)} finite angles, got {angles}')
         return fish.set_joint_targets(angles)
 
@@ -229,22 +270,27 @@ class Simulator:
         """Advance ``n`` physics steps."""
         dt = self.dt
         cx, cy = self.tank.current
-        fishes = [e.fish for e in self.entries.values()]
+        fishes, movers = self._fishes, self.movers
         # Straight to chipmunk: pymunk's Space.step adds bookkeeping for bodies
         # added or removed during a step, which this world never does (reset
         # ran one pymunk step of length 0 to get its body checks).
         space_step, space = _cp.cpSpaceStep, self.space._space
+        # The tick in a local, written back every step: the bump callback (during
+        # the pymunk step) and the samplers read self.tick / self.time.
+        tick, next_sample = self.tick, self._next_sample_tick
         for _ in range(n):
-            for record in self.movers:
+            for record in movers:
                 self._move_obstacle(record)
             for fish in fishes:
                 fish.apply_forces(cx, cy)
             space_step(space, dt)
             for fish in fishes:
                 fish.step_vertical(dt)
-            self.tick += 1
-            if self.tick >= self._next_sample_tick:
+            tick += 1
+            self.tick = tick
+            if tick >= next_sample:
                 self._sample_due()
+                next_sample = self._next_sample_tick
 
     def advance(self, seconds):
         """Advance by ``seconds`` of simulated time (rounded to whole steps)."""
@@ -254,18 +300,32 @@ class Simulator:
         """Steer a kinematic obstacle along its looped waypoints at its speed."""
         body, mover, index = record
         target = mover.waypoints[index]
-        px, py = body.position
-        dx, dy = target[0] - px, target[1] - py
+        position = _get_position(body._body)   # body.position without its Vec2d
+        dx, dy = target[0] - position.x, target[1] - position.y
         dist = math.hypot(dx, dy)
         if dist <= mover.speed * self.dt:
             record[2] = (index + 1) % len(mover.waypoints)
         if dist > 1e-9:
-            body.velocity = (mover.speed * dx / dist, mover.speed * dy / dist)
+            _set_velocity(body._body, (mover.speed * dx / dist, mover.speed * dy / dist))
 
     def _sample_due(self):
         tick = self.tick
-        self._sample([kind for kind, period in self._periods.items() if tick % period == 0])
-        self._schedule_next()
+        phase = tick % self._cycle
+        plan = self._plans.get(phase)
+        if plan is None:
+            plan = self._plan(tick)
+            if self._cycle <= _PLAN_CYCLE_LIMIT:
+                self._plans[phase] = plan
+        kinds, gap = plan
+        self._sample(kinds)
+        self._next_sample_tick = tick + gap
+
+    def _plan(self, tick):
+        """(the kinds due at ``tick``, in SENSOR_KINDS order; ticks to the next sample).
+
+        Both depend on ``tick`` only through ``tick % lcm(periods)``, hence the cache."""
+        kinds = tuple(kind for kind, period in self._periods.items() if tick % period == 0)
+        return kinds, min((tick // p + 1) * p for p in self._periods.values()) - tick
 
     def _schedule_next(self):
         tick = self.tick
@@ -277,25 +337,14 @@ class Simulator:
 
     def _sample(self, kinds):
         stamp = self.time
-        for name, entry in self.entries.items():
-            s = entry.sensors
+        for entry in self.entries.values():
+            samplers, latest = entry.samplers, entry.latest
+            outbox = entry.outbox if entry.queue_readings else None
             for kind in kinds:
-                if kind.startswith('ir_'):
-                    reading = s.ir(kind[3:], stamp)
-                elif kind == 'imu':
-                    reading = s.imu(stamp)
-                elif kind == 'pressure':
-                    reading = s.pressure(stamp)
-                elif kind == 'joint_states':
-                    reading = s.joint_states(stamp, self.dt,
-                                             self._periods['joint_states'] * self.dt)
-                elif kind == 'battery':
-                    reading = s.battery(stamp)
-                else:
-                    reading = self._truth(entry, stamp)
-                entry.latest[kind] = reading
-                if entry.queue_readings:
-                    entry.outbox.append((kind, reading))
+                reading = samplers[kind](stamp)
+                latest[kind] = reading
+                if outbox is not None:
+                    outbox.append((kind, reading))
 
     # -- reading out ------------------------------------------------------------------
 
@@ -315,15 +364,18 @@ class Simulator:
 
     def _truth(self, entry, stamp):
         fish = entry.fish
-        head = fish.head
-        (x, y), (vx, vy) = head.position, head.velocity
-        forward = vx * math.cos(head.angle) + vy * math.sin(head.angle)
+        head = fish.head_handle   # chipmunk's: no Vec2d per read (see sensors.py)
+        position, velocity = _get_position(head), _get_velocity(head)
+        vx, vy = velocity.x, velocity.y
+        angle = _get_angle(head)
+        c, s = math.cos(angle), math.sin(angle)
+        forward = vx * c + vy * s
         return readings.GroundTruth(
-            stamp=stamp, x=x, y=y, depth=fish.depth,
-            yaw=wrap(head.angle),
+            stamp=stamp, x=position.x, y=position.y, depth=fish.depth,
+            yaw=math.atan2(s, c),   # wrap(angle), with its sine and cosine at hand
             pitch=fish.pitch, vx=vx, vy=vy,
             vz=fish.sink_speed + forward * math.sin(fish.pitch),
-            yaw_rate=head.angular_velocity)
+            yaw_rate=_get_angular_velocity(head))
 
     def bumps(self, name='aifi'):
         """Collisions of the head or the rigid tail links with walls, obstacles, other fish."""
