@@ -80,7 +80,7 @@ def cruise_tuner(ros_domain_id):
 
 def test_a_cruise_trial_through_ros_measures_the_speed_the_core_measures(cruise_tuner):
     """The cruise run through ROS is the in-process run with the same seed: the same start
-    tick (held from the reset to the acknowledgement), the same 10 s on simulated time, the
+    tick (held from the reset to the acknowledgement), the same 30 s on simulated time, the
     same samples. What is left differs in the last bits: the stamps are absolute simulated
     times (the run starts at t0 > 0 through ROS, at 0 in-process) and the battery voltage
     crosses as a float32 (sensor_msgs/BatteryState), so 1e-9 for the speed, 1e-6 relative
@@ -91,7 +91,7 @@ def test_a_cruise_trial_through_ros_measures_the_speed_the_core_measures(cruise_
     theta = speed.theta0()
     measured = client.run_trial(theta, seed=5)
     assert measured == pytest.approx(speed.run_in_process(theta, 5), abs=1e-9)
-    assert 0.15 < measured < 0.25
+    assert 0.2 < measured < 0.35       # the hand-tuned cruise, about 0.28 m/s steady
     faster = [2.2, 0.65, 2.5, 3.0]          # set through the parameter service, swims faster
     assert client.run_trial(faster, seed=6) > measured + 0.1
     assert swim.get_parameter('cruise.frequency').value == 2.2
@@ -114,7 +114,7 @@ def test_a_cruise_run_that_lost_a_camera_sample_is_repeated(cruise_tuner, monkey
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         pair = client.pairs[0]
         if not dropped and samples is pair.streams['ground_truth/odom'] and \
-                pair.t0 is not None and stamp > pair.t0 + 8.0:
+                pair.t0 is not None and stamp > pair.t0 + client.objective.settle + 2.0:
             dropped.append(stamp)            # lost on the way, once
             return
         original(samples, read, msg)

@@ -11,7 +11,7 @@ interfaces only:
    the four ``cruise.*``; refused sets are errors);
 2. on ``<ns>/sim_node`` the run's own ``seed`` (so the sensor noise differs
    from run to run, as on the real fish), the objective's ``tank_file`` and
-   ``start_poses`` (the default tank for the turn, the 10 m lane for the
+   ``start_poses`` (the default tank for the turn, the 50 m lane for the
    cruise) and ``paused``; then ``<ns>/reset`` (std_srvs/Trigger): the fish
    at its start, at rest, the world held;
 3. the objective's pattern (``sharp_turn_left``, ``cruise_straight``) on
