@@ -71,6 +71,10 @@ class FishConfig:
     servo_gain: float = setting(40.0, 1.0, 200.0, 'servo position loop gain (1/s)')
     servo_torque_constant: float = setting(0.6, 0.05, 5.0, 'servo torque per amp (N m/A)')
     servo_idle_current: float = setting(0.08, 0.0, 1.0, 'servo current at rest (A)')
+    servo_winding_resistance: float = setting(
+        2.0, 0.0, 20.0, "servo motor's winding resistance seen through the gearbox (ohm): "
+        'the full battery over it gives the stall current, 8.4 V / 2.0 ohm = 4.2 A = stall '
+        'torque / torque constant')
     # Vertical plane: pump, centre of gravity, depth.
     buoyancy_force_max: float = setting(
         1.0, 0.01, 20.0, 'net weight with the pump full (N); empty gives -this')

@@ -16,8 +16,15 @@ fish's own seeded generator so that a seed fixes every sample.
   specific force in the body frame (the head's mean acceleration since the
   last sample, minus gravity).
 * **Pressure**: absolute, 101325 Pa + rho g depth at the sensor.
-* **Joint states**: servo angle sensors, rates, and servo current
-  ``I = I_idle + |tau| / k_t`` from the torque the servo applied.
+* **Joint states**: servo angle sensors, rates, and the current each servo
+  draws from the battery, ``I = I_idle + (|tau omega| + R (tau / k_t)^2) / V``:
+  a PWM-driven DC motor takes from its supply the mechanical power it gives
+  the joint plus its copper loss, with ``tau`` the torque it applied,
+  ``omega`` the joint's rate, ``R`` the winding resistance and ``V`` the
+  battery's open-circuit voltage. Braking the tail costs power as driving it
+  does (hobby servos do not regenerate), hence ``|tau omega|``. (A current
+  of ``|tau| / k_t`` drawn at the full battery voltage whatever the speed
+  would make a fast tail beat cost what a slow one does.)
 * **Battery**: open-circuit voltage falling linearly with the charge used,
   minus the internal-resistance drop; current is servos + pump + electronics.
 """
@@ -159,7 +166,9 @@ class FishSensors:
         cfg, fcfg, fish = self.config, self.fish.config, self.fish
         angles, rates, torques = fish.joint_readouts(dt)
         idle, torque_constant = fcfg.servo_idle_current, fcfg.servo_torque_constant
-        currents = [idle + abs(t) / torque_constant for t in torques]
+        resistance, volts = fcfg.servo_winding_resistance, self.open_circuit_voltage()
+        currents = [idle + (abs(t * w) + resistance * (t / torque_constant) ** 2) / volts
+                    for t, w in zip(torques, rates)]
         total = sum(currents) + fcfg.electronics_current + (
             fcfg.pump_current if fish.pump_running else 0.0)
         self.last_current = total
@@ -172,11 +181,19 @@ class FishSensors:
         return readings.JointReading(stamp=stamp, positions=positions,
                                      velocities=tuple(rates), currents=measured)
 
+    def charge_left(self):
+        """Fraction of the battery's capacity left (0..1)."""
+        return max(0.0, 1.0 - self.charge_used_ah / self.fish.config.battery_capacity_ah)
+
+    def open_circuit_voltage(self):
+        """Battery voltage with no load: falls linearly from full to empty with the charge."""
+        f = self.fish.config
+        return f.battery_voltage_empty + self.charge_left() * (
+            f.battery_voltage_full - f.battery_voltage_empty)
+
     def battery(self, stamp):
         f = self.fish.config
-        fraction_left = max(0.0, 1.0 - self.charge_used_ah / f.battery_capacity_ah)
-        open_circuit = f.battery_voltage_empty + fraction_left * (
-            f.battery_voltage_full - f.battery_voltage_empty)
+        fraction_left, open_circuit = self.charge_left(), self.open_circuit_voltage()
         return readings.BatteryReading(
             stamp=stamp, voltage=open_circuit - f.battery_resistance * self.last_current,
             current=self.last_current, percentage=fraction_left)

@@ -68,6 +68,8 @@
       servo_torque_constant: 0.6
       # servo stall torque (N m) [0.05, 10]
       servo_torque_limit: 2.5
+      # servo motor's winding resistance seen through the gearbox (ohm): the full battery over it gives the stall current, 8.4 V / 2.0 ohm = 4.2 A = stall torque / torque constant [0, 20]
+      servo_winding_resistance: 2.0
       # reactive model: multiplies the laminar flat-plate friction 1.328/sqrt(Re) on the wetted area (an undulating body thins its boundary layer: factors of 1-5, Bone & Lighthill; Ehrenstein & Eloy 2013) [0.1, 10]
       skin_friction_factor: 1.0
       # drag coefficient along a link (streamlined body) [0.001, 2]
