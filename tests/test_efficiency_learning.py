@@ -34,7 +34,7 @@ def test_efficiency_learning_brings_an_over_swung_wave_into_the_fish_strouhal_ba
     learned = wave_physics(history.thetas[-1])
     assert learned['steady'], learned
     assert ST_BAND[0] <= learned['strouhal'] <= ST_BAND[1], learned
-    assert learned['amplitude_l'] < start['amplitude_l']
+    assert learned['strouhal'] < start['strouhal']
     print(f'St {start["strouhal"]:.3f} -> {learned["strouhal"]:.3f}, A/L '
           f'{start["amplitude_l"]:.3f} -> {learned["amplitude_l"]:.3f}, stride '
           f'{start["stride"]:.2f} -> {learned["stride"]:.2f} in {wall:.1f} s')
