@@ -189,3 +189,32 @@ def test_the_ranges_leave_the_learning_somewhere_to_go(pattern):
                               seed=1).turn_deg
     assert 40.0 <= default <= 70.0
     assert roomy >= 1.8 * default, (default, roomy)
+
+
+def test_the_offset_moves_quickly_into_and_out_of_a_tight_turn_and_slowly_within_the_veers():
+    """A change between cruise patterns keeps the wave and moves the joint offset: at
+    turn_offset_rate beyond the veers' offset (a tight turn comes and goes promptly), at
+    offset_rate within it (each swing of the tail is a stroke that speeds the fish up)."""
+    p = default_params()
+    gen, veer = p['generator'], p['cruise_turn'].veer_offset
+    straight, moving = SwimPatternGenerator(p), SwimPatternGenerator(p)
+    for g in (straight, moving):
+        g.command('cruise_straight', 0.0)
+    dt, offsets = 0.02, []
+    for i in range(1, 400):
+        t = i * dt
+        if i == 100:
+            moving.command('cruise_turn_left', t)
+        if i == 200:
+            moving.command('cruise_veer_right', t)
+        offsets.append(moving.update(t).joints[0] - straight.update(t).joints[0])
+    steps = [b - a for a, b in zip(offsets, offsets[1:])]
+    # Into the turn: the whole offset at turn_offset_rate.
+    assert min(steps[99:130]) == pytest.approx(-gen.turn_offset_rate * dt, rel=1e-6)
+    assert offsets[198] == pytest.approx(-p['cruise_turn'].offset)
+    # Out of it: fast while beyond the veers' offset, then at offset_rate to the veer right.
+    fast = [s for o, s in zip(offsets[199:], steps[199:]) if o < -veer - 1e-9]
+    slow = [s for o, s in zip(offsets[199:], steps[199:]) if -veer + 1e-9 < o < veer - 1e-9]
+    assert fast and all(s == pytest.approx(gen.turn_offset_rate * dt, rel=1e-6) for s in fast)
+    assert slow and all(s == pytest.approx(gen.offset_rate * dt, rel=1e-6) for s in slow)
+    assert offsets[-1] == pytest.approx(veer)

@@ -17,8 +17,9 @@ A cruise turn adds the same offset to every joint, toward the turn
 (positive joint angles swing the tail right and turn the fish right). The
 amplitude ramps up over the first tail beat, so the wave starts without a
 sideways kick. The generator moves the offset gradually when the fish
-changes between the cruise patterns (``generator.turn_offset_rate``): the
-wave keeps its phase and only the mean bend of the tail changes.
+changes between the cruise patterns (``generator.turn_offset_rate`` into a
+tight turn, ``generator.offset_rate`` otherwise): the wave keeps its phase
+and only the mean bend of the tail changes.
 """
 
 import math

@@ -12,11 +12,19 @@ so that keep_level can descend while follow_wall steers. Rules:
 * A command for the running continuous pattern changes nothing (its wave
   keeps its phase). A change between the cruise patterns (straight, turns,
   veers) keeps the running wave too and moves its joint offset toward the
-  new pattern's at ``turn_offset_rate``: restarting the wave, or swinging
-  the bent tail across at the servos' speed, would flick the tail, and with
-  the reactive hydrodynamics a flick is a thrust stroke (a follow-wall run
-  that switched its turns that way swam at twice the cruise speed and
-  yawed +-25 deg). Any other tail pattern starts at once, except that a
+  new pattern's gradually: restarting the wave, or swinging the bent tail
+  across at the servos' speed, would flick the tail, and with the reactive
+  hydrodynamics a flick is a thrust stroke (a follow-wall run that switched
+  its turns that way swam at twice the cruise speed and yawed +-25 deg).
+  Into and out of a tight cruise turn (an offset beyond the veers') it
+  moves at ``turn_offset_rate``: the tail swinging out toward the turn
+  meets the water broadside, which brakes the fish and starts the yaw, and
+  coming out of it promptly ends the turn where it was asked to end
+  (straightening slowly, the fish turned on another 25 deg). Within the
+  veers' range it moves at the slower ``offset_rate``: each swing of the
+  tail is a small stroke, and follow-wall's veers at 1 rad/s swam the fish
+  at 0.32-0.40 m/s, at 0.5 rad/s at 0.28, the cruise's own speed. Any
+  other tail pattern starts at once, except that a
   sharp turn, once started, runs its bend and return stroke to the end: a
   tail command received meanwhile is kept (the latest one) and starts when
   the stroke is over, cutting short the glide that otherwise follows it.
@@ -50,6 +58,7 @@ _TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
               SwimPattern.CRUISE_TURN_RIGHT: +1, SwimPattern.CRUISE_VEER_LEFT: -1,
               SwimPattern.CRUISE_VEER_RIGHT: +1}
 _VEER = (SwimPattern.CRUISE_VEER_LEFT, SwimPattern.CRUISE_VEER_RIGHT)
+_TIGHT = (SwimPattern.CRUISE_TURN_LEFT, SwimPattern.CRUISE_TURN_RIGHT)
 _SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1}
 
 
@@ -194,7 +203,9 @@ class SwimPatternGenerator:
         if self.tail in _TURN_SIDE:
             target = cruise.turn_offset(_TURN_SIDE[self.tail], p['cruise_turn'],
                                         veer=self.tail in _VEER)
-        step = p['generator'].turn_offset_rate * dt
+        generator = p['generator']
+        tight = self.tail in _TIGHT or abs(self._offset) > p['cruise_turn'].veer_offset
+        step = (generator.turn_offset_rate if tight else generator.offset_rate) * dt
         self._offset += max(-step, min(step, target - self._offset))
 
     def _tail_targets(self, p, t):

@@ -82,9 +82,13 @@ class GeneratorParams:
     turn_settle_time: float = setting(
         1.0, 0.0, 5.0, 'glide after a sharp turn before it reports done (s)')
     turn_offset_rate: float = setting(
-        1.0, 0.05, 30.0, 'how fast the cruise turns\' joint offset moves when the fish changes '
-        'between cruise patterns (rad/s): a quick swing of the bent tail is a tail flick, '
-        'which pushes the fish forward and yaws it (docs/physics.md)')
+        1.0, 0.05, 30.0, 'how fast the joint offset moves into and out of a tight cruise turn '
+        '(rad/s): the tail swung out brakes the fish and starts the yaw; straightened promptly, '
+        'the turn ends where it was asked to; a much quicker swing is a tail flick, a thrust '
+        'stroke (docs/physics.md)')
+    offset_rate: float = setting(
+        0.5, 0.05, 30.0, 'how fast the joint offset moves within the veers\' range (rad/s): each '
+        'swing of the tail is a small stroke that speeds the fish up')
 
 
 # Parameter prefix -> dataclass: the one table the node and the learner read.

@@ -31,4 +31,5 @@
     generator:
       servo_rate_limit: 8.0   # rad/s
       turn_settle_time: 1.0   # s of glide before a sharp turn is done
-      turn_offset_rate: 1.0   # rad/s: how fast a cruise turn's offset comes and goes
+      turn_offset_rate: 1.0   # rad/s: the offset into and out of a tight cruise turn
+      offset_rate: 0.5        # rad/s: the offset within the veers' range
