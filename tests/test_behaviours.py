@@ -22,10 +22,11 @@ from aifi_sim.world import FishSetup
 SHOULDER = 0.06  # the right IR sits this far right of the head's centre line
 
 
-def seen(front=0.4, left=0.4, right=0.4, t=0.0):
+def seen(front=0.4, left=0.4, right=0.4, t=0.0, yaw=0.0):
     p = Perception()
     for which, value in (('front', front), ('left', left), ('right', right)):
         p.add_ir(which, t, value)
+    p.add_imu(t, yaw)
     return p
 
 
@@ -41,11 +42,55 @@ def test_avoid_obstacle_turns_away_and_is_silent_in_open_water():
         for i, value in enumerate(ranges):
             s.add_ir(which, i * 0.05, value)
         return s
-    # A side wall close and closing in: turn away from it ...
-    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_LEFT
-    assert behaviours.avoid_obstacle(side('left', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_RIGHT
-    # ... but not when the fish is already leaving it (the turn would pivot the tail in).
+    # A side wall close and closing in: veer away from it (a tight turn would first crab the
+    # fish toward it and pivot its tail in) ...
+    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p) is P.CRUISE_VEER_LEFT
+    assert behaviours.avoid_obstacle(side('left', [0.2, 0.15, 0.1]), p) is P.CRUISE_VEER_RIGHT
+    # ... but not when the fish is already leaving it, nor from a side it is told to follow.
     assert behaviours.avoid_obstacle(side('right', [0.1, 0.15, 0.2]), p) is None
+    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p, sides=('left',)) is None
+
+
+def _turn(reflex, p, readings):
+    """Feed (t, front, yaw) readings to ``reflex``; the patterns it asks for."""
+    out = []
+    for t, front, yaw in readings:
+        s = Perception()
+        s.add_ir('front', t, front)
+        s.add_ir('right', t, 0.3)
+        s.add_imu(t, yaw)
+        out.append(reflex(s, t, p, course=0.0))
+    return out
+
+
+def test_a_wall_ahead_is_turned_from_by_the_compass_then_the_new_heading_held():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    # A wall: still in view once the turn is past narrow_angle; the turn goes on, whatever the
+    # front IR says, until the compass has turned turn_angle.
+    yaws = [0.0, 0.3, p.narrow_angle + 0.1, p.turn_angle - 0.1, p.turn_angle - 0.05]
+    fronts = [0.3, 0.3, 0.35, 0.4, 0.4]
+    assert _turn(reflex, p, [(0.1 * i, f, y) for i, (f, y) in enumerate(zip(fronts, yaws))]) == \
+        [P.CRUISE_TURN_LEFT] * 5
+    # Turned: hold the heading turn_angle.. hold_angle from where it started, straight on
+    # when there (no correction toward or away from the walls while the fish slides) ...
+    held = _turn(reflex, p, [(0.5, 0.4, p.hold_angle), (0.6, 0.4, p.hold_angle + 0.3),
+                             (0.7, 0.4, p.hold_angle - 0.3)])
+    assert held == [P.CRUISE_STRAIGHT, P.CRUISE_VEER_RIGHT, P.CRUISE_VEER_LEFT]
+    # ... and the wall followed next lies corner_angle round from the last.
+    assert reflex.course == pytest.approx(p.corner_angle)
+    # After settle_time, at the heading, the reflex lets go.
+    assert _turn(reflex, p, [(0.7 + p.settle_time, 0.4, p.hold_angle)]) == [None]
+    assert not reflex.busy
+
+
+def test_a_narrow_obstacle_is_turned_from_only_until_it_is_out_of_view():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    out = _turn(reflex, p, [(0.0, 0.3, 0.0), (0.1, 0.4, 0.2), (0.2, 0.4, p.narrow_angle + 0.01),
+                            (0.3, 0.4, p.narrow_angle)])
+    assert out == [P.CRUISE_TURN_LEFT, P.CRUISE_TURN_LEFT, P.CRUISE_STRAIGHT, P.CRUISE_STRAIGHT]
+    assert reflex.course == 0.0     # a post passed: the wall followed is where it was
 
 
 def test_no_tight_turn_away_from_a_near_side_wall():
@@ -62,14 +107,24 @@ def test_follow_wall_steers_on_distance_and_its_rate():
     p = default_params()['follow_wall']
     d = p.appointed_distance
     assert behaviours.follow_wall(seen(right=d), p) is P.CRUISE_STRAIGHT
-    assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_VEER_RIGHT
-    # Too close but not closing in: veer off (a tight turn would pivot the tail in).
+    assert behaviours.follow_wall(seen(right=d + 0.07), p) is P.CRUISE_VEER_RIGHT
+    # Too close: veer off; never a tight turn (it would crab the fish in and pivot the tail in).
     assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_VEER_LEFT
-    assert behaviours.follow_wall(seen(), p) is P.CRUISE_TURN_RIGHT  # lost: the wall is right
     closing = Perception()
     for i in range(8):  # at the appointed distance but closing in fast
         closing.add_ir('right', i * 0.05, d + 0.08 - i * 0.02)
-    assert behaviours.follow_wall(closing, p) is P.CRUISE_TURN_LEFT
+        closing.add_imu(i * 0.05, 0.0)
+    assert behaviours.follow_wall(closing, p) is P.CRUISE_VEER_LEFT
+    # Never a veer that swings the heading more than max_swing off the wall's direction.
+    follow = behaviours.FollowWall()
+    assert follow(seen(right=d), 0.0, p, wall=0.0) is P.CRUISE_STRAIGHT
+    assert follow(seen(right=d - 0.1, t=0.1, yaw=p.max_swing + 0.05), 0.1, p) is \
+        P.CRUISE_STRAIGHT
+    assert follow(seen(right=d + 0.07, t=0.2, yaw=-p.max_swing - 0.05), 0.2, p) is \
+        P.CRUISE_STRAIGHT
+    assert follow(seen(right=d + 0.07, t=0.3, yaw=0.0), 0.3, p) is P.CRUISE_VEER_RIGHT
+    # No wall seen and none followed (open water): straight on to find one.
+    assert behaviours.follow_wall(seen(), p) is P.CRUISE_STRAIGHT
 
 
 def test_find_wall_keep_level_seek_goal_and_wander():
@@ -225,15 +280,21 @@ def test_sensor_silence_stops_the_tail_and_the_fish_recovers():
 
 def test_follow_wall_turns_toward_a_lost_wall_then_searches_straight_on():
     p = default_params()['follow_wall']
-    recent = Perception()
-    recent.add_ir('right', 0.0, 0.25)
-    recent.add_ir('right', 1.0, 0.4)          # lost a second ago: it is to the right
-    assert behaviours.follow_wall(recent, p) is P.CRUISE_TURN_RIGHT
-    recent.add_ir('right', 1.0 + p.search_after, 0.4)   # not back after more than half a turn
-    assert behaviours.follow_wall(recent, p) is P.CRUISE_STRAIGHT
-    recent.add_ir('right', 8.0, 0.3)          # seen again: follow it
-    assert behaviours.follow_wall(recent, p) is not P.CRUISE_STRAIGHT or \
-        abs(0.3 - p.appointed_distance) <= p.tolerance
+    follow = behaviours.FollowWall()
+    assert follow(seen(right=p.appointed_distance), 0.0, p, wall=0.0) is P.CRUISE_STRAIGHT
+    # Lost (past a post, the end of a wall): it is to the right; turn toward it ...
+    assert follow(seen(t=0.1), 0.1, p) is P.CRUISE_TURN_RIGHT
+    # ... until pointing back at it, then straight on until it is seen again,
+    assert follow(seen(t=0.2, yaw=-p.max_swing - 0.05), 0.2, p) is P.CRUISE_STRAIGHT
+    assert follow(seen(right=0.35, t=0.3, yaw=-p.max_swing - 0.05), 0.3, p) is not \
+        P.CRUISE_TURN_RIGHT
+    # ... and if it has not come back within search_after, it is not near: forget it and
+    # swim straight on.
+    assert follow(seen(t=0.4), 0.4, p) is P.CRUISE_TURN_RIGHT
+    late = seen(t=0.0)
+    late.add_ir('right', 0.4 + p.search_after + 0.1, 0.4)
+    late.add_imu(0.4 + p.search_after + 0.1, 0.0)
+    assert follow(late, 0.5, p) is P.CRUISE_STRAIGHT and follow.wall is None
 
 
 def test_follow_wall_in_open_water_finds_a_wall_instead_of_circling():

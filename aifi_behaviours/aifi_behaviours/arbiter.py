@@ -49,6 +49,8 @@ class Arbiter:
         self.perception = Perception()
         self.selected = B.FIND_WALL
         self.wander = behaviours.Wander(seed)
+        self.avoid = behaviours.AvoidObstacle()
+        self.follow = behaviours.FollowWall()
 
     def select(self, name):
         """The cognitive layer's choice; ``ValueError`` (naming it) for an unknown behaviour."""
@@ -65,19 +67,18 @@ class Arbiter:
         vertical = behaviours.keep_level(seen, p['keep_level'])
         if seen.silent_for(now) > p['arbiter'].sensor_timeout:
             return Decision(P.STOP, P.LEVEL, B.STOP, silent=True)
-        avoid = p['avoid_obstacle']
-        if self.selected is B.FOLLOW_WALL:
-            # Following a wall means being near it on purpose: the side reflex
-            # keeps out of the way of the appointed distance.
-            follow = p['follow_wall']
-            avoid = dataclasses.replace(avoid, side_distance=min(
-                avoid.side_distance, follow.appointed_distance - 2 * follow.tolerance))
-        reflex = behaviours.avoid_obstacle(seen, avoid)
+        following = self.selected is B.FOLLOW_WALL
+        # Following the wall on the right means being near it on purpose: follow-wall
+        # keeps off it itself, and a veer away from it would only crab the fish toward it.
+        reflex = self.avoid(seen, now, p['avoid_obstacle'],
+                            course=self.follow.wall if following else None,
+                            sides=('left',) if following else ('left', 'right'))
         if reflex is not None:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE)
         selected = self.selected
         if selected is B.FOLLOW_WALL:
-            tail = behaviours.follow_wall(seen, p['follow_wall'])
+            tail = self.follow(seen, now, p['follow_wall'], wall=self.avoid.course)
+            self.avoid.course = None
         elif selected is B.FIND_WALL:
             tail = behaviours.find_wall(seen, p['follow_wall'])
         elif selected is B.WANDER:

@@ -12,19 +12,25 @@ parameters (:mod:`aifi_behaviours.params`), and return a
 Signs: yaw is counter-clockwise, so turning left increases it.
 """
 
+import math
 import random
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 
 
-def avoid_obstacle(seen, p):
-    """The reflex: an obstacle close ahead or at a side -> turn away, sharply if very close.
+def avoid_obstacle(seen, p, sides=('left', 'right')):
+    """What the reflex asks for now: turn away from an obstacle ahead, veer off a side one.
 
     Returns None when nothing is close (the arbiter then runs the selected
-    behaviour). Ahead, it turns toward the side with more room; a tie goes
-    left, because the task keeps the wall on the right. At a side, it turns
-    away only while that side's range is falling.
+    behaviour). Ahead, it turns toward the side with more room, sharply if
+    very close; a tie goes left, because the task keeps the wall on the
+    right. A turn away from a wall ahead is committed by
+    :class:`AvoidObstacle`. At a side, it veers away only while that side's
+    range is falling: a tight turn away would first push the fish toward
+    the wall (a bent tail steers like a rudder: turning left crabs the fish
+    to the right) and pivot its tail into it, and turning away from a wall
+    the fish is already leaving does only that.
     """
     front, left, right = seen.ranges['front'], seen.ranges['left'], seen.ranges['right']
     if front < p.reflex_distance:
@@ -32,13 +38,114 @@ def avoid_obstacle(seen, p):
         if front < p.sharp_distance:
             return P.SHARP_TURN_LEFT if turn_left else P.SHARP_TURN_RIGHT
         return P.CRUISE_TURN_LEFT if turn_left else P.CRUISE_TURN_RIGHT
-    # A side wall is only a threat while the fish closes in on it: turning
-    # away from a wall it is already leaving pivots the tail into it.
-    if right < p.side_distance and seen.rate('right') < 0.0:
-        return P.CRUISE_TURN_LEFT
-    if left < p.side_distance and seen.rate('left') < 0.0:
-        return P.CRUISE_TURN_RIGHT
+    if 'right' in sides and right < p.side_distance and seen.rate('right') < 0.0:
+        return P.CRUISE_VEER_LEFT
+    if 'left' in sides and left < p.side_distance and seen.rate('left') < 0.0:
+        return P.CRUISE_VEER_RIGHT
     return None
+
+
+class AvoidObstacle:
+    """The reflex with its turns committed: a wall ahead is turned from by the compass.
+
+    Chapter 6.5.2 asks the fish to "follow tank walls in an appointed
+    distance, be able to avoid the corner and other fishes". With the
+    reactive hydrodynamics a cruise turn pivots the fish about its heavy
+    head (90 deg in about 1.2 s, the head 0.18 m forward and hardly
+    sideways), and after the turn the fish slides on sideways with the
+    momentum it had (about 0.2 m). An inside corner is therefore turned as
+    one manoeuvre, not decided afresh every tick from ranges that the turn
+    itself sweeps across the walls:
+
+    1. a wall closer than ``reflex_distance`` ahead starts a cruise turn
+       toward the side with more room;
+    2. the turn goes on until the compass has turned ``turn_angle`` (the
+       offset takes a moment to unwind, so the fish ends near 90 deg), or
+       ``turn_timeout`` has passed;
+       an obstacle the front IR loses before ``narrow_angle`` is narrow
+       (a post, another fish; a wall ahead stays in view far longer) and
+       the turn ends as soon as the front is clear;
+    3. then ``settle_time`` s straight on, whatever the selected behaviour
+       asks, while the sideslip dies out: a correction toward or away from
+       the new wall meanwhile would swing the tail or the sliding head into
+       it. A wall ahead again starts a new turn.
+
+    Very close ahead (``sharp_distance``) the turn is a sharp turn, which
+    the swim-pattern generator runs to its end by itself.
+    """
+
+    def __init__(self):
+        self.turn = None   # (pattern, heading it is measured from, start time, narrow?)
+        self.hold = None            # (heading to hold, until)
+        self.course = None          # the direction of the wall after the last turn (rad)
+
+    @property
+    def busy(self):
+        return self.turn is not None or self.hold is not None
+
+    def __call__(self, seen, now, p, course=None, sides=('left', 'right')):
+        """``course``: the direction of the wall being followed, if known; a turn away
+        from a wall ahead is measured from it (else from the heading averaged). ``sides``:
+        the side walls it veers off (see :func:`avoid_obstacle`)."""
+        if self.turn is not None:
+            pattern = self._turning(seen, now, p)
+            if pattern is not None:
+                return pattern
+        wanted = avoid_obstacle(seen, p, sides)
+        if self.hold is not None:
+            heading, until = self.hold
+            settled = heading is None or seen.yaw is None or \
+                abs(wrap(heading - seen.yaw)) <= p.hold_tolerance
+            if now >= until + p.turn_timeout or (now >= until and settled):
+                self.hold = None
+            elif wanted in (P.SHARP_TURN_LEFT, P.SHARP_TURN_RIGHT):
+                self.hold = None
+                return wanted
+            else:
+                held = self._holding(seen, heading, p)
+                # Still a wall ahead once the new heading is reached: turn on.
+                if held is not P.CRUISE_STRAIGHT or wanted not in (P.CRUISE_TURN_LEFT,
+                                                                    P.CRUISE_TURN_RIGHT):
+                    return held
+        if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
+            if course is None:
+                course = seen.mean_yaw(p.heading_window)
+            self.turn = (wanted, course, now, False)
+            self.hold = None
+        return wanted
+
+    def _turning(self, seen, now, p):
+        pattern, course, start, cleared = self.turn
+        side = 1.0 if pattern is P.CRUISE_TURN_LEFT else -1.0
+        turned = 0.0 if course is None or seen.yaw is None else side * wrap(seen.yaw - course)
+        if turned < p.narrow_angle and not seen.sees('front'):
+            cleared = True   # lost from view this soon: a narrow obstacle (a post, a fish)
+            self.turn = (pattern, course, start, cleared)
+        done = turned >= (p.narrow_angle if cleared else p.turn_angle)
+        if not done and now - start < p.turn_timeout:
+            return pattern
+        self.turn = None
+        if course is None or seen.yaw is None:
+            self.hold, self.course = (None, now + p.settle_time), None
+        elif cleared:
+            # Past a post or a fish: on at the heading turned to; the wall is where it was.
+            self.hold = (wrap(course + side * p.narrow_angle), now + p.settle_time)
+            self.course = course
+        else:
+            self.hold = (wrap(course + side * p.hold_angle), now + p.settle_time)
+            self.course = wrap(course + side * p.corner_angle)
+        return None
+
+    @staticmethod
+    def _holding(seen, heading, p):
+        if heading is None or seen.yaw is None:
+            return P.CRUISE_STRAIGHT
+        error = wrap(heading - seen.yaw)
+        if error > p.hold_tolerance:
+            return P.CRUISE_VEER_LEFT
+        if error < -p.hold_tolerance:
+            return P.CRUISE_VEER_RIGHT
+        return P.CRUISE_STRAIGHT
 
 
 def guard_tail_clearance(pattern, seen, p):
@@ -56,38 +163,86 @@ def guard_tail_clearance(pattern, seen, p):
     return pattern
 
 
-def follow_wall(seen, p):
-    """Keep the wall on the right at the appointed distance.
+class FollowWall:
+    """Keep the wall on the right at the appointed distance (chapter 6.5.2's follow-wall).
 
-    Steering score ``u = gain (right - d) + damping d(right)/dt + yaw_damping
-    yaw_rate`` (the gyro: a left yaw rate swings the fish away from the wall
-    and its tail toward it, so it counts as drifting away): positive
-    means drifting away from the wall (turn right), negative closing in
-    (turn left); inside the dead band swim straight. The corrections are
-    veers (wide turns that keep the IR on the wall and the tail off it),
-    except a tight left turn when closing in on the wall. When the right IR
-    loses the wall (an outside corner, the end of a wall, or it swung away)
-    it turns right, tight: the wall is that way. If the wall has not come
-    back within ``search_after`` seconds (more than half a circle) it is not
+    Steering score ``u = gain e + damping d(right)/dt + yaw_damping yaw_rate``
+    with ``e`` the distance error (right IR less the appointed distance)
+    bounded to ``+-error_limit``: positive means drifting away from the wall
+    (veer right), negative closing in (veer left); inside the dead band
+    swim straight. The right IR's rate is the fish's course relative to the
+    wall: with the reactive hydrodynamics the heavy body keeps its course
+    and the head weathervanes onto it (after a 100 deg turn the heading came
+    back 15 deg to the course within 2 s, the course hardly moved), and a
+    bent tail crabs the fish (a steady veer swims 27 deg to the outside of
+    its heading), so the compass says little about where the fish goes.
+    The bound on ``e`` caps the course the fish takes toward or away from
+    the wall (at the rate ``gain error_limit / damping``) instead of
+    steering ever harder.
+
+    Only veers: a tight turn away from a near wall would first crab the
+    fish into it and pivot its tail in. And no veer may swing the heading
+    more than ``max_swing`` from its course of the last ``course_window`` s
+    (the compass, averaged over ``beat_window``): a veer crabs, so the IR
+    says the fish is still drifting while its heading already points at the
+    wall or away from it, and the swing would wind up.
+
+    When the right IR loses the wall (the end of a wall, a post passed) it
+    turns right, tight: the wall is that way. If the wall has not come back
+    within ``search_after`` seconds (more than half a circle) it is not
     near: swim straight on to find one (the reflex turns at what is ahead),
     rather than circle in open water for ever.
     """
-    if not seen.sees('right'):
-        if seen.unseen_for('right') > p.search_after:
+
+    def __init__(self):
+        self.wall = None             # compass direction of the wall followed (rad), if known
+        self.last = None             # time of the last decision
+        self.straight_since = None   # since when the tail has been straight
+
+    def __call__(self, seen, now, p, wall=None):
+        """``wall``: the wall's direction as the reflex set the fish on it after a corner."""
+        previous, self.last = self.last, now
+        if previous is None or now - previous > 0.5:   # another behaviour had the tail
+            self.wall, self.straight_since = None, now
+        if wall is not None:
+            self.wall = wall
+        heading = seen.mean_yaw(p.beat_window)
+        if heading is None:
             return P.CRUISE_STRAIGHT
-        return P.CRUISE_TURN_RIGHT
-    u = (p.gain * (seen.ranges['right'] - p.appointed_distance) + p.damping * seen.rate('right')
-         + p.yaw_damping * seen.yaw_rate)
-    if u > p.gain * p.tolerance:
-        # Drifting off: veer back. A tight turn toward the wall would swing the
-        # right IR round to look along the wall, past its range, and lose it.
-        return P.CRUISE_VEER_RIGHT
-    if u < -p.gain * p.tolerance:
-        # Closer than the appointed distance. Closing in: turn away now. Holding
-        # or easing off: veer, since a tight turn away would pivot the tail into
-        # the wall.
-        return P.CRUISE_TURN_LEFT if seen.rate('right') < 0.0 else P.CRUISE_VEER_LEFT
-    return P.CRUISE_STRAIGHT
+        if not seen.sees('right'):
+            if self.wall is not None and seen.unseen_for('right') > p.search_after:
+                self.wall = None
+            if self.wall is None or wrap(heading - self.wall) < -p.max_swing:
+                # No wall known (open water), or pointing back at the one just lost:
+                # straight on until one is seen (the reflex turns at what is ahead).
+                return P.CRUISE_STRAIGHT
+            return P.CRUISE_TURN_RIGHT
+        if self.wall is None:
+            self.wall = heading   # first sight: taken as parallel until the IR rate tells
+        rate = seen.rate('right')
+        error = max(-p.error_limit, min(p.error_limit,
+                                        seen.ranges['right'] - p.appointed_distance))
+        u = p.gain * error + p.damping * rate + p.yaw_damping * seen.yaw_rate
+        swung = wrap(heading - self.wall)   # + away from the wall
+        pattern = P.CRUISE_STRAIGHT
+        if u > p.gain * p.tolerance and swung > -p.max_swing:
+            pattern = P.CRUISE_VEER_RIGHT
+        elif u < -p.gain * p.tolerance and swung < p.max_swing:
+            pattern = P.CRUISE_VEER_LEFT
+        if pattern is not P.CRUISE_STRAIGHT:
+            self.straight_since = now
+        elif now - self.straight_since >= p.settle_time:
+            # Straight long enough for the crab to die out and the head to weathervane onto
+            # the course: the heading less the course angle the IR rate shows is the wall's.
+            seen_wall = wrap(heading - math.asin(max(-1.0, min(1.0, rate / p.speed))))
+            self.wall = wrap(self.wall + min(1.0, (now - previous) / p.course_window)
+                             * wrap(seen_wall - self.wall))
+        return pattern
+
+
+def follow_wall(seen, p):
+    """One decision of a fresh :class:`FollowWall` (no wall direction learned yet)."""
+    return FollowWall()(seen, 0.0, p)
 
 
 def find_wall(seen, p):

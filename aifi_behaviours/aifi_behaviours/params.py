@@ -28,6 +28,26 @@ class FollowWallParams:
     yaw_damping: float = setting(
         0.02, 0.0, 2.0, 'weight of the gyro yaw rate (s/rad): turning away from the wall '
         'counts as drifting away, so the swing is caught before the tail swings in')
+    error_limit: float = setting(
+        0.05, 0.005, 0.4, 'largest distance error steered on (m): beyond it the fish keeps '
+        'closing or opening at the rate gain * error_limit / damping instead of steering '
+        'harder, which would pivot its tail into the wall or lose it')
+    max_swing: float = setting(
+        0.15, 0.0, 1.5, 'largest swing of the heading (compass) from its recent course that a '
+        'correction may make (rad): a veer crabs the fish sideways, so the right IR says it is '
+        'still drifting while it already points at the wall or away from it')
+    beat_window: float = setting(
+        1.25, 0.1, 5.0, 'compass readings averaged for the heading (s): one tail beat, which '
+        'swings the head a few degrees')
+    course_window: float = setting(
+        4.0, 1.0, 20.0, 'compass readings averaged for the recent course, and the time '
+        'constant of the estimate of the wall\'s direction (s)')
+    settle_time: float = setting(
+        2.0, 0.0, 10.0, 'seconds of straight swimming after a veer before the heading is '
+        'taken for the course: the crab dies out and the head weathervanes back meanwhile')
+    speed: float = setting(
+        0.28, 0.05, 1.0, 'swimming speed assumed when the right IR rate is read as the angle '
+        'of the course to the wall (m/s; the cruise speed: the fish cannot measure its own)')
     search_after: float = setting(
         6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '
         'turning toward it and swims straight on to find one (a full cruise turn takes ~10 s)')
@@ -45,6 +65,28 @@ class AvoidObstacleParams:
     tail_clearance: float = setting(
         0.25, 0.0, 0.40, 'side IR range under which a behaviour may not turn away from that '
         'side: the turn pivots the fish and sweeps its tail into the wall (m)')
+    turn_angle: float = setting(
+        1.75, 0.3, 2.5, 'compass turn after which the turn away from a wall ahead ends (rad); '
+        'the fish turns on a little while its tail straightens')
+    narrow_angle: float = setting(
+        0.6, 0.0, 1.5, 'an obstacle the front IR loses within this much turn is narrow (a post, '
+        'a fish): the turn ends here instead of at turn_angle (rad)')
+    turn_timeout: float = setting(
+        3.0, 0.5, 10.0, 'longest turn away from an obstacle ahead (s)')
+    hold_angle: float = setting(
+        1.75, 0.0, 3.0, 'heading held after the turn away from a wall ahead, from the heading '
+        'the turn started at (rad)')
+    corner_angle: float = setting(
+        math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
+        'is a rectangle): the direction of the next wall, from the one followed')
+    hold_tolerance: float = setting(
+        0.1, 0.0, 1.0, 'heading error swum straight while holding the heading after a turn (rad)')
+    heading_window: float = setting(
+        2.0, 0.1, 10.0, 'seconds of compass readings averaged for the heading a turn is '
+        'measured from (the tail beat swings the head a few degrees each beat)')
+    settle_time: float = setting(
+        1.5, 0.0, 5.0, 'straight on after a turn away from an obstacle, while the sideways '
+        'slide dies out (s)')
 
 
 @dataclasses.dataclass(frozen=True)

@@ -22,6 +22,7 @@ class Perception:
                        'down': max_range}
         self._history = {side: collections.deque(maxlen=32) for side in ('left', 'right')}
         self._depths = collections.deque(maxlen=16)
+        self._yaws = collections.deque(maxlen=1024)
         self.depth = None
         self.yaw = None
         self.yaw_rate = 0.0
@@ -74,9 +75,30 @@ class Perception:
             self.rejected += 1
             return False
         self.yaw = yaw
+        self._yaws.append((stamp, math.cos(yaw), math.sin(yaw), yaw_rate))
         self.yaw_rate = yaw_rate
         self.forward_accel = forward_accel
         return True
+
+    def mean_yaw(self, window=2.0):
+        """The compass heading averaged (as a direction) over the last ``window`` s of IMU
+        readings (rad); None before any. The tail beat swings the head's heading by a few
+        degrees each beat; the mean is the direction the fish has been swimming."""
+        recent = self._recent_imu(window)
+        if not recent:
+            return None
+        return math.atan2(sum(r[2] for r in recent), sum(r[1] for r in recent))
+
+    def mean_yaw_rate(self, window=2.0):
+        """The gyro's yaw rate averaged over the last ``window`` s (rad/s), 0 before any."""
+        recent = self._recent_imu(window)
+        return sum(r[3] for r in recent) / len(recent) if recent else 0.0
+
+    def _recent_imu(self, window):
+        if not self._yaws:
+            return []
+        latest = self._yaws[-1][0]
+        return [r for r in self._yaws if r[0] >= latest - window]
 
     def sees(self, which):
         return self.ranges[which] < self.max_range

@@ -14,7 +14,7 @@ never import each other, so the defaults they share live here (core: no rclpy).
 SOURCE_NODE = 'behaviour_node'   # the node that declares them, in each fish's namespace
 
 APPOINTED_DISTANCE = 'follow_wall.appointed_distance'   # its ROS parameter name there
-APPOINTED_DISTANCE_DEFAULT = 0.25   # m, between the right IR and the wall
+APPOINTED_DISTANCE_DEFAULT = 0.30   # m, between the right IR and the wall
 APPOINTED_DISTANCE_RANGE = (0.08, 0.35)
 
 DESIRED_DEPTH = 'keep_level.desired_depth'

@@ -7,25 +7,53 @@
       # simulated seconds without IR readings before the fish is stopped [0.05, 10]
       sensor_timeout: 0.5
     avoid_obstacle:
+      # angle between the walls at an inside corner (rad; the tank is a rectangle): the direction of the next wall, from the one followed [0, 3.14159]
+      corner_angle: 1.5707963267948966
+      # seconds of compass readings averaged for the heading a turn is measured from (the tail beat swings the head a few degrees each beat) [0.1, 10]
+      heading_window: 2.0
+      # heading held after the turn away from a wall ahead, from the heading the turn started at (rad) [0, 3]
+      hold_angle: 1.75
+      # heading error swum straight while holding the heading after a turn (rad) [0, 1]
+      hold_tolerance: 0.1
+      # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here instead of at turn_angle (rad) [0, 1.5]
+      narrow_angle: 0.6
       # front IR range that pre-empts the selected behaviour (m) [0.05, 0.4]
       reflex_distance: 0.39
+      # straight on after a turn away from an obstacle, while the sideways slide dies out (s) [0, 5]
+      settle_time: 1.5
       # front IR range below which the avoiding turn is a sharp turn (m) [0.02, 0.4]
       sharp_distance: 0.14
       # side IR range that pre-empts, turning away from a side wall the fish is closing in on (m) [0.02, 0.4]
       side_distance: 0.22
       # side IR range under which a behaviour may not turn away from that side: the turn pivots the fish and sweeps its tail into the wall (m) [0, 0.4]
       tail_clearance: 0.25
+      # compass turn after which the turn away from a wall ahead ends (rad); the fish turns on a little while its tail straightens [0.3, 2.5]
+      turn_angle: 1.75
+      # longest turn away from an obstacle ahead (s) [0.5, 10]
+      turn_timeout: 3.0
     # arbiter decisions per simulated second (Hz) [1, 50]
     decision_rate: 10.0
     follow_wall:
       # distance kept between the right IR and the wall (m) [0.08, 0.35]
-      appointed_distance: 0.25
+      appointed_distance: 0.3
+      # compass readings averaged for the heading (s): one tail beat, which swings the head a few degrees [0.1, 5]
+      beat_window: 1.25
+      # compass readings averaged for the recent course, and the time constant of the estimate of the wall's direction (s) [1, 20]
+      course_window: 4.0
       # weight of the distance rate (s/m) [0, 10]
       damping: 1.1
+      # largest distance error steered on (m): beyond it the fish keeps closing or opening at the rate gain * error_limit / damping instead of steering harder, which would pivot its tail into the wall or lose it [0.005, 0.4]
+      error_limit: 0.05
       # weight of the distance error (1/m) [0, 10]
       gain: 2.4
+      # largest swing of the heading (compass) from its recent course that a correction may make (rad): a veer crabs the fish sideways, so the right IR says it is still drifting while it already points at the wall or away from it [0, 1.5]
+      max_swing: 0.15
       # seconds without the wall on the right after which follow-wall stops turning toward it and swims straight on to find one (a full cruise turn takes ~10 s) [0.5, 60]
       search_after: 6.0
+      # seconds of straight swimming after a veer before the heading is taken for the course: the crab dies out and the head weathervanes back meanwhile [0, 10]
+      settle_time: 2.0
+      # swimming speed assumed when the right IR rate is read as the angle of the course to the wall (m/s; the cruise speed: the fish cannot measure its own) [0.05, 1]
+      speed: 0.28
       # dead band around the appointed distance (m) [0, 0.15]
       tolerance: 0.025
       # weight of the gyro yaw rate (s/rad): turning away from the wall counts as drifting away, so the swing is caught before the tail swings in [0, 2]
