@@ -17,12 +17,12 @@ SOURCES = {
     'gym_cma.json': ('aifi gym-cma --out gym_cma.json',
                      '`aifi gym-cma --out FILE`: FILE'),
     'cruise_speed_learning.json': (
-        'aifi learn-swim --objective cruise_speed --episodes 15 --out runs/cruise_speed',
-        '`aifi learn-swim --objective cruise_speed --episodes 15 --out runs/cruise_speed`: '
+        'aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed',
+        '`aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed`: '
         '`runs/cruise_speed/cruise_speed_learning.json`'),
     'efficiency_learning.json': (
-        'aifi learn-swim --objective efficiency --episodes 15 --out runs/efficiency',
-        '`aifi learn-swim --objective efficiency --episodes 15 --out runs/efficiency`: '
+        'aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency',
+        '`aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency`: '
         '`runs/efficiency/efficiency_learning.json`'),
     'physics.json': ('aifi physics', '`aifi physics --out DIR`: `DIR/physics.json`'),
     'follow_wall_tuning.json': (
