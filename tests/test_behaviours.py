@@ -66,22 +66,43 @@ def _turn(reflex, p, readings):
 def test_a_wall_ahead_is_turned_from_by_the_compass_then_the_new_heading_held():
     p = default_params()['avoid_obstacle']
     reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle        # following the wall at 0 rad, the next runs corner_angle round
     # A wall: still in view once the turn is past narrow_angle; the turn goes on, whatever the
-    # front IR says, until the compass has turned turn_angle.
-    yaws = [0.0, 0.3, p.narrow_angle + 0.1, p.turn_angle - 0.1, p.turn_angle - 0.05]
+    # front IR says, until the compass is turn_past beyond the next wall's direction.
+    yaws = [0.0, 0.3, p.narrow_angle + 0.1, wall, wall + p.turn_past - 0.02]
     fronts = [0.3, 0.3, 0.35, 0.4, 0.4]
     assert _turn(reflex, p, [(0.1 * i, f, y) for i, (f, y) in enumerate(zip(fronts, yaws))]) == \
         [P.CRUISE_TURN_LEFT] * 5
-    # Turned: hold the heading turn_angle.. hold_angle from where it started, straight on
-    # when there (no correction toward or away from the walls while the fish slides) ...
-    held = _turn(reflex, p, [(0.5, 0.4, p.hold_angle), (0.6, 0.4, p.hold_angle + 0.3),
-                             (0.7, 0.4, p.hold_angle - 0.3)])
-    assert held == [P.CRUISE_STRAIGHT, P.CRUISE_VEER_RIGHT, P.CRUISE_VEER_LEFT]
-    # ... and the wall followed next lies corner_angle round from the last.
-    assert reflex.course == pytest.approx(p.corner_angle)
+    # Turned: hold the heading hold_past beyond it, straight on when there (no correction
+    # toward or away from the walls while the fish slides) ...
+    hold = wall + p.hold_past
+    held = _turn(reflex, p, [(0.5, 0.4, wall + p.turn_past + 0.01), (0.6, 0.4, hold + 0.3),
+                             (0.7, 0.4, hold - 0.3), (0.8, 0.4, hold)])
+    assert held == [P.CRUISE_STRAIGHT if abs(p.turn_past + 0.01 - p.hold_past) <= p.hold_tolerance
+                    else held[0], P.CRUISE_VEER_RIGHT, P.CRUISE_VEER_LEFT, P.CRUISE_STRAIGHT]
+    # ... and the wall to follow now runs corner_angle round from the last.
+    assert reflex.course == pytest.approx(wall)
     # After settle_time, at the heading, the reflex lets go.
-    assert _turn(reflex, p, [(0.7 + p.settle_time, 0.4, p.hold_angle)]) == [None]
+    assert _turn(reflex, p, [(0.8 + p.settle_time, 0.4, hold)]) == [None]
     assert not reflex.busy
+
+
+def test_from_open_water_a_wall_is_turned_from_until_out_of_view_and_not_closing():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    out = []
+    for i, (front, right, yaw) in enumerate([(0.3, 0.4, 0.0), (0.3, 0.3, 0.4),
+                                             (0.35, 0.25, p.narrow_angle + 0.1),
+                                             (0.4, 0.2, 1.0), (0.4, 0.25, 1.2), (0.4, 0.3, 1.3)]):
+        s = Perception()
+        for j in range(i + 1):   # the right IR's history, for its rate
+            s.add_ir('right', 0.1 * j, [0.4, 0.3, 0.25, 0.2, 0.25, 0.3][j])
+        s.add_ir('front', 0.1 * i, front)
+        s.add_imu(0.1 * i, yaw)
+        out.append(reflex(s, 0.1 * i, p))
+    # Out of view ahead from the fourth, but the right IR still closes in until the sixth.
+    assert out == [P.CRUISE_TURN_LEFT] * 5 + [P.CRUISE_STRAIGHT]
+    assert reflex.course is None     # its direction is for follow-wall to learn
 
 
 def test_a_narrow_obstacle_is_turned_from_only_until_it_is_out_of_view():

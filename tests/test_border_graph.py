@@ -74,7 +74,10 @@ def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_i
     from rcl_interfaces.srv import SetParameters
     from rostest_utils import double_parameter
     tank_file = tmp_path / 'long.yaml'
-    tank_file.write_text('tank: {length: 8.0, width: 2.0, depth: 1.0}\n')
+    # Long enough for the 40 s run never to meet the end wall: on the reactive hydrodynamics
+    # follow-wall swims at about 0.28-0.33 m/s, 11-13 m in 40 s (the 8 m tank was sized for
+    # the slower resistive fish).
+    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
                          sim_parameters={'tank_file': str(tank_file)})

@@ -71,7 +71,8 @@ class Arbiter:
         # Following the wall on the right means being near it on purpose: follow-wall
         # keeps off it itself, and a veer away from it would only crab the fish toward it.
         reflex = self.avoid(seen, now, p['avoid_obstacle'],
-                            course=self.follow.wall if following else None,
+                            course=self.follow.following(now, p['follow_wall'])
+                            if following else None,
                             sides=('left',) if following else ('left', 'right'))
         if reflex is not None:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE)

@@ -19,6 +19,7 @@ from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 
 
+
 def avoid_obstacle(seen, p, sides=('left', 'right')):
     """What the reflex asks for now: turn away from an obstacle ahead, veer off a side one.
 
@@ -52,41 +53,50 @@ class AvoidObstacle:
     distance, be able to avoid the corner and other fishes". With the
     reactive hydrodynamics a cruise turn pivots the fish about its heavy
     head (90 deg in about 1.2 s, the head 0.18 m forward and hardly
-    sideways), and after the turn the fish slides on sideways with the
-    momentum it had (about 0.2 m). An inside corner is therefore turned as
-    one manoeuvre, not decided afresh every tick from ranges that the turn
-    itself sweeps across the walls:
+    sideways) while its tail sweeps toward the side it turns from, and the
+    heavy body keeps its course: after the turn it slides on sideways (about
+    0.2 m) and its head weathervanes back toward the old course. Decided
+    afresh every tick from ranges the turn itself sweeps across the walls,
+    the turn overturned, swung the tail into the new wall or stopped short.
+    So a wall ahead is turned from as one manoeuvre:
 
     1. a wall closer than ``reflex_distance`` ahead starts a cruise turn
-       toward the side with more room;
-    2. the turn goes on until the compass has turned ``turn_angle`` (the
-       offset takes a moment to unwind, so the fish ends near 90 deg), or
-       ``turn_timeout`` has passed;
-       an obstacle the front IR loses before ``narrow_angle`` is narrow
-       (a post, another fish; a wall ahead stays in view far longer) and
-       the turn ends as soon as the front is clear;
-    3. then ``settle_time`` s straight on, whatever the selected behaviour
-       asks, while the sideslip dies out: a correction toward or away from
-       the new wall meanwhile would swing the tail or the sliding head into
-       it. A wall ahead again starts a new turn.
+       toward the side with more room. Following a wall, it is an inside
+       corner of the rectangular tank: the next wall runs ``corner_angle``
+       round from the one followed;
+    2. the turn goes on until the compass is ``turn_past`` beyond that
+       direction (the slide still carries the fish toward the wall it turned
+       from; a little overturn lets it swim off the slide), or for
+       ``turn_timeout``. A wall met from open water (its direction unknown)
+       is turned from until it is out of view ahead and the side IR no longer
+       closes on it. An obstacle the front IR loses before the turn has
+       reached ``narrow_angle`` is narrow (a post, another fish: a wall stays
+       in view far longer) and the turn ends at ``narrow_angle``;
+    3. then the heading ``hold_past`` beyond the new wall's direction (else
+       the heading turned to) is held with veers for at
+       least ``settle_time`` s, whatever the selected behaviour asks, while
+       the sideslip dies out: a correction toward or away from the new wall
+       meanwhile would swing the tail or the sliding head into it. Still a
+       wall ahead once there: turn on.
 
-    Very close ahead (``sharp_distance``) the turn is a sharp turn, which
-    the swim-pattern generator runs to its end by itself.
+    ``course`` says afterwards which way the wall followed runs (for
+    follow-wall). Very close ahead (``sharp_distance``) the turn is a sharp
+    turn, which the swim-pattern generator runs to its end by itself.
     """
 
     def __init__(self):
-        self.turn = None   # (pattern, heading it is measured from, start time, narrow?)
-        self.hold = None            # (heading to hold, until)
-        self.course = None          # the direction of the wall after the last turn (rad)
+        self.turn = None     # (pattern, side, wall direction aimed at, start heading, start time,
+        #                       narrow?, direction of the wall followed before)
+        self.hold = None     # (heading to hold, until)
+        self.course = None   # direction of the wall to follow after the last turn (rad)
 
     @property
     def busy(self):
         return self.turn is not None or self.hold is not None
 
     def __call__(self, seen, now, p, course=None, sides=('left', 'right')):
-        """``course``: the direction of the wall being followed, if known; a turn away
-        from a wall ahead is measured from it (else from the heading averaged). ``sides``:
-        the side walls it veers off (see :func:`avoid_obstacle`)."""
+        """``course``: the direction of the wall being followed, if known. ``sides``: the
+        side walls it veers off (see :func:`avoid_obstacle`)."""
         if self.turn is not None:
             pattern = self._turning(seen, now, p)
             if pattern is not None:
@@ -103,37 +113,55 @@ class AvoidObstacle:
                 return wanted
             else:
                 held = self._holding(seen, heading, p)
-                # Still a wall ahead once the new heading is reached: turn on.
                 if held is not P.CRUISE_STRAIGHT or wanted not in (P.CRUISE_TURN_LEFT,
                                                                     P.CRUISE_TURN_RIGHT):
                     return held
         if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
-            if course is None:
-                course = seen.mean_yaw(p.heading_window)
-            self.turn = (wanted, course, now, False)
+            side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
+            heading = seen.mean_yaw(p.heading_window)
+            self.turn = (wanted, side, self._next_wall(side, course, p), heading, now, False,
+                         course)
             self.hold = None
         return wanted
 
+    @staticmethod
+    def _next_wall(side, course, p):
+        """The direction of the wall to follow once turned, if known: at an inside corner
+        ``corner_angle`` round from the one followed."""
+        return None if course is None else wrap(course + side * p.corner_angle)
+
     def _turning(self, seen, now, p):
-        pattern, course, start, cleared = self.turn
-        side = 1.0 if pattern is P.CRUISE_TURN_LEFT else -1.0
-        turned = 0.0 if course is None or seen.yaw is None else side * wrap(seen.yaw - course)
+        pattern, side, wall, start_heading, start, narrow, followed = self.turn
+        if start_heading is None or seen.yaw is None:   # no compass: by time alone
+            if now - start < p.turn_timeout:
+                return pattern
+            self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
+            return None
+        turned = side * wrap(seen.yaw - start_heading)
         if turned < p.narrow_angle and not seen.sees('front'):
-            cleared = True   # lost from view this soon: a narrow obstacle (a post, a fish)
-            self.turn = (pattern, course, start, cleared)
-        done = turned >= (p.narrow_angle if cleared else p.turn_angle)
+            narrow = True    # lost from view this soon: a post, a fish
+            self.turn = (pattern, side, wall, start_heading, start, narrow, followed)
+        far = 'right' if side > 0 else 'left'
+        if narrow:
+            done = turned >= p.narrow_angle
+        elif wall is not None:
+            done = side * wrap(seen.yaw - wall) >= p.turn_past
+        else:
+            # A wall met from open water, its direction unknown: until it is out of view
+            # ahead and no longer closing on the side turned from.
+            done = not seen.sees('front') and seen.rate(far) >= 0.0
         if not done and now - start < p.turn_timeout:
             return pattern
         self.turn = None
-        if course is None or seen.yaw is None:
-            self.hold, self.course = (None, now + p.settle_time), None
-        elif cleared:
+        if narrow:
             # Past a post or a fish: on at the heading turned to; the wall is where it was.
-            self.hold = (wrap(course + side * p.narrow_angle), now + p.settle_time)
-            self.course = course
+            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time)
+            self.course = followed
+        elif wall is not None:
+            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
+            self.course = wall
         else:
-            self.hold = (wrap(course + side * p.hold_angle), now + p.settle_time)
-            self.course = wrap(course + side * p.corner_angle)
+            self.hold, self.course = (seen.yaw, now + p.settle_time), None
         return None
 
     @staticmethod
@@ -196,29 +224,42 @@ class FollowWall:
 
     def __init__(self):
         self.wall = None             # compass direction of the wall followed (rad), if known
+        self.known = False           # ... measured, not only taken as the heading at first sight
+        self.learnt = 0.0            # seconds of the estimate's updates
+        self.since = None            # when the wall followed was first seen
         self.last = None             # time of the last decision
         self.straight_since = None   # since when the tail has been straight
+
+    def following(self, now, p):
+        """The direction of the wall being followed, if the fish has been following it
+        (``settle_time`` s since it was first seen, or measured, or set after a corner)."""
+        if self.wall is None or self.last is None or now - self.last > 0.5:
+            return None
+        if self.known or now - self.since >= p.settle_time:
+            return self.wall
+        return None
 
     def __call__(self, seen, now, p, wall=None):
         """``wall``: the wall's direction as the reflex set the fish on it after a corner."""
         previous, self.last = self.last, now
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
-            self.wall, self.straight_since = None, now
+            self.wall, self.known, self.straight_since = None, False, now
         if wall is not None:
-            self.wall = wall
+            self.wall, self.known, self.since = wall, True, now
         heading = seen.mean_yaw(p.beat_window)
         if heading is None:
             return P.CRUISE_STRAIGHT
         if not seen.sees('right'):
             if self.wall is not None and seen.unseen_for('right') > p.search_after:
-                self.wall = None
+                self.wall, self.known = None, False
             if self.wall is None or wrap(heading - self.wall) < -p.max_swing:
                 # No wall known (open water), or pointing back at the one just lost:
                 # straight on until one is seen (the reflex turns at what is ahead).
                 return P.CRUISE_STRAIGHT
             return P.CRUISE_TURN_RIGHT
         if self.wall is None:
-            self.wall = heading   # first sight: taken as parallel until the IR rate tells
+            # First sight: taken as parallel until straight swimming lets the IR rate tell.
+            self.wall, self.known, self.learnt, self.since = heading, False, 0.0, now
         rate = seen.rate('right')
         error = max(-p.error_limit, min(p.error_limit,
                                         seen.ranges['right'] - p.appointed_distance))
@@ -237,6 +278,8 @@ class FollowWall:
             seen_wall = wrap(heading - math.asin(max(-1.0, min(1.0, rate / p.speed))))
             self.wall = wrap(self.wall + min(1.0, (now - previous) / p.course_window)
                              * wrap(seen_wall - self.wall))
+            self.learnt += now - previous
+            self.known = self.known or self.learnt >= p.course_window
         return pattern
 
 

@@ -65,17 +65,18 @@ class AvoidObstacleParams:
     tail_clearance: float = setting(
         0.25, 0.0, 0.40, 'side IR range under which a behaviour may not turn away from that '
         'side: the turn pivots the fish and sweeps its tail into the wall (m)')
-    turn_angle: float = setting(
-        1.75, 0.3, 2.5, 'compass turn after which the turn away from a wall ahead ends (rad); '
-        'the fish turns on a little while its tail straightens')
+    turn_past: float = setting(
+        0.18, 0.0, 1.0, 'how far past the direction of the wall to follow next the turn away '
+        'from a wall ahead goes (rad): the slide still carries the fish toward the wall it '
+        'turned from, a little overturn lets it swim off the slide')
     narrow_angle: float = setting(
         0.6, 0.0, 1.5, 'an obstacle the front IR loses within this much turn is narrow (a post, '
-        'a fish): the turn ends here instead of at turn_angle (rad)')
+        'a fish): the turn ends here (rad)')
     turn_timeout: float = setting(
         3.0, 0.5, 10.0, 'longest turn away from an obstacle ahead (s)')
-    hold_angle: float = setting(
-        1.75, 0.0, 3.0, 'heading held after the turn away from a wall ahead, from the heading '
-        'the turn started at (rad)')
+    hold_past: float = setting(
+        0.18, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
+        'the sideslip dies out (rad)')
     corner_angle: float = setting(
         math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
         'is a rectangle): the direction of the next wall, from the one followed')

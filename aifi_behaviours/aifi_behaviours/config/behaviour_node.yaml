@@ -11,11 +11,11 @@
       corner_angle: 1.5707963267948966
       # seconds of compass readings averaged for the heading a turn is measured from (the tail beat swings the head a few degrees each beat) [0.1, 10]
       heading_window: 2.0
-      # heading held after the turn away from a wall ahead, from the heading the turn started at (rad) [0, 3]
-      hold_angle: 1.75
+      # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad) [-0.5, 1]
+      hold_past: 0.18
       # heading error swum straight while holding the heading after a turn (rad) [0, 1]
       hold_tolerance: 0.1
-      # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here instead of at turn_angle (rad) [0, 1.5]
+      # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here (rad) [0, 1.5]
       narrow_angle: 0.6
       # front IR range that pre-empts the selected behaviour (m) [0.05, 0.4]
       reflex_distance: 0.39
@@ -27,8 +27,8 @@
       side_distance: 0.22
       # side IR range under which a behaviour may not turn away from that side: the turn pivots the fish and sweeps its tail into the wall (m) [0, 0.4]
       tail_clearance: 0.25
-      # compass turn after which the turn away from a wall ahead ends (rad); the fish turns on a little while its tail straightens [0.3, 2.5]
-      turn_angle: 1.75
+      # how far past the direction of the wall to follow next the turn away from a wall ahead goes (rad): the slide still carries the fish toward the wall it turned from, a little overturn lets it swim off the slide [0, 1]
+      turn_past: 0.18
       # longest turn away from an obstacle ahead (s) [0.5, 10]
       turn_timeout: 3.0
     # arbiter decisions per simulated second (Hz) [1, 50]
