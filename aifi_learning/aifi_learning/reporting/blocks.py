@@ -198,10 +198,31 @@ def block_swim_objectives(results):
         rows.append(_swim_row(name, data, unit, digits))
         sources.append(_source_line(key, results))
     if rows:
-        lines += _table(header, rows) + [''] + sources
+        lines += _table(header, rows) + [''] + _wave_physics_lines(results) + sources
     for key in missing:
         lines += [f'`{key[:-len("_learning.json")]}`: ' + _missing(key)]
     return lines
+
+
+def _wave_physics_lines(results):
+    """The start and learned cruise waves as ``aifi physics`` measures them (St, stride, A)."""
+    rows, band = [], None
+    for name in ('cruise_speed', 'efficiency'):
+        physics = (results.get(f'{name}_learning.json') or {}).get('physics') or {}
+        band = band or physics.get('published_strouhal')
+        for which in ('start', 'learned'):
+            w = physics.get(which)
+            if w:
+                rows.append((name, which, _f(w.get('speed_bl'), 2), _f(w.get('amplitude_l'), 3),
+                             _f(w.get('strouhal'), 3), _f(w.get('stride'), 2),
+                             _f(w.get('servo_power'), 1)))
+    if not rows:
+        return []
+    return (['The start and learned waves, steady in open water (`aifi physics`\'s measures):',
+             ''] + _table(('objective', 'wave', 'U (BL/s)', 'A / L', 'St', 'stride (L)',
+                           'servo power (W)'), rows)
+            + ['', f'Cruising fish: St {band or [0.2, 0.4]}, stride 0.5-0.9 L, A about 0.2 L '
+                   '(docs/physics.md).', ''])
 
 
 def block_follow_wall_tuning(results):
