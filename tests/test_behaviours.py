@@ -57,7 +57,8 @@ def _turn(reflex, p, readings):
     for t, front, yaw in readings:
         s = Perception()
         s.add_ir('front', t, front)
-        s.add_ir('right', t, 0.3)
+        for dt in (0.2, 0.1, 0.0):          # a wall held at 0.3 m on the right
+            s.add_ir('right', t - dt, 0.3)
         s.add_imu(t, yaw)
         out.append(reflex(s, t, p, course=0.0))
     return out

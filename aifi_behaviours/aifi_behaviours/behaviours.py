@@ -63,7 +63,9 @@ class AvoidObstacle:
     1. a wall closer than ``reflex_distance`` ahead starts a cruise turn
        toward the side with more room. Following a wall, it is an inside
        corner of the rectangular tank: the next wall runs ``corner_angle``
-       round from the one followed;
+       round from the one followed (unless the fish points more than
+       ``same_wall_angle`` into the wall it follows: then that is the wall
+       ahead, and the turn is back along it);
     2. the turn goes on until the compass is ``turn_past`` beyond that
        direction (the slide still carries the fish toward the wall it turned
        from; a little overturn lets it swim off the slide), or for
@@ -119,16 +121,21 @@ class AvoidObstacle:
         if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
             side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
             heading = seen.mean_yaw(p.heading_window)
-            self.turn = (wanted, side, self._next_wall(side, course, p), heading, now, False,
-                         course)
+            self.turn = (wanted, side, self._next_wall(side, heading, course, p), heading, now,
+                         False, course)
             self.hold = None
         return wanted
 
     @staticmethod
-    def _next_wall(side, course, p):
+    def _next_wall(side, heading, course, p):
         """The direction of the wall to follow once turned, if known: at an inside corner
-        ``corner_angle`` round from the one followed."""
-        return None if course is None else wrap(course + side * p.corner_angle)
+        ``corner_angle`` round from the one followed; the one followed itself if the fish
+        points more than ``same_wall_angle`` into it (what is ahead is that wall)."""
+        if course is None or heading is None:
+            return None
+        if side * wrap(heading - course) < -p.same_wall_angle:
+            return course
+        return wrap(course + side * p.corner_angle)
 
     def _turning(self, seen, now, p):
         pattern, side, wall, start_heading, start, narrow, followed = self.turn
@@ -143,13 +150,14 @@ class AvoidObstacle:
             self.turn = (pattern, side, wall, start_heading, start, narrow, followed)
         far = 'right' if side > 0 else 'left'
         if narrow:
-            done = turned >= p.narrow_angle
+            # (an oblique wall leaves the front IR's view as early; the side IR still closes)
+            done = turned >= p.narrow_angle and not seen.closing(far)
         elif wall is not None:
             done = side * wrap(seen.yaw - wall) >= p.turn_past
         else:
             # A wall met from open water, its direction unknown: until it is out of view
             # ahead and no longer closing on the side turned from.
-            done = not seen.sees('front') and seen.rate(far) >= 0.0
+            done = not seen.sees('front') and not seen.closing(far)
         if not done and now - start < p.turn_timeout:
             return pattern
         self.turn = None

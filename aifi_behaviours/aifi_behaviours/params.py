@@ -75,11 +75,14 @@ class AvoidObstacleParams:
     turn_timeout: float = setting(
         3.0, 0.5, 10.0, 'longest turn away from an obstacle ahead (s)')
     hold_past: float = setting(
-        0.18, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
+        0.45, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
         'the sideslip dies out (rad)')
     corner_angle: float = setting(
         math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
         'is a rectangle): the direction of the next wall, from the one followed')
+    same_wall_angle: float = setting(
+        0.3, 0.0, 1.5, 'pointing this far into the wall followed, a wall ahead is that wall, '
+        'not an inside corner: the turn is back along it (rad)')
     hold_tolerance: float = setting(
         0.1, 0.0, 1.0, 'heading error swum straight while holding the heading after a turn (rad)')
     heading_window: float = setting(

@@ -122,6 +122,15 @@ class Perception:
             return 0.0
         return (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
 
+    def closing(self, which):
+        """Whether the ``which`` side IR is closing in on something: its range falling, or
+        something just come into view (too few readings yet for a rate)."""
+        if not self.sees(which):
+            return False
+        samples = [(t, r) for t, r in self._history[which] if r < self.max_range]
+        recent = [s for s in samples if s[0] >= samples[-1][0] - self.rate_window]
+        return len(recent) < 3 or self.rate(which) < 0.0
+
     def silent_for(self, now):
         """Seconds since the last IR reading (inf if none yet)."""
         return math.inf if self.last_ir_time is None else now - self.last_ir_time

@@ -12,13 +12,15 @@
       # seconds of compass readings averaged for the heading a turn is measured from (the tail beat swings the head a few degrees each beat) [0.1, 10]
       heading_window: 2.0
       # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad) [-0.5, 1]
-      hold_past: 0.18
+      hold_past: 0.45
       # heading error swum straight while holding the heading after a turn (rad) [0, 1]
       hold_tolerance: 0.1
       # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here (rad) [0, 1.5]
       narrow_angle: 0.6
       # front IR range that pre-empts the selected behaviour (m) [0.05, 0.4]
       reflex_distance: 0.39
+      # pointing this far into the wall followed, a wall ahead is that wall, not an inside corner: the turn is back along it (rad) [0, 1.5]
+      same_wall_angle: 0.3
       # straight on after a turn away from an obstacle, while the sideways slide dies out (s) [0, 5]
       settle_time: 1.5
       # front IR range below which the avoiding turn is a sharp turn (m) [0.02, 0.4]
