@@ -78,8 +78,9 @@ class Arbiter:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE)
         selected = self.selected
         if selected is B.FOLLOW_WALL:
-            tail = self.follow(seen, now, p['follow_wall'], wall=self.avoid.course)
-            self.avoid.course = None
+            tail = self.follow(seen, now, p['follow_wall'], wall=self.avoid.course,
+                               oblique=self.avoid.oblique)
+            self.avoid.course, self.avoid.oblique = None, False
         elif selected is B.FIND_WALL:
             tail = behaviours.find_wall(seen, p['follow_wall'])
         elif selected is B.WANDER:

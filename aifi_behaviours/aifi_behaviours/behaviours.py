@@ -91,6 +91,7 @@ class AvoidObstacle:
         #                       narrow?, direction of the wall followed before)
         self.hold = None     # (heading to hold, until)
         self.course = None   # direction of the wall to follow after the last turn (rad)
+        self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
 
     @property
     def busy(self):
@@ -169,7 +170,7 @@ class AvoidObstacle:
             self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
             self.course = wall
         else:
-            self.hold, self.course = (seen.yaw, now + p.settle_time), None
+            self.hold, self.course, self.oblique = (seen.yaw, now + p.settle_time), None, True
         return None
 
     @staticmethod
@@ -237,6 +238,7 @@ class FollowWall:
         self.since = None            # when the wall followed was first seen
         self.last = None             # time of the last decision
         self.straight_since = None   # since when the tail has been straight
+        self.oblique = False         # the wall was met at an angle: its direction unknown
 
     def following(self, now, p):
         """The direction of the wall being followed, if the fish has been following it
@@ -247,13 +249,18 @@ class FollowWall:
             return self.wall
         return None
 
-    def __call__(self, seen, now, p, wall=None):
-        """``wall``: the wall's direction as the reflex set the fish on it after a corner."""
+    def __call__(self, seen, now, p, wall=None, oblique=False):
+        """``wall``: the wall's direction as the reflex set the fish on it after a corner;
+        ``oblique``: the reflex turned from a wall met at an angle it cannot tell, so the
+        heading at first sight says nothing about the wall's direction."""
         previous, self.last = self.last, now
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
             self.wall, self.known, self.straight_since = None, False, now
+            self.oblique = False
         if wall is not None:
             self.wall, self.known, self.since = wall, True, now
+        if oblique:
+            self.oblique, self.since, self.learnt = True, now, 0.0
         heading = seen.mean_yaw(p.beat_window)
         if heading is None:
             return P.CRUISE_STRAIGHT
@@ -265,14 +272,17 @@ class FollowWall:
                 # straight on until one is seen (the reflex turns at what is ahead).
                 return P.CRUISE_STRAIGHT
             return P.CRUISE_TURN_RIGHT
-        if self.wall is None:
+        if self.wall is None and not self.oblique:
             # First sight: taken as parallel until straight swimming lets the IR rate tell.
             self.wall, self.known, self.learnt, self.since = heading, False, 0.0, now
         rate = seen.rate('right')
         error = max(-p.error_limit, min(p.error_limit,
                                         seen.ranges['right'] - p.appointed_distance))
         u = p.gain * error + p.damping * rate + p.yaw_damping * seen.yaw_rate
-        swung = wrap(heading - self.wall)   # + away from the wall
+        # + away from the wall; after an oblique encounter, from the recent course until the
+        # wall's direction has been measured
+        reference = self.wall if self.wall is not None else seen.mean_yaw(p.course_window)
+        swung = wrap(heading - reference)
         pattern = P.CRUISE_STRAIGHT
         if u > p.gain * p.tolerance and swung > -p.max_swing:
             pattern = P.CRUISE_VEER_RIGHT
@@ -284,6 +294,8 @@ class FollowWall:
             # Straight long enough for the crab to die out and the head to weathervane onto
             # the course: the heading less the course angle the IR rate shows is the wall's.
             seen_wall = wrap(heading - math.asin(max(-1.0, min(1.0, rate / p.speed))))
+            if self.wall is None:
+                self.wall, self.oblique = seen_wall, False
             self.wall = wrap(self.wall + min(1.0, (now - previous) / p.course_window)
                              * wrap(seen_wall - self.wall))
             self.learnt += now - previous
