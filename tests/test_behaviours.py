@@ -102,7 +102,7 @@ def test_from_open_water_a_wall_is_turned_from_until_out_of_view_and_not_closing
         s.add_imu(0.1 * i, yaw)
         out.append(reflex(s, 0.1 * i, p))
     # Out of view ahead from the fourth, but the right IR still closes in until the sixth.
-    assert out == [P.CRUISE_TURN_LEFT] * 5 + [P.CRUISE_STRAIGHT]
+    assert out == [P.CRUISE_TURN_LEFT] * 5 + [None]   # no slide to wait for: follow-wall next
     assert reflex.course is None     # its direction is for follow-wall to learn
 
 

@@ -71,7 +71,7 @@ class Arbiter:
         # Following the wall on the right means being near it on purpose: follow-wall
         # keeps off it itself, and a veer away from it would only crab the fish toward it.
         reflex = self.avoid(seen, now, p['avoid_obstacle'],
-                            course=self.follow.following(now, p['follow_wall'])
+                            course=self.follow.following(seen, now, p['follow_wall'])
                             if following else None,
                             sides=('left',) if following else ('left', 'right'))
         if reflex is not None:

@@ -74,8 +74,8 @@ class AvoidObstacle:
        closes on it. An obstacle the front IR loses before the turn has
        reached ``narrow_angle`` is narrow (a post, another fish: a wall stays
        in view far longer) and the turn ends at ``narrow_angle``;
-    3. then the heading ``hold_past`` beyond the new wall's direction (else
-       the heading turned to) is held with veers for at
+    3. then the heading ``hold_past`` beyond the new wall's direction (a
+       narrow obstacle: the heading turned to) is held with veers for at
        least ``settle_time`` s, whatever the selected behaviour asks, while
        the sideslip dies out: a correction toward or away from the new wall
        meanwhile would swing the tail or the sliding head into it. Still a
@@ -170,7 +170,8 @@ class AvoidObstacle:
             self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
             self.course = wall
         else:
-            self.hold, self.course, self.oblique = (seen.yaw, now + p.settle_time), None, True
+            # From open water: no slide to wait for; follow-wall takes over at once.
+            self.hold, self.course, self.oblique = None, None, True
         return None
 
     @staticmethod
@@ -240,13 +241,16 @@ class FollowWall:
         self.straight_since = None   # since when the tail has been straight
         self.oblique = False         # the wall was met at an angle: its direction unknown
 
-    def following(self, now, p):
+    def following(self, seen, now, p):
         """The direction of the wall being followed, if the fish has been following it
-        (``settle_time`` s since it was first seen, or measured, or set after a corner)."""
-        if self.wall is None or self.last is None or now - self.last > 0.5:
+        (measured, or set after a corner, or ``settle_time`` s since it was first seen: then
+        the wall's direction as taken, or the recent course if it was met at an angle)."""
+        if self.last is None or now - self.last > 0.5 or self.since is None:
             return None
-        if self.known or now - self.since >= p.settle_time:
+        if self.wall is not None and self.known:
             return self.wall
+        if now - self.since >= p.settle_time and seen.sees('right'):
+            return self.wall if self.wall is not None else seen.mean_yaw(p.course_window)
         return None
 
     def __call__(self, seen, now, p, wall=None, oblique=False):
@@ -267,7 +271,8 @@ class FollowWall:
         if not seen.sees('right'):
             if self.wall is not None and seen.unseen_for('right') > p.search_after:
                 self.wall, self.known = None, False
-            if self.wall is None or wrap(heading - self.wall) < -p.max_swing:
+            # (the compass as it is, not its beat average: a tight turn outruns the average)
+            if self.wall is None or wrap(seen.yaw - self.wall) < -p.max_swing:
                 # No wall known (open water), or pointing back at the one just lost:
                 # straight on until one is seen (the reflex turns at what is ahead).
                 return P.CRUISE_STRAIGHT
