@@ -284,10 +284,9 @@ class FollowWall:
         error = max(-p.error_limit, min(p.error_limit,
                                         seen.ranges['right'] - p.appointed_distance))
         u = p.gain * error + p.damping * rate + p.yaw_damping * seen.yaw_rate
-        # + away from the wall; after an oblique encounter, from the recent course until the
-        # wall's direction has been measured
-        reference = self.wall if self.wall is not None else seen.mean_yaw(p.course_window)
-        swung = wrap(heading - reference)
+        # + away from the wall; after an oblique encounter no bound until the wall's direction
+        # has been measured (the heading the fish was left at says nothing about it)
+        swung = 0.0 if self.wall is None else wrap(heading - self.wall)
         pattern = P.CRUISE_STRAIGHT
         if u > p.gain * p.tolerance and swung > -p.max_swing:
             pattern = P.CRUISE_VEER_RIGHT
