@@ -284,9 +284,15 @@ class FollowWall:
         error = max(-p.error_limit, min(p.error_limit,
                                         seen.ranges['right'] - p.appointed_distance))
         u = p.gain * error + p.damping * rate + p.yaw_damping * seen.yaw_rate
-        # + away from the wall; after an oblique encounter no bound until the wall's direction
-        # has been measured (the heading the fish was left at says nothing about it)
-        swung = 0.0 if self.wall is None else wrap(heading - self.wall)
+        # + away from the wall. After an oblique encounter the wall's direction is unknown
+        # until measured: no bound while the recent course still holds the approach, then
+        # the recent course.
+        if self.wall is not None:
+            swung = wrap(heading - self.wall)
+        elif now - self.since >= p.course_window:
+            swung = wrap(heading - seen.mean_yaw(p.course_window))
+        else:
+            swung = 0.0
         pattern = P.CRUISE_STRAIGHT
         if u > p.gain * p.tolerance and swung > -p.max_swing:
             pattern = P.CRUISE_VEER_RIGHT
