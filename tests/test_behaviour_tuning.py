@@ -31,11 +31,16 @@ def test_the_gains_are_the_ranged_fields_but_the_set_point():
 
 def test_the_objective_is_finite_and_worse_for_an_obviously_bad_controller():
     default = bt.theta_of(FollowWallParams())
-    # The widest dead band: the fish drifts to and from the wall and scrapes it. (The gain
-    # at its lower bound, 0, is not obviously bad by this measure: the dead band scales
-    # with the gain, so the fish steers on the rates alone; it holds the distance worse
-    # but its heading error, the larger part, is no worse than the default's.)
-    sloppy = bt.theta_of(dataclasses.replace(FollowWallParams(), tolerance=0.15))
+    # The gyro's weight at its top: the tail beat's own yaw oscillation (about +-10 deg/s)
+    # then outweighs the distance error and its rate, and the fish veers with every beat,
+    # wanders off its course and bumps (measured, seeds 11-13: payoff -1.62 against the
+    # default's -1.03). (On the reactive physics the widest dead band is no longer obviously
+    # bad by this measure: the distance error is bounded to error_limit, 0.05 m, so a dead
+    # band of 0.15 m switches the distance steering off, and over 60 s of one wall and two
+    # corners, whose turns and slides make most of the error, that scored -0.82; with gain and
+    # damping both 0, -1.15, too near the default for three runs whose payoffs spread by
+    # +-0.2.)
+    sloppy = bt.theta_of(dataclasses.replace(FollowWallParams(), yaw_damping=2.0))
     seeds = [11, 12, 13]
     runs = [bt.follow_wall_run((default, s, bt.FollowWallTuning())) for s in seeds]
     for r in runs:

@@ -8,13 +8,21 @@ Per decision (``decide(now)``):
    readings return.
 2. Else ``avoid_obstacle``, the low-level reflex, pre-empts when an obstacle
    is close (chapter 6.4.1: it "is not listed as one of actions in the
-   cognitive layer because it is a low-level behaviour").
+   cognitive layer because it is a low-level behaviour"). Its turn from a
+   wall ahead is one committed manoeuvre
+   (:class:`~aifi_behaviours.behaviours.AvoidObstacle`), and while it runs
+   (the turn, then the heading held while the sideslip dies out) it keeps
+   the tail. With follow_wall selected it is told the direction of the wall
+   being followed (an inside corner is then turned by the compass to the
+   next wall's) and hands the next wall's direction back; it does not veer
+   off the followed wall on the right (follow-wall keeps off it itself, and
+   a veer away would crab the fish toward it).
 3. Else the behaviour selected by the cognitive layer (``behaviour/command``)
    drives the tail; ``avoid_obstacle`` selected on purpose runs as the
    reflex does, and swims straight when nothing is close.
    Wander's random turns are kept from pivoting the tail into a near side
    wall (:func:`~aifi_behaviours.behaviours.guard_tail_clearance`); the
-   other behaviours turn away from a wall only when closing in on it.
+   other behaviours steer off walls with veers only.
 4. ``keep_level`` runs alongside in the vertical plane, always.
 
 The result is the tail pattern, the vertical pattern, and the name of the
