@@ -73,17 +73,29 @@ class AvoidObstacle:
        is turned from until it is out of view ahead and the side IR no longer
        closes on it. An obstacle the front IR loses before the turn has
        reached ``narrow_angle`` is narrow (a post, another fish: a wall stays
-       in view far longer) and the turn ends at ``narrow_angle``;
+       in view far longer) and the turn ends at ``narrow_angle``, once the
+       side IR no longer closes (an oblique wall leaves the front IR's view
+       as early);
     3. then the heading ``hold_past`` beyond the new wall's direction (a
        narrow obstacle: the heading turned to) is held with veers for at
-       least ``settle_time`` s, whatever the selected behaviour asks, while
-       the sideslip dies out: a correction toward or away from the new wall
-       meanwhile would swing the tail or the sliding head into it. Still a
-       wall ahead once there: turn on.
+       least ``settle_time`` s and until reached, whatever the selected
+       behaviour asks, while the sideslip dies out: a correction toward or
+       away from the new wall meanwhile would swing the tail or the sliding
+       head into it. Still a wall ahead once there: turn on. After a wall
+       met from open water there is no slide to wait for: the selected
+       behaviour has the tail at once.
 
-    ``course`` says afterwards which way the wall followed runs (for
-    follow-wall). Very close ahead (``sharp_distance``) the turn is a sharp
-    turn, which the swim-pattern generator runs to its end by itself.
+    ``course`` says afterwards which way the wall to follow runs, and
+    ``oblique`` that it is unknown (for follow-wall). Very close ahead
+    (``sharp_distance``) the turn is a sharp turn, which the swim-pattern
+    generator runs to its end by itself.
+
+    Measured (3 x 2 m tank, follow-wall at 0.30 m from a start on the wall,
+    3 seeds x 3 starts): turning to 10 deg past the new wall, straightening
+    at turn_offset_rate, the rigid shapes cleared the end wall by 6-12 cm
+    and the side wall by 5-6 cm at the first corner; ending the turn at the
+    new wall's direction, or straightening slowly, put the fish on the end
+    wall (its slide).
     """
 
     def __init__(self):
