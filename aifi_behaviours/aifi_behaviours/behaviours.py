@@ -93,7 +93,7 @@ class AvoidObstacle:
     Measured (3 x 2 m tank, follow-wall at 0.30 m from a start on the wall,
     3 seeds x 3 starts): turning to 10 deg past the new wall, straightening
     at turn_offset_rate, the rigid shapes cleared the end wall by 6-12 cm
-    and the side wall by 5-6 cm at the first corner; ending the turn at the
+    and the side wall by 4.6-5.9 cm at the first corner; ending the turn at the
     new wall's direction, or straightening slowly, put the fish on the end
     wall (its slide).
     """
