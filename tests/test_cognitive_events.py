@@ -15,9 +15,13 @@ from aifi_cognitive.events import (
 from aifi_cognitive.mdp import (
     LEVEL_ACTIONS, VerticalAction, level_reward, state_has_wall_right)
 from aifi_msgs_py.enums import LevelAction
+from aifi_msgs_py import coordination
 from aifi_msgs_py.settings import ranged_fields
 
 NOTHING = 0.40  # what an IR reads when it sees nothing
+# The readings below are written for an appointed distance of 0.25 m (a wall "in range" at
+# 0.18-0.32 m with the 0.07 m tolerance); the default is coordination's (0.30 m).
+AT_025 = EventConfig(appointed_distance=0.25)
 WD, FLW, AO, FW = LevelAction.WD, LevelAction.FLW, LevelAction.AO, LevelAction.FW
 
 
@@ -77,7 +81,7 @@ def test_event_config_defaults_are_ranged_settings():
     fields = {name: (default, bounds) for name, default, bounds, _ in ranged_fields(EventConfig)}
     assert fields['history'][0] == 10
     assert fields['max_range'][0] == 0.40
-    assert fields['appointed_distance'] == (0.25, (0.08, 0.35))
+    assert fields['appointed_distance'] == (coordination.APPOINTED_DISTANCE_DEFAULT, (0.08, 0.35))
     assert fields['distance_tolerance'][0] == 0.07
     assert fields['seen_fraction'][0] == 0.6
     assert fields['in_range_fraction'][0] == 0.8
@@ -93,7 +97,7 @@ def test_out_of_range_config_is_refused():
     extractor = EventExtractor()
     with pytest.raises(ValueError, match='appointed_distance'):
         extractor.set_appointed_distance(0.01)
-    assert extractor.config.appointed_distance == 0.25  # unchanged
+    assert extractor.config.appointed_distance == coordination.APPOINTED_DISTANCE_DEFAULT  # unchanged
     with pytest.raises(ValueError, match='history'):
         extractor.config = EventConfig(history=2.5)
 
@@ -101,21 +105,21 @@ def test_out_of_range_config_is_refused():
 # --- the extractor on synthetic IR histories --------------------------------------
 
 def test_fresh_extractor_sees_nothing():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     assert extractor.events() == (0, 0, 0)
     assert extractor.state() == 0
     assert not extractor.bumped()
 
 
 def test_wall_on_the_right_at_the_appointed_distance_is_state_3():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.20)
     assert extractor.events() == (1, 1, 0)
     assert extractor.state() == 3
 
 
 def test_wall_on_the_right_but_too_far_is_state_2():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.33)  # seen, but outside 0.20 +- 0.07
     assert extractor.state() == 2
     feed(extractor, 10, right=0.08)  # too near
@@ -123,14 +127,14 @@ def test_wall_on_the_right_but_too_far_is_state_2():
 
 
 def test_wall_on_the_left_is_state_1():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, left=0.20)
     assert extractor.events() == (0, 0, 1)
     assert extractor.state() == 1
 
 
 def test_open_water_is_state_0():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10)
     assert extractor.state() == 0
     feed(extractor, 10, front=0.3)  # a wall ahead only: not a wall on either side
@@ -138,7 +142,7 @@ def test_open_water_is_state_0():
 
 
 def test_nearest_wall_wins_and_a_tie_goes_to_the_right():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, left=0.30, right=0.20)   # channel, right nearer
     assert extractor.events() == (1, 1, 0)
     feed(extractor, 10, left=0.15, right=0.30)   # left nearer: reversed direction
@@ -148,7 +152,7 @@ def test_nearest_wall_wins_and_a_tie_goes_to_the_right():
 
 
 def test_one_stray_reading_does_not_make_a_wall():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 9)
     extractor.add_ir(NOTHING, 0.10, NOTHING)  # a passing fish on the left, once
     assert extractor.state() == 0
@@ -160,7 +164,7 @@ def test_one_stray_reading_does_not_make_a_wall():
 
 
 def test_seen_fraction_and_in_range_fraction_thresholds():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     # right sees the wall in 6 of 10 samples: exactly seen_fraction
     for i in range(10):
         extractor.add_ir(NOTHING, NOTHING, 0.2 if i < 6 else NOTHING)
@@ -177,7 +181,7 @@ def test_seen_fraction_and_in_range_fraction_thresholds():
 
 
 def test_only_the_recent_history_counts():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 30, right=0.2)
     feed(extractor, 10)  # wall lost: the last 10 samples see nothing
     assert extractor.state() == 0
@@ -185,7 +189,7 @@ def test_only_the_recent_history_counts():
 
 
 def test_fewer_samples_than_the_history_use_what_there_is():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     extractor.add_ir(NOTHING, NOTHING, 0.21)
     assert extractor.state() == 3
     extractor.add_ir(NOTHING, 0.1, NOTHING)
@@ -194,7 +198,7 @@ def test_fewer_samples_than_the_history_use_what_there_is():
 
 @pytest.mark.parametrize('bad', [float('nan'), float('inf'), -float('inf'), -0.1, None, 'x', True])
 def test_noisy_and_nan_samples_are_rejected(bad):
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.2)
     before = extractor.events()
     for position in range(3):
@@ -208,14 +212,14 @@ def test_noisy_and_nan_samples_are_rejected(bad):
 
 
 def test_nan_only_history_is_open_water():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     for _ in range(20):
         extractor.add_ir(math.nan, math.nan, math.nan)
     assert extractor.rejected == 20 and extractor.state() == 0
 
 
 def test_readings_beyond_max_range_mean_nothing_seen():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.2)
     for _ in range(10):
         assert extractor.add_ir(5.0, 5.0, 5.0)
@@ -223,7 +227,7 @@ def test_readings_beyond_max_range_mean_nothing_seen():
 
 
 def test_appointed_distance_change_takes_effect_on_the_next_call():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.34)
     assert extractor.state() == 2
     extractor.set_appointed_distance(0.34)
@@ -234,7 +238,7 @@ def test_appointed_distance_change_takes_effect_on_the_next_call():
 
 
 def test_history_change_keeps_the_newest_samples():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, right=0.2)
     feed(extractor, 4)
     assert extractor.state() == 2  # 6/10 still see the wall, too few in range
@@ -244,7 +248,7 @@ def test_history_change_keeps_the_newest_samples():
 
 
 def test_reset_forgets_everything():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 10, front=0.01, right=0.2)
     extractor.add_ir(math.nan, 0, 0)
     extractor.reset()
@@ -255,7 +259,7 @@ def test_reset_forgets_everything():
 # --- bumps --------------------------------------------------------------------------
 
 def test_front_bump_is_reported_once():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     feed(extractor, 5, front=0.2)
     assert not extractor.bumped()
     extractor.add_ir(0.05, NOTHING, NOTHING)  # at bump_range: a bump
@@ -266,7 +270,7 @@ def test_front_bump_is_reported_once():
 
 
 def test_side_bump():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     extractor.add_ir(NOTHING, NOTHING, 0.04)
     assert not extractor.bumped()
     extractor.add_ir(NOTHING, 0.03, NOTHING)
@@ -278,7 +282,7 @@ def test_side_bump():
 
 
 def test_deceleration_spike_is_a_bump():
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     assert extractor.add_accel(-5.0)  # the tail beat's surge at its strongest: not a bump
     assert extractor.add_accel(9.0)  # speeding up is not an impact
     assert not extractor.bumped()
@@ -289,7 +293,7 @@ def test_deceleration_spike_is_a_bump():
 
 
 def test_bump_thresholds_are_settings():
-    extractor = EventExtractor(EventConfig(bump_range=0.1, bump_deceleration=10.0))
+    extractor = EventExtractor(EventConfig(appointed_distance=0.25, bump_range=0.1, bump_deceleration=10.0))
     extractor.add_ir(0.08, NOTHING, NOTHING)
     extractor.add_accel(-5.0)
     assert extractor.bumped()
@@ -420,7 +424,7 @@ def test_a_wall_handed_over_at_a_corner_is_not_a_lost_wall():
     assert level_reward(LevelAction.FLW, 3, 0, False) == -1.0
     assert level_reward(LevelAction.FLW, 3, 0, False, cornering=True) == 0.0
     assert level_reward(LevelAction.FLW, 3, 0, True, cornering=True) == -3.0
-    extractor = EventExtractor()
+    extractor = EventExtractor(AT_025)
     for _ in range(10):
         extractor.add_ir(0.4, 0.4, 0.2)
     assert not extractor.wall_ahead()

@@ -26,7 +26,7 @@ NODES = {
     'swim_pattern_node': ('cruise.frequency',
                           'cruise.frequency (a number, default 0.8, range [0.3, 3.0])', 9.0),
     'behaviour_node': ('follow_wall.appointed_distance',
-                       'follow_wall.appointed_distance (a number, default 0.25, '
+                       'follow_wall.appointed_distance (a number, default 0.3, '
                        'range [0.08, 0.35])', 0.9),
     'planner_node': ('alpha', 'alpha (a number, default 0.5, range [0.0, 1.0])', 2.0),
     'bag_recorder': ('discovery_period',

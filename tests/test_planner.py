@@ -26,7 +26,7 @@ def test_one_decision_is_one_pass_of_algorithm_6_2():
     planner = LevelPlanner(learner, learn=True)
     first = planner.decide()  # open water: only a choice, no reward yet
     assert (first.state, first.action, first.reward) == (0, LevelAction.FW, None)
-    feed(planner, right=0.2)   # the wall is on the right at the appointed distance
+    feed(planner, right=0.28)  # the wall is on the right at the appointed distance
     second = planner.decide()
     assert second.state == 3 and second.action is LevelAction.FLW
     assert second.reward == 0.0  # FW is not follow-wall: r = 0
