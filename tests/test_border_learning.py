@@ -11,6 +11,10 @@ from aifi_learning.experiments.border_learning import (BorderLearningConfig, Bor
                                                        rms_ratio)
 from aifi_learning.experiments.checkpoints import CheckpointError
 from aifi_learning.cli import main as aifi
+from aifi_learning.harness.border_trips import inside_tank
+from aifi_learning.harness.in_process_fish import InProcessFish
+from aifi_sim.tank import Tank
+from aifi_sim.world import FishSetup
 from aifi_msgs_py.enums import LevelAction
 
 SMALL = dict(trips=4, steps=8, seed=5, starts='continue')
@@ -42,7 +46,9 @@ def test_each_trip_starts_where_the_last_ended_and_records_its_rms(tmp_path):
         # The next start is where the camera last saw the fish (5 Hz track: one step).
         t, x, y, _ = trainer.last_track[-1]
         assert t == pytest.approx(SMALL['steps'] * 1.0, abs=0.25)
-        assert math.hypot(trainer.next_start.x - x, trainer.next_start.y - y) < 0.08
+        # (moved in, if need be, so that the whole straight body fits: inside_tank)
+        fitted = inside_tank(FishSetup(x=x, y=y, yaw=trainer.next_start.yaw), trainer.tank)
+        assert math.hypot(trainer.next_start.x - fitted.x, trainer.next_start.y - fitted.y) < 0.08
         planned = [trainer.next_start.x, trainer.next_start.y, trainer.next_start.yaw,
                    trainer.next_start.depth]
     records = trainer.records
@@ -50,6 +56,29 @@ def test_each_trip_starts_where_the_last_ended_and_records_its_rms(tmp_path):
     assert len({tuple(r.start) for r in records}) == 4
     state = json.loads((tmp_path / 'checkpoint.json').read_text())
     assert state['next_start'] == planned
+
+
+@pytest.mark.parametrize('x, y, yaw', [
+    (0.249, 0.590, 0.342),    # seed 0's trip 160: the tail 0.11 m beyond the left wall
+    (2.95, 1.98, 2.0), (0.05, 0.05, -2.4), (1.5, 0.02, 1.57)])
+def test_a_continued_start_puts_the_whole_straight_fish_inside_the_tank(x, y, yaw):
+    """The simulator rebuilds the fish straight behind its head; a trip that ended along a
+    wall or pointing away from it must not start the next with the tail behind the wall,
+    where it tethers the fish for good (seed 0 from trip 150 on: stuck at x = 0.25 m)."""
+    tank = Tank()
+    start = inside_tank(FishSetup(x=x, y=y, yaw=yaw), tank)
+    assert start.yaw == yaw and start.depth == 0.5
+    fish = InProcessFish(tank=tank, start=start, seed=1)
+    for link_x, link_y, *_ in fish.sim.link_poses():
+        assert 0.0 < link_x < tank.length and 0.0 < link_y < tank.width
+    fish.select('follow_wall')
+    fish.run(20.0)
+    track = fish.trace.truth
+    assert max(math.hypot(o.x - start.x, o.y - start.y) for o in track) > 1.0   # it swims away
+    for link_x, link_y, *_ in fish.sim.link_poses():
+        assert 0.0 < link_x < tank.length and 0.0 < link_y < tank.width
+    # A start well inside is left where it is.
+    assert inside_tank(FishSetup(x=1.5, y=1.0, yaw=yaw), tank) == FishSetup(x=1.5, y=1.0, yaw=yaw)
 
 
 def test_random_starts_give_every_trip_a_fresh_open_water_start(tmp_path):

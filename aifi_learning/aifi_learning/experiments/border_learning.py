@@ -21,7 +21,8 @@ The task, in the manner of a Gymnasium environment's documentation:
   beyond the IR's range, any heading) drawn from ``seed``. With
   ``starts='continue'`` (default) every later trip starts where the last
   one left the fish (its pose; the simulator is restarted there, the fish
-  at rest): the 300 trips are one learning swim cut into trips of 50
+  at rest and straight, moved in if need be so that its whole body is inside
+  the tank: :func:`~aifi_learning.harness.border_trips.inside_tank`): the 300 trips are one learning swim cut into trips of 50
   decisions, Algorithm 6.2's single loop "while t < T_E", and Figure 6.5
   is "the fish trajectory during learning". With ``starts='random'`` every
   trip starts at a fresh random open-water pose.
@@ -70,7 +71,7 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.tank import load_tank
 from aifi_sim.world import FishSetup
-from aifi_learning.harness.border_trips import random_start, run_trip
+from aifi_learning.harness.border_trips import inside_tank, random_start, run_trip
 from aifi_learning.experiments.checkpoints import read_checkpoint, reading
 from aifi_learning.experiments.evaluation import desired_path_offset, trip_rms_parts
 
@@ -248,7 +249,9 @@ class TripsState:
             track=track if trip in FIGURE_TRIPS else None))
         if self.config.starts == 'continue' and result.truth:
             end = result.truth[-1]
-            self.next_start = FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth)
+            # (the whole straight body inside: the simulator rebuilds the fish straight)
+            self.next_start = inside_tank(
+                FishSetup(x=end.x, y=end.y, yaw=end.yaw, depth=start.depth), self.tank)
         else:
             self.next_start = random_start(self._starts, self.tank)
 

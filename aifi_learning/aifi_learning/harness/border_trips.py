@@ -45,6 +45,34 @@ def random_start(rng, tank, margin=0.5, depth=0.5):
                      yaw=rng.uniform(-math.pi, math.pi), depth=depth)
 
 
+def inside_tank(setup, tank, fish_config=None, margin=0.02):
+    """``setup`` moved (not turned) so that the whole straight fish lies inside the tank.
+
+    The simulator builds a fish straight behind its head's centre (``FishSetup``
+    is the head's centre), and checks only that point. A trip that ended with the
+    fish along a wall, or pointing away from one, leaves its head where a straight
+    body reaches through the wall: the rebuilt tail links then start behind the
+    wall and tether the fish to it for good (seed 0: 179 of 300 continued starts,
+    and every one from trip 150 on, the tail 0.11 m beyond the left wall). So the
+    body's outline (nose to caudal fin, the head's width) is kept ``margin`` m
+    inside the walls.
+    """
+    from aifi_sim.config import FishConfig
+    cfg = fish_config or FishConfig()
+    nose, tail = cfg.head_length / 2, cfg.head_length / 2 - cfg.length
+    half = max((cfg.head_width,) + tuple(cfg.link_widths)) / 2
+    c, s = math.cos(setup.yaw), math.sin(setup.yaw)
+    xs = [c * u - s * v for u in (nose, tail) for v in (-half, half)]
+    ys = [s * u + c * v for u in (nose, tail) for v in (-half, half)]
+
+    def fit(centre, low, high, size):
+        lo, hi = margin - min(low), size - margin - max(high)
+        return min(max(centre, lo), hi) if lo <= hi else (lo + hi) / 2
+
+    return dataclasses.replace(setup, x=fit(setup.x, xs, xs, tank.length),
+                               y=fit(setup.y, ys, ys, tank.width))
+
+
 def attach(planner, fish):
     """Feed the planner the readings planner_node subscribes to (IR triplets, accelerometer)."""
     pending = {}
