@@ -21,9 +21,9 @@ The task, in the manner of a Gymnasium environment's documentation:
   beyond the IR's range, any heading) drawn from ``seed``. With
   ``starts='continue'`` (default) every later trip starts where the last
   one left the fish (its pose; the simulator is restarted there, the fish
-  at rest and straight, moved in if need be so that its whole body is inside
-  the tank: :func:`~aifi_learning.harness.border_trips.inside_tank`): the 300 trips are one learning swim cut into trips of 50
-  decisions, Algorithm 6.2's single loop "while t < T_E", and Figure 6.5
+  at rest and straight, moved in if need be so that its whole body is
+  inside the tank: :func:`~aifi_learning.harness.border_trips.inside_tank`):
+  the 300 trips are one learning swim cut into trips of 50 decisions, Algorithm 6.2's single loop "while t < T_E", and Figure 6.5
   is "the fish trajectory during learning". With ``starts='random'`` every
   trip starts at a fresh random open-water pose.
 * **End of a trip**: after ``steps`` decisions (Figure 6.6: 50). No
