@@ -23,8 +23,9 @@ The task, in the manner of a Gymnasium environment's documentation:
   one left the fish (its pose; the simulator is restarted there, the fish
   at rest and straight, moved in if need be so that its whole body is
   inside the tank: :func:`~aifi_learning.harness.border_trips.inside_tank`):
-  the 300 trips are one learning swim cut into trips of 50 decisions, Algorithm 6.2's single loop "while t < T_E", and Figure 6.5
-  is "the fish trajectory during learning". With ``starts='random'`` every
+  the 300 trips are one learning swim cut into trips of 50 decisions,
+  Algorithm 6.2's single loop "while t < T_E", and Figure 6.5 is "the fish
+  trajectory during learning". With ``starts='random'`` every
   trip starts at a fresh random open-water pose.
 * **End of a trip**: after ``steps`` decisions (Figure 6.6: 50). No
   update bridges two trips (:meth:`LevelPlanner.end_trip`).
