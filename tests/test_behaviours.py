@@ -115,6 +115,30 @@ def test_a_narrow_obstacle_is_turned_from_only_until_it_is_out_of_view():
     assert reflex.course == 0.0     # a post passed: the wall followed is where it was
 
 
+def test_a_corner_met_at_the_edge_of_the_ir_range_is_a_wall_not_a_post():
+    """A flat wall met at range d stays in the front IR's view until the turn reaches
+    acos(d / range): met at the reflex distance (0.39 of 0.40 m) it leaves the view after
+    0.2-0.3 rad. Taken for a post there, the corner was turned 0.6 rad only and the fish held
+    that heading into the next wall (5 of 58 corner turns in 400 s of following)."""
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle
+    edge = p.reflex_distance - 0.005
+    lost_at = math.acos(edge / 0.4) + 0.05     # out of view just after a flat wall would be
+    assert lost_at < p.narrow_angle
+    out = _turn(reflex, p, [(0.0, edge, 0.0), (0.1, 0.4, lost_at), (0.2, 0.4, p.narrow_angle),
+                            (0.3, 0.4, p.narrow_angle + 0.2), (0.4, 0.4, wall)])
+    assert out == [P.CRUISE_TURN_LEFT] * 5     # on to the next wall, not ended as a post
+    assert _turn(reflex, p, [(0.5, 0.4, wall + p.turn_past + 0.01)]) != [P.CRUISE_TURN_LEFT]
+    assert reflex.course == pytest.approx(wall)
+    # Lost sooner than a flat wall can be, it is narrow still.
+    reflex = behaviours.AvoidObstacle()
+    out = _turn(reflex, p, [(0.0, edge, 0.0), (0.1, 0.4, 0.5 * math.acos(edge / 0.4)),
+                            (0.2, 0.4, p.narrow_angle + 0.01)])
+    assert out == [P.CRUISE_TURN_LEFT, P.CRUISE_TURN_LEFT, P.CRUISE_STRAIGHT]
+    assert reflex.course == 0.0
+
+
 def test_no_tight_turn_away_from_a_near_side_wall():
     p = default_params()['avoid_obstacle']
     near_right = seen(right=p.tail_clearance - 0.05)

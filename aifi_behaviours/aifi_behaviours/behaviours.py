@@ -75,7 +75,12 @@ class AvoidObstacle:
        reached ``narrow_angle`` is narrow (a post, another fish: a wall stays
        in view far longer) and the turn ends at ``narrow_angle``, once the
        side IR no longer closes (an oblique wall leaves the front IR's view
-       as early);
+       as early). At an inside corner, a flat wall met at range d stays in
+       view until the turn reaches acos(d / IR range), which for one met at
+       the reflex distance (nearly the IR's range) is well short of
+       ``narrow_angle``: only losing it sooner than that is narrow there (in
+       400 s of following, 4 of 58 turns at the tank's corners were taken
+       for a post, turned 0.6 rad only, and put the fish on the next wall);
     3. then the heading ``hold_past`` beyond the new wall's direction (a
        narrow obstacle: the heading turned to) is held with veers for at
        least ``settle_time`` s and until reached, whatever the selected
@@ -100,7 +105,8 @@ class AvoidObstacle:
 
     def __init__(self):
         self.turn = None     # (pattern, side, wall direction aimed at, start heading, start time,
-        #                       narrow?, direction of the wall followed before)
+        #                       narrow?, direction of the wall followed before, front range
+        #                       at the start)
         self.hold = None     # (heading to hold, until)
         self.course = None   # direction of the wall to follow after the last turn (rad)
         self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
@@ -135,7 +141,7 @@ class AvoidObstacle:
             side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
             heading = seen.mean_yaw(p.heading_window)
             self.turn = (wanted, side, self._next_wall(side, heading, course, p), heading, now,
-                         False, course)
+                         False, course, seen.ranges['front'])
             self.hold = None
         return wanted
 
@@ -151,16 +157,23 @@ class AvoidObstacle:
         return wrap(course + side * p.corner_angle)
 
     def _turning(self, seen, now, p):
-        pattern, side, wall, start_heading, start, narrow, followed = self.turn
+        pattern, side, wall, start_heading, start, narrow, followed, front = self.turn
         if start_heading is None or seen.yaw is None:   # no compass: by time alone
             if now - start < p.turn_timeout:
                 return pattern
             self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
             return None
         turned = side * wrap(seen.yaw - start_heading)
-        if turned < p.narrow_angle and not seen.sees('front'):
+        # At an inside corner (the next wall expected ahead) a flat wall met at ``front``
+        # stays in the front IR's view until the turn has reached acos(front / range) at
+        # least: one met at the edge of the range (the reflex distance is nearly the IR's
+        # range) leaves it well before narrow_angle. (From open water a post met there
+        # leaves the view as late as that: there narrow_angle alone decides.)
+        narrow_by = p.narrow_angle if wall is None else \
+            min(p.narrow_angle, math.acos(min(1.0, front / seen.max_range)))
+        if turned < narrow_by and not seen.sees('front'):
             narrow = True    # lost from view this soon: a post, a fish
-            self.turn = (pattern, side, wall, start_heading, start, narrow, followed)
+            self.turn = (pattern, side, wall, start_heading, start, narrow, followed, front)
         far = 'right' if side > 0 else 'left'
         if narrow:
             # (an oblique wall leaves the front IR's view as early; the side IR still closes)
