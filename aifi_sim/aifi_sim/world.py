@@ -84,6 +84,7 @@ class _Entry:
         self.bumps = 0
         self.fin_touches = 0
         self.last_bump_time = None
+        self.bump_record = []   # (time, index of the shape that struck: 0 head, 1.. tail links)
 
 
 class Simulator:
@@ -220,6 +221,7 @@ class Simulator:
             else:
                 entry.bumps += 1
                 entry.last_bump_time = self.time
+                entry.bump_record.append((self.time, entry.fish.shapes.index(shape)))
 
     # -- commands ---------------------------------------------------------------
 
@@ -380,6 +382,10 @@ class Simulator:
     def bumps(self, name='aifi'):
         """Collisions of the head or the rigid tail links with walls, obstacles, other fish."""
         return self.entry(name).bumps
+
+    def bump_record(self, name='aifi'):
+        """Every bump so far as (time, shape): 0 the head, 1 and 2 the rigid tail links."""
+        return list(self.entry(name).bump_record)
 
     def fin_touches(self, name='aifi'):
         """Contacts of the soft caudal fin (counted apart from bumps)."""

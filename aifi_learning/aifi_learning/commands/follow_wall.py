@@ -1,6 +1,7 @@
 """``aifi tune-follow-wall``: Algorithm 6.1 on the follow-wall gains (beyond the chapter,
-its section 6.6's next step)."""
+its section 6.6's next step); ``aifi wall-bumps``: where follow-wall bumps."""
 
+import math
 from pathlib import Path
 
 from aifi_learning.commands import add_command, add_seed_option, resume_from
@@ -30,6 +31,37 @@ def tune_follow_wall(args):
     return 0
 
 
+def wall_bumps(args):
+    """Follow-wall on fixed starts and one inside corner; tables, and JSON with --json."""
+    import json
+    from aifi_learning.experiments.wall_bumps import corner_entries, render, wall_bumps as run
+    from aifi_msgs_py.files import atomic_write
+    if args.seconds <= 0 or not math.isfinite(args.seconds):
+        raise ValueError(f'--seconds must be a positive number, not {args.seconds}')
+    behaviour = dict(_override(text) for text in args.behaviour)
+    swim = dict(_override(text) for text in args.swim)
+    result = run(args.seconds, args.seed, args.workers, behaviour, swim)
+    corners = corner_entries(args.seed, args.workers, behaviour, swim)
+    print(render(result, corners))
+    if args.json:
+        atomic_write(Path(args.json), json.dumps(
+            {'command': 'aifi wall-bumps', 'follow_wall': result, 'corner': corners},
+            indent=1, default=float) + '\n')
+        print(f'wrote {args.json}')
+    return 0
+
+
+def _override(text):
+    """'group.name=value' -> ('group.name', float(value)), refusing anything else."""
+    key, sep, value = text.partition('=')
+    if not sep or '.' not in key:
+        raise ValueError(f'an override is group.name=value, not {text!r}')
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(f'override {key} is not a finite number: {value!r}')
+    return key, number
+
+
 def add_commands(subparsers):
     tune = add_command(subparsers, 'tune-follow-wall',
                        'Algorithm 6.1 on the follow-wall gains, beyond the chapter (in-process)',
@@ -42,3 +74,15 @@ def add_commands(subparsers):
                       help='processes for the runs (default: every core)')
     tune.add_argument('--out', default='runs/follow_wall_tuning',
                       help='output folder; its checkpoint.json is resumed if present')
+    bumps = add_command(subparsers, 'wall-bumps',
+                        'where follow-wall bumps: its turns from a wall ahead on fixed starts, '
+                        'and one inside corner (in-process diagnostics)', wall_bumps)
+    bumps.add_argument('--seconds', type=float, default=100.0,
+                       help='simulated seconds of each follow-wall run')
+    add_seed_option(bumps, what='the simulator noise', default=3)
+    bumps.add_argument('--workers', type=int, default=2, help='processes for the runs')
+    bumps.add_argument('--behaviour', action='append', default=[], metavar='GROUP.NAME=VALUE',
+                       help="a behaviour parameter to change, e.g. avoid_obstacle.turn_past=0.3")
+    bumps.add_argument('--swim', action='append', default=[], metavar='GROUP.NAME=VALUE',
+                       help='a swim-pattern parameter to change, e.g. generator.offset_rate=0.2')
+    bumps.add_argument('--json', default=None, help='also write the result as JSON here')

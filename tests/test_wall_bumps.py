@@ -1,0 +1,54 @@
+"""aifi wall-bumps: the bump record of the simulator and the diagnostics built on it."""
+
+import math
+
+import pytest
+
+from aifi_learning.commands.follow_wall import _override
+from aifi_learning.experiments import wall_bumps
+from aifi_sim.tank import tank_from_dict
+from aifi_sim.world import FishSetup, Simulator
+
+
+def test_the_bump_record_names_the_shape_that_struck():
+    # Straight tail, head-on into the end wall: the head strikes first.
+    sim = Simulator(tank=tank_from_dict({'tank': {'length': 1.2, 'width': 2.0, 'depth': 1.0}}),
+                    fish=[FishSetup(x=1.0, y=1.0, yaw=0.0)], seed=1)
+    sim.fish().head.velocity = (0.4, 0.0)
+    sim.advance(1.0)
+    record = sim.bump_record()
+    assert record and record[0][1] == 0 and len(record) == sim.bumps()
+    assert all(0.0 < t <= sim.time for t, _ in record)
+
+
+def test_clearance_is_the_rigid_body_distance_to_the_nearest_wall():
+    tank = tank_from_dict({'tank': {'length': 3.0, 'width': 2.0, 'depth': 1.0}})
+    sim = Simulator(tank=tank, fish=[FishSetup(x=1.5, y=0.5, yaw=0.0)], seed=1)
+    # Lying along y = 0.5, the head 0.12 m wide: 0.44 m from the wall y = 0.
+    assert wall_bumps.clearance(sim, tank) == pytest.approx(0.5 - 0.06, abs=1e-6)
+    sim = Simulator(tank=tank, fish=[FishSetup(x=1.5, y=1.0, yaw=math.pi / 2)], seed=1)
+    # Pointing +y: the rigid links end 0.14 + 0.08 + 0.07 m behind the head's centre, 0.71 m
+    # from y = 0 (the nose is 0.86 m from y = 2; the soft fin, 0.07 m further back, is left out).
+    assert wall_bumps.clearance(sim, tank) == pytest.approx(1.0 - 0.29, abs=1e-6)
+
+
+def test_a_follow_wall_run_records_its_turns_and_groups_them():
+    run = wall_bumps.follow_wall_run(('default', 0, 30.0, 3, None, None, 3.0))
+    # From the start on the long wall the first corner is reached within 30 s.
+    assert run['turns'], 'no turn from a wall ahead in 30 s along the wall'
+    for turn in run['turns']:
+        assert turn['closest'] <= turn['clearance'] + 1e-9
+        assert turn['bumped'] == any(turn['t'] <= t <= turn['t'] + 3.0 for t, _ in run['bumps'])
+    rows = wall_bumps._bands(run['turns'], 'right', wall_bumps.RIGHT_BANDS)
+    assert sum(r['turns'] for r in rows) == len(run['turns'])
+
+
+def test_overrides_change_the_parameters_named_and_refuse_malformed_ones():
+    from aifi_behaviours.arbiter import default_params
+    params = wall_bumps.with_overrides(default_params(), {'avoid_obstacle.turn_past': 0.3})
+    assert params['avoid_obstacle'].turn_past == 0.3
+    assert params['follow_wall'] == default_params()['follow_wall']
+    assert _override('generator.offset_rate=0.2') == ('generator.offset_rate', 0.2)
+    for bad in ('offset_rate=0.2', 'generator.offset_rate', 'generator.offset_rate=nan'):
+        with pytest.raises(ValueError, match='override'):
+            _override(bad)
