@@ -85,4 +85,5 @@ def add_commands(subparsers):
                        help="a behaviour parameter to change, e.g. avoid_obstacle.turn_past=0.3")
     bumps.add_argument('--swim', action='append', default=[], metavar='GROUP.NAME=VALUE',
                        help='a swim-pattern parameter to change, e.g. generator.offset_rate=0.2')
-    bumps.add_argument('--json', default=None, help='also write the result as JSON here')
+    bumps.add_argument('--json', default=None,
+                       help='also write the result as JSON to this file (default: none)')

@@ -78,10 +78,12 @@ def follow_wall_run(job):
                          behaviour_params=with_overrides(behaviour_defaults(), behaviour),
                          swim_params=with_overrides(swim_defaults(), swim))
     fish.select('follow_wall')
-    turns, was_turning = [], False
+    turns, was_turning, near = [], False, [0, 0]
 
     def on_tick(f):
         nonlocal was_turning
+        near[0] += f.arbiter.perception.sees('right')
+        near[1] += 1
         turning = _turning_from_ahead(f.last_decision)
         if turning and not was_turning:
             seen = f.arbiter.perception
@@ -96,7 +98,8 @@ def follow_wall_run(job):
     bumps = fish.sim.bump_record()
     for turn in turns:
         turn['bumped'] = any(turn['t'] <= t <= turn['t'] + window for t, _ in bumps)
-    return {'tank': tank_name, 'start': start, 'bumps': bumps, 'turns': turns}
+    return {'tank': tank_name, 'start': start, 'bumps': bumps, 'turns': turns,
+            'wall_on_right': near[0] / max(1, near[1])}
 
 
 def _bands(turns, key, edges):
@@ -131,7 +134,8 @@ def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, wind
             links[shape] += 1
     return {'seconds': seconds, 'seed': seed, 'behaviour': behaviour or {}, 'swim': swim or {},
             'runs': [{'tank': r['tank'], 'start': r['start'], 'bumps': len(r['bumps']),
-                      'turns': len(r['turns'])} for r in runs],
+                      'turns': len(r['turns']), 'wall_on_right': r['wall_on_right']}
+                     for r in runs],
             'bumps': sum(len(r['bumps']) for r in runs), 'bumps_by_shape': links,
             'by_right_range': _bands(turns, 'right', RIGHT_BANDS),
             'by_time_since_last_turn': _bands(
