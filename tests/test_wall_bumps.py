@@ -52,3 +52,44 @@ def test_overrides_change_the_parameters_named_and_refuse_malformed_ones():
     for bad in ('offset_rate=0.2', 'generator.offset_rate', 'generator.offset_rate=nan'):
         with pytest.raises(ValueError, match='override'):
             _override(bad)
+
+
+def test_with_the_rotating_added_mass_a_cruise_turn_carries_the_fish_round_not_on():
+    """fish.added_mass_rotation: the impulse of the anisotropic added mass turns with the
+    body, so a 90 deg cruise turn brings the head round close to where it began instead of
+    carrying it on along the old course."""
+    import dataclasses
+    from aifi_sim.config import FishConfig
+    from aifi_swim_patterns.generator import SwimPatternGenerator, default_params
+
+    def carried_on(rotation):
+        tank = tank_from_dict({'tank': {'length': 20.0, 'width': 20.0, 'depth': 1.0}})
+        sim = Simulator(tank=tank, fish=[FishSetup(x=5.0, y=10.0, yaw=0.0)], seed=1,
+                        fish_config=dataclasses.replace(FishConfig(),
+                                                        added_mass_rotation=rotation))
+        generator = SwimPatternGenerator(default_params(), control_period=0.02)
+        generator.command('cruise_straight', 0.0)
+        start = None
+        while sim.time < 40.0:
+            truth = sim.ground_truth()
+            if start is None and sim.time >= 15.0:
+                generator.command('cruise_turn_left', sim.time)
+                start = truth.x
+            elif start is not None and truth.yaw >= math.pi / 2:
+                return truth.x - start
+            out = generator.update(sim.time)
+            sim.set_tail_targets('aifi', out.joints)
+            sim.step(4)
+        raise AssertionError('the turn never reached 90 deg')
+
+    with_terms, without = carried_on(True), carried_on(False)
+    # measured (seed 1): 0.06 m with the terms, 0.19 m without
+    assert with_terms < 0.1 < 0.15 < without, (with_terms, without)
+
+
+def test_fish_overrides_are_checked_against_the_fish_config():
+    from aifi_learning.commands.follow_wall import _fish_overrides
+    assert _fish_overrides(['added_mass_rotation=1']) == {'added_mass_rotation': True}
+    for bad in ('no_such_field=1', 'added_mass_rotation', 'head_mass=nan'):
+        with pytest.raises(ValueError):
+            _fish_overrides([bad])

@@ -136,7 +136,8 @@ class SimulatedFish:
                     half_length=l / 2))
             m_te = lateral[-1] / lengths[-1]   # the caudal fin's added mass per unit length
             self.reactive = hydro.ReactiveDynamics(links, m_te, dt,
-                                                   [body.mass for body in self.bodies])
+                                                   [body.mass for body in self.bodies],
+                                                   rotation=config.added_mass_rotation)
         self._drag_links = [(body._body, d.k_t, d.k_n, d.k_r, d.b_t, d.b_n)
                             for body, d in zip(self.bodies, self.drag)]
         self._drag_constants = [(d.k_t, d.k_n, d.k_r) for d in self.drag]

@@ -179,18 +179,31 @@ class ReactiveDynamics:
     resistive model's linear terms; its quadratic terms are applied as in
     :func:`apply_drag`.
 
-    Left out, together: the rotation of the anisotropic impulse, that is the
-    rotating-frame terms of ``-d/dt(m_lat v n + m_ax u t)``, ``(m_lat - m_ax) omega
-    (u n + v t)``, and the Munk moment ``-(m_lat - m_ax) u v`` with which they keep the
-    water's energy in balance. Evaluated explicitly at the start of a step the former
-    left a spurious mean drag of first order in the time step (the cruise speed moved
-    by 15 % between 200 and 800 Hz physics); the Munk moment without them did work
-    that nothing took back, and waves at the edge of the learner's ranges then spun
-    the fish up until the step diverged (14 of 120 random cruise waves).
+    Left out by default: the rotation of the anisotropic impulse. With ``rotation``
+    (``FishConfig.added_mass_rotation``) each link also gets the rotating-frame terms
+    of its added mass and the Munk moment (Kirchhoff's equations of a body in a fluid,
+    in the link's axes)::
+
+        F_t += (m_lat - m_ax) omega v,   F_n += (m_lat - m_ax) omega u,
+        tau += -(m_lat - m_ax) u v                       (the Munk moment).
+
+    With the explicit axial force above the correction is then ``d/dt((m_lat - m_ax)
+    u t)``: a turning link's impulse swings round with it, so a slender body goes where
+    it points, and the Munk moment keeps the water's energy in balance (alone it did
+    work that nothing took back and spun fish up). Without them the heavy head's lateral
+    added mass acts as if it were isotropic whenever the fish turns: it slides on like a
+    puck (a 90 deg cruise turn carries the head 0.19 m on, against 0.06 m with them)
+    and its heading weathervanes back onto the old course, which is what the behaviour
+    layer's corner turns fight. They are evaluated at the start of each step: the
+    hand-tuned cruise then swims 0.152, 0.146 and 0.143 m/s at 200, 400 and 800 Hz
+    physics (first order in the step). Not yet the default: with them the hand-tuned
+    wave's stride falls to 0.39 L, below a fish's, and some larger waves lose their
+    speed at 3 Hz, so the patterns are to be re-derived first.
     """
 
-    def __init__(self, links, m_te, dt, masses):
+    def __init__(self, links, m_te, dt, masses, rotation=False):
         self.links = links
+        self.rotation = rotation
         self.m_te = m_te
         self.dt = dt
         self.masses = masses             # the pymunk bodies' masses (m + m_lat)
@@ -230,6 +243,7 @@ class ReactiveDynamics:
             dt = self.dt
             a_x, a_y = (cm_x - previous[0]) / dt, (cm_y - previous[1]) / dt
         constants = self._constants
+        rotation = self.rotation
         last = len(handles) - 1
         head_forward = None
         i = 0
@@ -248,6 +262,10 @@ class ReactiveDynamics:
             f_t = excess * (c * a_x + s * a_y) - (k_t * abs_u + k_f * _sqrt(abs_u)) * u
             f_n = -k_n * abs(v) * v
             torque = -k_r * abs(omega) * omega
+            if rotation:
+                f_t += excess * omega * v
+                f_n += excess * omega * u
+                torque -= excess * u * v
             if i == last and u > 0.0:   # the fin's edge trails only while it moves forward
                 half = self.links[i].half_length
                 m_te = self.m_te

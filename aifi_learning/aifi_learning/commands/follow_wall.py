@@ -40,8 +40,9 @@ def wall_bumps(args):
         raise ValueError(f'--seconds must be a positive number, not {args.seconds}')
     behaviour = dict(_override(text) for text in args.behaviour)
     swim = dict(_override(text) for text in args.swim)
-    result = run(args.seconds, args.seed, args.workers, behaviour, swim)
-    corners = corner_entries(args.seed, args.workers, behaviour, swim)
+    fish = _fish_overrides(args.fish)
+    result = run(args.seconds, args.seed, args.workers, behaviour, swim, fish=fish)
+    corners = corner_entries(args.seed, args.workers, behaviour, swim, fish=fish)
     print(render(result, corners))
     if args.json:
         atomic_write(Path(args.json), json.dumps(
@@ -49,6 +50,24 @@ def wall_bumps(args):
             indent=1, default=float) + '\n')
         print(f'wrote {args.json}')
     return 0
+
+
+def _fish_overrides(texts):
+    """'name=value' FishConfig fields (a bool as 0/1), checked against FishConfig."""
+    import dataclasses
+    from aifi_sim.config import FishConfig
+    fields = {f.name: f for f in dataclasses.fields(FishConfig)}
+    out = {}
+    for text in texts:
+        name, sep, value = text.partition('=')
+        if not sep or name not in fields:
+            raise ValueError(f'a --fish override is a FishConfig field=value, not {text!r}')
+        number = float(value)
+        if not math.isfinite(number):
+            raise ValueError(f'--fish {name} is not a finite number: {value!r}')
+        out[name] = bool(number) if isinstance(getattr(FishConfig(), name), bool) else number
+    dataclasses.replace(FishConfig(), **out)   # its range checks name what is wrong
+    return out
 
 
 def _override(text):
@@ -85,5 +104,8 @@ def add_commands(subparsers):
                        help="a behaviour parameter to change, e.g. avoid_obstacle.turn_past=0.3")
     bumps.add_argument('--swim', action='append', default=[], metavar='GROUP.NAME=VALUE',
                        help='a swim-pattern parameter to change, e.g. generator.offset_rate=0.2')
+    bumps.add_argument('--fish', action='append', default=[], metavar='NAME=VALUE',
+                       help='a simulated-fish setting to change, e.g. added_mass_rotation=1 '
+                            '(default: none)')
     bumps.add_argument('--json', default=None,
                        help='also write the result as JSON to this file (default: none)')

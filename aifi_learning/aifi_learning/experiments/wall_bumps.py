@@ -24,8 +24,9 @@ import statistics
 
 from aifi_behaviours.arbiter import default_params as behaviour_defaults
 from aifi_msgs_py.enums import Behaviour, SwimPattern
+from aifi_sim.config import FishConfig
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank, tank_from_dict
-from aifi_sim.world import FishSetup
+from aifi_sim.world import FishSetup, Simulator
 from aifi_swim_patterns.generator import default_params as swim_defaults
 
 from aifi_learning.experiments.worker_pool import WorkerPool
@@ -50,6 +51,15 @@ def with_overrides(defaults, overrides):
     return params
 
 
+def _fish(tank, start, seed, behaviour, swim, fish):
+    """An in-process fish on follow-wall, with the overrides (``fish``: FishConfig fields)."""
+    config = dataclasses.replace(FishConfig(), **(fish or {}))
+    sim = Simulator(tank=tank, fish=[start], seed=seed, fish_config=config)
+    return InProcessFish(sim=sim, seed=seed,
+                         behaviour_params=with_overrides(behaviour_defaults(), behaviour),
+                         swim_params=with_overrides(swim_defaults(), swim))
+
+
 def clearance(sim, tank, name='aifi'):
     """Smallest distance of the head's and rigid links' corners to the tank's walls (m)."""
     nearest = math.inf
@@ -70,13 +80,13 @@ def _turning_from_ahead(decision):
 
 def follow_wall_run(job):
     """One run: ``job`` = (tank name, start index, seconds, seed, behaviour overrides, swim
-    overrides, window). Returns its bumps and its turns from a wall ahead."""
-    tank_name, start, seconds, seed, behaviour, swim, window = job
+    overrides, window[, fish overrides]). Returns its bumps and its turns from a wall
+    ahead."""
+    tank_name, start, seconds, seed, behaviour, swim, window = job[:7]
     tank = load_tank(TANKS[tank_name])
     x, y, yaw = STARTS[start]
-    fish = InProcessFish(tank=tank, start=FishSetup(x=x, y=y, yaw=yaw), seed=seed,
-                         behaviour_params=with_overrides(behaviour_defaults(), behaviour),
-                         swim_params=with_overrides(swim_defaults(), swim))
+    fish = _fish(tank, FishSetup(x=x, y=y, yaw=yaw), seed, behaviour, swim,
+                 job[7] if len(job) > 7 else None)
     fish.select('follow_wall')
     turns, was_turning, near = [], False, [0, 0]
 
@@ -115,9 +125,10 @@ def _bands(turns, key, edges):
     return rows
 
 
-def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, window=3.0):
+def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, window=3.0,
+               fish=None):
     """Every start in every tank of :data:`TANKS`; the bumps, and the turns grouped."""
-    jobs = [(tank, start, seconds, seed, behaviour, swim, window)
+    jobs = [(tank, start, seconds, seed, behaviour, swim, window, fish)
             for tank in TANKS for start in range(len(STARTS))]
     pool = WorkerPool(workers)
     try:
@@ -133,6 +144,7 @@ def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, wind
         for _, shape in run['bumps']:
             links[shape] += 1
     return {'seconds': seconds, 'seed': seed, 'behaviour': behaviour or {}, 'swim': swim or {},
+            'fish': fish or {},
             'runs': [{'tank': r['tank'], 'start': r['start'], 'bumps': len(r['bumps']),
                       'turns': len(r['turns']), 'wall_on_right': r['wall_on_right']}
                      for r in runs],
@@ -145,17 +157,16 @@ def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, wind
 def corner_run(job):
     """Follow a 2.4 m stretch of wall into an inside corner of a 6 x 4 m tank from ``gap``
     (right IR, m) and ``heading`` (rad, + away from the wall); the corner turn's numbers."""
-    gap, heading, seed, behaviour, swim = job
+    gap, heading, seed, behaviour, swim = job[:5]
     tank = tank_from_dict({'tank': {'length': 6.0, 'width': 4.0, 'depth': 1.0}})
-    fish = InProcessFish(tank=tank, start=FishSetup(x=3.6, y=gap + 0.06, yaw=heading),
-                         seed=seed,
-                         behaviour_params=with_overrides(behaviour_defaults(), behaviour),
-                         swim_params=with_overrides(swim_defaults(), swim))
+    fish = _fish(tank, FishSetup(x=3.6, y=gap + 0.06, yaw=heading), seed, behaviour, swim,
+                 job[5] if len(job) > 5 else None)
     fish.select('follow_wall')
     record = {'gap': gap, 'heading': heading, 'start': None, 'closest': math.inf}
 
     def on_tick(f):
-        if record['start'] is None and _turning_from_ahead(f.last_decision):
+        near_corner = tank.length - f.sim.ground_truth().x < 0.8   # not a turn on the way
+        if record['start'] is None and near_corner and _turning_from_ahead(f.last_decision):
             record['start'] = f.sim.time
             record['right'] = f.arbiter.perception.ranges['right']
         if record['start'] is None:
@@ -167,7 +178,7 @@ def corner_run(job):
             if f'new_wall_{mark}s' not in record and after >= mark:
                 # the new wall is x = 6 (on the right after the left turn)
                 record[f'new_wall_{mark}s'] = tank.length - f.sim.ground_truth().x - 0.06
-    fish.run(20.0, on_tick=on_tick)
+    fish.run(60.0, on_tick=on_tick)
     start = record['start']
     record['bumped'] = start is not None and any(
         start <= t <= start + 6.0 for t, _ in fish.sim.bump_record())
@@ -175,9 +186,9 @@ def corner_run(job):
 
 
 def corner_entries(seed=1, workers=2, behaviour=None, swim=None,
-                   gaps=(0.26, 0.30, 0.34), headings=(-0.06, 0.0, 0.06), seeds=2):
+                   gaps=(0.26, 0.30, 0.34), headings=(-0.06, 0.0, 0.06), seeds=2, fish=None):
     """:func:`corner_run` over ``gaps`` x ``headings`` x ``seeds`` seeds from ``seed``."""
-    jobs = [(gap, heading, seed + k, behaviour, swim)
+    jobs = [(gap, heading, seed + k, behaviour, swim, fish)
             for gap in gaps for heading in headings for k in range(seeds)]
     pool = WorkerPool(workers)
     try:
