@@ -21,6 +21,16 @@ def test_summary_differences_sees_a_changed_number_and_ignores_wall_times():
     assert 'stages.lap.extra: only in actual' in summary_differences(a, b)
 
 
+def test_the_recorded_log_s_message_count_is_not_compared_but_every_other_topic_s_is():
+    def topics(rosout, imu):
+        return {'stages': {'lap': {'recorded_topics': {
+            '/rosout': {'type': 'rcl_interfaces/msg/Log', 'messages': rosout},
+            '/aifi/imu': {'type': 'sensor_msgs/msg/Imu', 'messages': imu}}}}}
+    assert summary_differences(topics(10, 500), topics(11, 500)) == []
+    assert summary_differences(topics(10, 500), topics(10, 501)) == [
+        'stages.lap.recorded_topics./aifi/imu.messages: 500 != 501']
+
+
 @pytest.mark.slow
 def test_the_main_job_reproduces_the_committed_summary(repo_root, tmp_path):
     committed = json.loads((repo_root / 'docs' / 'results' / 'summary.json').read_text())

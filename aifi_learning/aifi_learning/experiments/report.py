@@ -150,9 +150,11 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     return summary
 
 
-# What differs between two runs of the same job by their nature: wall-clock times, and the
-# paths of the files written (they name the run's own folder).
-UNREPRODUCIBLE = ('wall_s', 'q_table', 'recording')
+# What differs between two runs of the same job by their nature: wall-clock times, the
+# paths of the files written (they name the run's own folder), and the recorded /rosout
+# log, whose number of messages the seed does not fix (nodes log there on wall-clock
+# events too: a fresh clone gave 11 where the committed run had 10, every other field equal).
+UNREPRODUCIBLE = ('wall_s', 'q_table', 'recording', '/rosout')
 
 
 def summary_differences(expected, actual, path='', rel=1e-9):
