@@ -9,6 +9,9 @@
   runs side by side on one machine then do not hear each other.
 * ``ros_context``: a fresh ``rclpy.context.Context`` per test, as in rclpy's
   own tests. Tests that use it are marked ``ros`` automatically.
+* ``full_main_job``: the full main job (``aifi report``), started in the background as
+  soon as the tests are collected if a selected test is marked ``full_main_job``, so that
+  the suite runs while it does; the marked tests run last (see ``main_job_run.py``).
 """
 
 import os
@@ -23,6 +26,7 @@ TESTS_DIR = Path(__file__).resolve().parent
 if str(TESTS_DIR) not in sys.path:
     sys.path.insert(0, str(TESTS_DIR))
 
+import main_job_run  # noqa: E402
 import rostest_utils  # noqa: E402
 
 REPO_ROOT = TESTS_DIR.parent
@@ -83,3 +87,32 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if 'ros_context' in getattr(item, 'fixturenames', ()):
             item.add_marker(pytest.mark.ros)
+    # The tests that wait for the full main job go last, so that the rest of the suite runs
+    # while the job does (the order of the others is unchanged).
+    items.sort(key=lambda item: item.get_closest_marker(main_job_run.MARKER) is not None)
+
+
+_MAIN_JOB = pytest.StashKey()
+
+
+def pytest_collection_finish(session):
+    """Start the full main job now if a selected test needs it (it runs beside the suite)."""
+    if session.config.option.collectonly:
+        return
+    if any(item.get_closest_marker(main_job_run.MARKER) for item in session.items):
+        session.config.stash[_MAIN_JOB] = main_job_run.MainJobRun()
+
+
+def pytest_unconfigure(config):
+    run = config.stash.get(_MAIN_JOB, None)
+    if run is not None:
+        run.stop()
+
+
+@pytest.fixture(scope='session')
+def full_main_job(request):
+    """The session's one run of the full main job (a ``main_job_run.MainJobRun``)."""
+    run = request.config.stash.get(_MAIN_JOB, None)
+    if run is None:    # not started at collection (a test not marked asked for it)
+        run = request.config.stash[_MAIN_JOB] = main_job_run.MainJobRun()
+    return run

@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+import main_job_run
 from aifi_learning.experiments.border_learning import (BorderLearningConfig, BorderTrainer,
                                                        rms_ratio)
 from aifi_learning.experiments.checkpoints import CheckpointError
@@ -133,15 +134,29 @@ def test_learn_border_command_refuses_bad_input(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_the_default_300_trip_run_makes_the_shipped_table_and_its_error_falls():
+@pytest.mark.full_main_job
+@pytest.mark.timeout(main_job_run.WAIT_TIMEOUT_S)
+def test_the_default_300_trip_run_makes_the_shipped_table_and_its_error_falls(full_main_job):
     """``aifi learn-border --trips 300 --seed 0`` (about 80 s): the table it learns is the
     shipped one, bit for bit; follow-wall is greedy where the wall is on the right (states 2
     and 3 of Table 6.1); and the RMS error of the last 50 trips is below that of the first 50.
-    The issue's 40 % is not reached (58 % here; the README has six seeds and the reasons)."""
+    The issue's 40 % is not reached (58 % here; the README has six seeds and the reasons).
+
+    The run is the main job's second stage (``aifi report`` at its default sizes: a
+    ``BorderTrainer`` of ``BorderLearningConfig(trips=300, steps=50, seed=0)``, the default
+    configuration), which the suite runs once for every test that needs it
+    (tests/main_job_run.py). The trainer here resumes the report's checkpoint with the
+    default configuration, which it refuses if the run was made with other settings, and
+    finds all 300 trips done."""
     from importlib import resources
     from aifi_cognitive.q_learning import load_q_table
-    trainer = BorderTrainer(BorderLearningConfig(), None, log=lambda *_: None)
-    trainer.run()
+    args = main_job_run.ARGS
+    assert (args['trips'], args['steps'], args['seed']) == (300, 50, 0)
+    trainer = BorderTrainer(BorderLearningConfig(), full_main_job.wait(), log=lambda *_: None)
+    assert trainer.done and len(trainer.records) == 300
+    table, table_meta = load_q_table(trainer.q_table_path)   # the table the run wrote
+    assert table.q.tolist() == trainer.learner.q.tolist()
+    assert table_meta['command'] == trainer.config.command()
     shipped, meta = load_q_table(resources.files('aifi_cognitive') / 'data' / 'border_q_table.json')
     assert meta['command'] == trainer.config.command()
     assert trainer.learner.q.tolist() == shipped.q.tolist()

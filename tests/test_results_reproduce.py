@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from aifi_learning.experiments.report import run_main_job, summary_differences
+import main_job_run
+from aifi_learning.experiments.report import summary_differences
 
 
 def test_summary_differences_sees_a_changed_number_and_ignores_wall_times():
@@ -32,10 +33,17 @@ def test_the_recorded_log_s_message_count_is_not_compared_but_every_other_topic_
 
 
 @pytest.mark.slow
-def test_the_main_job_reproduces_the_committed_summary(repo_root, tmp_path):
+@pytest.mark.full_main_job
+# The first test to wait for the job may wait for all of it (about 3 minutes alone).
+@pytest.mark.timeout(main_job_run.WAIT_TIMEOUT_S)
+def test_the_main_job_reproduces_the_committed_summary(repo_root, full_main_job):
+    """``make run``'s command (``aifi report``, every size its default) gives the committed
+    ``docs/results/summary.json``. The job is the full one, run once per session in the
+    background from collection on (tests/main_job_run.py), so the suite does not wait for
+    it; this test waits for it to end and compares."""
     committed = json.loads((repo_root / 'docs' / 'results' / 'summary.json').read_text())
-    run_main_job(tmp_path / 'report', log=lambda *_: None)
-    produced = json.loads((tmp_path / 'report' / 'summary.json').read_text())
+    assert full_main_job.command[3:] == ['report', '--out', str(full_main_job.out)]
+    produced = full_main_job.summary()
     assert summary_differences(committed, produced) == [], \
         'the main job no longer gives the committed results: run `make run`, copy its ' \
         'summary.json to docs/results/ and regenerate the docs with `aifi docs`'

@@ -1,9 +1,15 @@
 """The chapter's sharp-turn protocol in-process (issue 5): 50 episodes, m = 30, k = 3,
-from the hand-tuned turn (about 45 deg). About 40 s on two cores."""
+from the hand-tuned turn (about 45 deg). About 40 s on two cores (run once per session, as
+the main job's first stage: tests/main_job_run.py)."""
+
+import dataclasses
+import json
 
 import numpy as np
 import pytest
 
+import main_job_run
+from aifi_learning.algorithms.policy_gradient import PGHistory
 from aifi_learning.experiments.swim_learning import learn_sharp_turn
 from aifi_learning.experiments.swim_objectives import OBJECTIVES
 
@@ -11,9 +17,22 @@ BOUNDS = OBJECTIVES['sharp_turn'].bounds
 
 
 @pytest.mark.slow
-def test_the_chapters_protocol_raises_the_turn_1_8_times_and_levels_off():
-    learner, history, wall = learn_sharp_turn(episodes=50, trials=30, repeats=3, seed=0,
-                                              log=lambda *a: None)
+@pytest.mark.full_main_job
+@pytest.mark.timeout(main_job_run.WAIT_TIMEOUT_S)
+def test_the_chapters_protocol_raises_the_turn_1_8_times_and_levels_off(full_main_job):
+    """The chapter's protocol, 50 episodes of m = 30, k = 3 from seed 0: the run is the main
+    job's first stage (``aifi report`` at its default sizes: ``learn_swim_pattern`` on the
+    sharp turn, in-process on every core, the same call as ``learn_sharp_turn(episodes=50,
+    trials=30, repeats=3, seed=0)``), which the suite runs once for every test that needs it
+    (tests/main_job_run.py); its history is read back from the report's
+    ``sharp_turn_learning.json``."""
+    args = main_job_run.ARGS
+    assert (args['pg_episodes'], args['trials'], args['repeats'], args['seed'],
+            args['workers']) == (50, 30, 3, 0, None)
+    record = json.loads((full_main_job.wait() / 'sharp_turn_learning.json').read_text())
+    assert record['objective'] == 'sharp_turn' and record['via'] == 'in-process'
+    history = PGHistory(**{f.name: record[f.name] for f in dataclasses.fields(PGHistory)})
+    wall = record['wall_s']
     payoffs = np.asarray(history.payoffs)
     assert len(payoffs) >= 30
     assert 40.0 <= payoffs[0] <= 70.0                         # the hand-tuned start
