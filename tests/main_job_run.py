@@ -50,15 +50,15 @@ JOB_TIMEOUT_S = 900.0
 WAIT_TIMEOUT_S = JOB_TIMEOUT_S + 60
 
 
-def _background():
-    """In the child before exec: a lower priority, and SIGKILL if pytest ends without
-    stopping it (Linux)."""
-    os.nice(NICENESS)
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+# Runs the job at a lower priority, SIGKILLed if pytest ends without stopping it (Linux:
+# PR_SET_PDEATHSIG): set by a launcher that then execs the job (the niceness and the
+# death signal survive exec), not by preexec_fn, which can deadlock in a threaded parent.
+_LAUNCHER = ('import os, signal, sys\n'
+             f'os.nice({NICENESS})\n'
+             'if sys.platform == "linux":\n'
+             '    import ctypes\n'
+             '    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)\n'
+             'os.execv(sys.executable, [sys.executable, *sys.argv[1:]])\n')
 
 
 class MainJobRun:
@@ -73,10 +73,9 @@ class MainJobRun:
         self.started = time.monotonic()
         with open(self.log_path, 'wb') as log:
             self.process = subprocess.Popen(
-                self.command, cwd=self.folder, env=ros_subprocess_env(),
-                stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                start_new_session=True,
-                preexec_fn=_background if sys.platform == 'linux' else None)
+                [sys.executable, '-c', _LAUNCHER, *self.command[1:]], cwd=self.folder,
+                env=ros_subprocess_env(), stdin=subprocess.DEVNULL, stdout=log,
+                stderr=subprocess.STDOUT, start_new_session=True)
 
     def _log_tail(self, lines=40):
         try:
