@@ -46,7 +46,7 @@ class FollowWallParams:
         2.0, 0.0, 10.0, 'seconds of straight swimming after a veer before the heading is '
         'taken for the course: the crab dies out and the head weathervanes back meanwhile')
     speed: float = setting(
-        0.28, 0.05, 1.0, 'swimming speed assumed when the right IR rate is read as the angle '
+        0.245, 0.05, 1.0, 'swimming speed assumed when the right IR rate is read as the angle '
         'of the course to the wall (m/s; the cruise speed: the fish cannot measure its own)')
     search_after: float = setting(
         6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '

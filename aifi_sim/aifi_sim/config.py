@@ -46,10 +46,10 @@ class FishConfig:
         1.0, 0.0, 2.0, 'reactive model: C in the lateral added mass per unit length '
         'C rho pi h^2 / 4 of a section of span h (1: slender-body theory, Lighthill 1960)')
     added_mass_rotation: bool = option(
-        False, "reactive model: also the rotating-frame terms of each link's anisotropic "
-        'added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a turning fish '
-        'then goes where it points instead of sliding on. Off until the hand-tuned patterns '
-        'and the learned results are re-derived with it (docs/physics.md)')
+        True, "reactive model: the rotating-frame terms of the head's and rigid links' "
+        'anisotropic added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a '
+        'turning fish goes where it points. Off, it slides on like a puck after a turn '
+        '(kept for comparison)')
     axial_added_mass_ratio: float = setting(
         0.08, 0.0, 0.5, 'reactive model: added mass along a link as a fraction of the water it '
         'displaces (a prolate spheroid of fineness ratio 4: about 0.08, Lamb 1932)')

@@ -179,29 +179,28 @@ class ReactiveDynamics:
     resistive model's linear terms; its quadratic terms are applied as in
     :func:`apply_drag`.
 
-    Left out by default: the rotation of the anisotropic impulse. With ``rotation``
-    (``FishConfig.added_mass_rotation``) each link also gets the rotating-frame terms
-    of its added mass and the Munk moment (Kirchhoff's equations of a body in a fluid,
-    in the link's axes)::
+    With ``rotation`` (``FishConfig.added_mass_rotation``, on by default) the head and
+    the rigid tail links also get the rotating-frame terms of their added mass and the
+    Munk moment (Kirchhoff's equations of a body in a fluid, in the link's axes)::
 
         F_t += (m_lat - m_ax) omega v,   F_n += (m_lat - m_ax) omega u,
         tau += -(m_lat - m_ax) u v                       (the Munk moment).
 
     With the explicit axial force above the correction is then ``d/dt((m_lat - m_ax)
-    u t)``: a turning link's impulse swings round with it, so a slender body goes where
-    it points, and the Munk moment keeps the water's energy in balance (alone it did
-    work that nothing took back and spun fish up). Without them the heavy head's lateral
-    added mass acts as if it were isotropic whenever the fish turns: it slides on like a
-    puck (a 90 deg cruise turn carries the head 0.19 m on, against 0.06 m with them)
-    and its heading weathervanes back onto the old course, which is what the behaviour
-    layer's corner turns fight. They are evaluated at the start of each step: the
-    hand-tuned cruise then swims 0.152, 0.146 and 0.143 m/s at 200, 400 and 800 Hz
-    physics (first order in the step). Not yet the default: with them the hand-tuned
-    wave's stride falls to 0.39 L, below a fish's, and some larger waves lose their
-    speed at 3 Hz, so the patterns are to be re-derived first.
+    u t)``: a turning link's impulse swings round with it, so the body goes where it
+    points, and the Munk moment keeps the water's energy in balance (alone it did work
+    that nothing took back and spun fish up). Without them the heavy head's lateral
+    added mass acts as if it were isotropic whenever the fish turns: it slides on like
+    a puck and its heading weathervanes back onto the old course.
+    Not on the caudal fin: there the flow leaves the trailing edge and the fin's
+    impulse is shed into the wake, which the trailing-edge term above models (Lighthill
+    1971); the fin's potential-flow terms on top of it (measured) made a held C-bend
+    turn the fish back the other way, the hand-tuned sharp turn ending at -22 deg
+    instead of +55. The terms are evaluated at the start of each step; the cruise speed
+    converges with the step (tests/test_reactive_hydro.py).
     """
 
-    def __init__(self, links, m_te, dt, masses, rotation=False):
+    def __init__(self, links, m_te, dt, masses, rotation=True):
         self.links = links
         self.rotation = rotation
         self.m_te = m_te
@@ -262,7 +261,7 @@ class ReactiveDynamics:
             f_t = excess * (c * a_x + s * a_y) - (k_t * abs_u + k_f * _sqrt(abs_u)) * u
             f_n = -k_n * abs(v) * v
             torque = -k_r * abs(omega) * omega
-            if rotation:
+            if rotation and i != last:   # (the fin's section sheds its impulse: below)
                 f_t += excess * omega * v
                 f_n += excess * omega * u
                 torque -= excess * u * v

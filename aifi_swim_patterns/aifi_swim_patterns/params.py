@@ -25,8 +25,8 @@ class CruiseParams:
     """The travelling body wave y(x, t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)."""
 
     frequency: float = setting(0.8, 0.3, 3.0, 'tail-beat frequency f (Hz)')
-    c1: float = setting(0.135, 0.0, 1.0, 'linear amplitude coefficient c1 of the body wave (m/m)')
-    c2: float = setting(0.86, 0.0, 6.0, 'quadratic amplitude coefficient c2 of the body wave (1/m)')
+    c1: float = setting(0.149, 0.0, 1.0, 'linear amplitude coefficient c1 of the body wave (m/m)')
+    c2: float = setting(0.946, 0.0, 6.0, 'quadratic amplitude coefficient c2 of the body wave (1/m)')
     wave_number: float = setting(8.0, 0.0, 30.0, 'body wave number k (rad/m)')
 
 

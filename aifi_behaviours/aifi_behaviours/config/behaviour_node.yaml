@@ -55,7 +55,7 @@
       # seconds of straight swimming after a veer before the heading is taken for the course: the crab dies out and the head weathervanes back meanwhile [0, 10]
       settle_time: 2.0
       # swimming speed assumed when the right IR rate is read as the angle of the course to the wall (m/s; the cruise speed: the fish cannot measure its own) [0.05, 1]
-      speed: 0.28
+      speed: 0.245
       # dead band around the appointed distance (m) [0, 0.15]
       tolerance: 0.025
       # weight of the gyro yaw rate (s/rad): turning away from the wall counts as drifting away, so the swing is caught before the tail swings in [0, 2]

@@ -14,8 +14,8 @@
       added_mass_coefficient: 1.0
       # resistive model: water moved with each link, as a fraction of its mass, folded into mass and inertia; both models: the vertical model's added mass [0, 3]
       added_mass_ratio: 0.5
-      # reactive model: also the rotating-frame terms of each link's anisotropic added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a turning fish then goes where it points instead of sliding on. Off until the hand-tuned patterns and the learned results are re-derived with it (docs/physics.md)
-      added_mass_rotation: false
+      # reactive model: the rotating-frame terms of the head's and rigid links' anisotropic added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a turning fish goes where it points. Off, it slides on like a puck after a turn (kept for comparison)
+      added_mass_rotation: true
       # reactive model: added mass along a link as a fraction of the water it displaces (a prolate spheroid of fineness ratio 4: about 0.08, Lamb 1932) [0, 0.5]
       axial_added_mass_ratio: 0.08
       # battery capacity (A h) [0.1, 50]
