@@ -33,7 +33,7 @@ def test_clearance_is_the_rigid_body_distance_to_the_nearest_wall():
 
 
 def test_a_follow_wall_run_records_its_turns_and_groups_them():
-    run = wall_bumps.follow_wall_run(('default', 0, 30.0, 3, None, None, 3.0))
+    run = wall_bumps.follow_wall_run(('default', 0, 30.0, 3, None, None, 3.0, None))
     # From the start on the long wall the first corner is reached within 30 s.
     assert run['turns'], 'no turn from a wall ahead in 30 s along the wall'
     for turn in run['turns']:

@@ -80,13 +80,11 @@ def _turning_from_ahead(decision):
 
 def follow_wall_run(job):
     """One run: ``job`` = (tank name, start index, seconds, seed, behaviour overrides, swim
-    overrides, window[, fish overrides]). Returns its bumps and its turns from a wall
-    ahead."""
-    tank_name, start, seconds, seed, behaviour, swim, window = job[:7]
+    overrides, window, fish overrides). Returns its bumps and its turns from a wall ahead."""
+    tank_name, start, seconds, seed, behaviour, swim, window, fish_overrides = job
     tank = load_tank(TANKS[tank_name])
     x, y, yaw = STARTS[start]
-    fish = _fish(tank, FishSetup(x=x, y=y, yaw=yaw), seed, behaviour, swim,
-                 job[7] if len(job) > 7 else None)
+    fish = _fish(tank, FishSetup(x=x, y=y, yaw=yaw), seed, behaviour, swim, fish_overrides)
     fish.select('follow_wall')
     turns, was_turning, near = [], False, [0, 0]
 
@@ -157,10 +155,10 @@ def wall_bumps(seconds=100.0, seed=3, workers=2, behaviour=None, swim=None, wind
 def corner_run(job):
     """Follow a 2.4 m stretch of wall into an inside corner of a 6 x 4 m tank from ``gap``
     (right IR, m) and ``heading`` (rad, + away from the wall); the corner turn's numbers."""
-    gap, heading, seed, behaviour, swim = job[:5]
+    gap, heading, seed, behaviour, swim, fish_overrides = job
     tank = tank_from_dict({'tank': {'length': 6.0, 'width': 4.0, 'depth': 1.0}})
     fish = _fish(tank, FishSetup(x=3.6, y=gap + 0.06, yaw=heading), seed, behaviour, swim,
-                 job[5] if len(job) > 5 else None)
+                 fish_overrides)
     fish.select('follow_wall')
     record = {'gap': gap, 'heading': heading, 'start': None, 'closest': math.inf}
 
