@@ -70,7 +70,7 @@ def test_a_wall_ahead_is_turned_from_by_the_compass_then_the_new_heading_held():
     wall = p.corner_angle        # following the wall at 0 rad, the next runs corner_angle round
     # A wall: still in view once the turn is past narrow_angle; the turn goes on, whatever the
     # front IR says, until the compass is turn_past beyond the next wall's direction.
-    yaws = [0.0, 0.3, p.narrow_angle + 0.1, wall, wall + p.turn_past - 0.02]
+    yaws = [0.0, 0.3, p.narrow_angle + 0.1, wall - 0.1, wall + p.turn_past - 0.02]
     fronts = [0.3, 0.3, 0.35, 0.4, 0.4]
     assert _turn(reflex, p, [(0.1 * i, f, y) for i, (f, y) in enumerate(zip(fronts, yaws))]) == \
         [P.CRUISE_TURN_LEFT] * 5
@@ -127,7 +127,7 @@ def test_a_corner_met_at_the_edge_of_the_ir_range_is_a_wall_not_a_post():
     lost_at = math.acos(edge / 0.4) + 0.05     # out of view just after a flat wall would be
     assert lost_at < p.narrow_angle
     out = _turn(reflex, p, [(0.0, edge, 0.0), (0.1, 0.4, lost_at), (0.2, 0.4, p.narrow_angle),
-                            (0.3, 0.4, p.narrow_angle + 0.2), (0.4, 0.4, wall)])
+                            (0.3, 0.4, p.narrow_angle + 0.2), (0.4, 0.4, wall - 0.05)])
     assert out == [P.CRUISE_TURN_LEFT] * 5     # on to the next wall, not ended as a post
     assert _turn(reflex, p, [(0.5, 0.4, wall + p.turn_past + 0.01)]) != [P.CRUISE_TURN_LEFT]
     assert reflex.course == pytest.approx(wall)
@@ -138,6 +138,44 @@ def test_a_corner_met_at_the_edge_of_the_ir_range_is_a_wall_not_a_post():
     assert out == [P.CRUISE_TURN_LEFT, P.CRUISE_TURN_LEFT, P.CRUISE_STRAIGHT]
     assert reflex.course == 0.0
 
+
+
+def test_a_corner_met_pointing_into_the_turn_leaves_the_view_sooner_and_is_still_a_wall():
+    """The beam leaves a flat next wall once the compass is acos(front cos(theta0) / range)
+    round from the wall followed, theta0 the compass's angle into the turn at its start: a
+    fish already pointing 0.3 rad into the turn loses it after a turn shorter than a fish
+    square to the wall would, and that is no post. (Judged from the turn alone, 0.5 rad of it
+    before narrow_angle, it was taken for one: 14 of about 100 corner turns in the default
+    tank, which has none.)"""
+    p = default_params()['avoid_obstacle']
+    theta0, front = 0.3, 0.3
+    lost = math.acos(front * math.cos(theta0) / 0.4)
+    assert lost - theta0 < p.narrow_angle     # judged by the turn alone it would be narrow
+    for after, narrow in ((0.03, False), (-0.25, True)):
+        reflex = behaviours.AvoidObstacle()
+        out = _turn(reflex, p, [(0.0, front, theta0), (0.1, 0.4, lost + after),
+                                (0.2, 0.4, theta0 + p.narrow_angle + 0.01)])
+        assert reflex.turn is None if narrow else reflex.turn.narrow is False
+        assert out[:2] == [P.CRUISE_TURN_LEFT] * 2
+        assert (out[2] is not P.CRUISE_TURN_LEFT) == narrow
+
+
+def test_the_wall_ahead_is_judged_by_the_compass_as_it_reads_not_its_average():
+    """Mid-veer into the wall followed (course 0), the beat-averaged heading still says the
+    fish points along it while the compass points 0.4 rad into it: the wall ahead is the one
+    followed, and the turn is back along it, not on to a corner's next wall."""
+    p = default_params()['avoid_obstacle']
+    s = Perception()
+    for i in range(20):                       # 2 s at 0.1 rad off the wall, then a quick veer in
+        s.add_imu(0.1 * i, 0.1)
+    s.add_imu(2.0, -0.4)
+    assert s.mean_yaw(p.heading_window) > -p.same_wall_angle    # the average: a corner
+    s.add_ir('front', 2.0, 0.3)
+    for dt in (0.2, 0.1, 0.0):
+        s.add_ir('right', 2.0 - dt, 0.3)
+    reflex = behaviours.AvoidObstacle()
+    assert reflex(s, 2.0, p, course=0.0) is P.CRUISE_TURN_LEFT
+    assert reflex.turn.wall == 0.0            # back along the wall followed
 
 def test_no_tight_turn_away_from_a_near_side_wall():
     p = default_params()['avoid_obstacle']

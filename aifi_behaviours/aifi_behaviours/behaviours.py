@@ -12,6 +12,7 @@ parameters (:mod:`aifi_behaviours.params`), and return a
 Signs: yaw is counter-clockwise, so turning left increases it.
 """
 
+import dataclasses
 import math
 import random
 
@@ -46,6 +47,20 @@ def avoid_obstacle(seen, p, sides=('left', 'right')):
     return None
 
 
+@dataclasses.dataclass
+class _Turn:
+    """A turn away from a wall ahead, as :class:`AvoidObstacle` commits to it."""
+
+    pattern: P                 # the turn's swim pattern
+    side: float                # +1 left, -1 right
+    wall: float                # direction of the wall to follow next (rad), None if unknown
+    start_heading: float       # beat-averaged compass at the start (rad)
+    start: float               # when it began (s)
+    followed: float            # direction of the wall followed before (rad), None if none
+    lost_at: float             # see AvoidObstacle._wall_lost_at (rad), None if unknown
+    narrow: bool = False       # the obstacle left the front IR's view early: a post, a fish
+
+
 class AvoidObstacle:
     """The reflex with its turns committed: a wall ahead is turned from by the compass.
 
@@ -63,24 +78,25 @@ class AvoidObstacle:
     1. a wall closer than ``reflex_distance`` ahead starts a cruise turn
        toward the side with more room. Following a wall, it is an inside
        corner of the rectangular tank: the next wall runs ``corner_angle``
-       round from the one followed (unless the fish points more than
+       round from the one followed (unless the compass points more than
        ``same_wall_angle`` into the wall it follows: then that is the wall
-       ahead, and the turn is back along it);
+       ahead, and the turn is back along it). The compass as it reads, not
+       its beat average: the fish may be mid-veer, and the average lags it
+       by tens of degrees;
     2. the turn goes on until the compass is ``turn_past`` beyond that
-       direction (the slide still carries the fish toward the wall it turned
-       from; a little overturn lets it swim off the slide), or for
-       ``turn_timeout``. A wall met from open water (its direction unknown)
-       is turned from until it is out of view ahead and the side IR no longer
-       closes on it. An obstacle the front IR loses before the turn has
-       reached ``narrow_angle`` is narrow (a post, another fish: a wall stays
-       in view far longer) and the turn ends at ``narrow_angle``, once the
-       side IR no longer closes (an oblique wall leaves the front IR's view
-       as early). At an inside corner, a flat wall met at range d stays in
-       view until the turn reaches acos(d / IR range), which for one met at
-       the reflex distance (nearly the IR's range) is well short of
-       ``narrow_angle``: only losing it sooner than that is narrow there (in
-       400 s of following, 4 of 58 turns at the tank's corners were taken
-       for a post, turned 0.6 rad only, and put the fish on the next wall);
+       direction, or for ``turn_timeout``. A wall met from open water (its
+       direction unknown) is turned from until it is out of view ahead and
+       the side IR no longer closes on it. An obstacle the front IR loses
+       before the turn has reached ``narrow_angle`` is narrow (a post,
+       another fish: a wall stays in view far longer) and the turn ends at
+       ``narrow_angle``, once the side IR no longer closes (an oblique wall
+       leaves the front IR's view as early). At an inside corner a flat
+       wall leaves the view once the compass is ``acos(front cos(theta0) /
+       range)`` round from the wall followed (``theta0`` the compass's angle
+       into the turn at its start, :meth:`_wall_lost_at`): for one met near
+       the IR's range, or with the fish already pointing into the turn,
+       well short of ``narrow_angle``, and only losing it sooner than that
+       is narrow there;
     3. then the heading ``hold_past`` beyond the new wall's direction (a
        narrow obstacle: the heading turned to) is held with veers for at
        least ``settle_time`` s and until reached, whatever the selected
@@ -95,18 +111,15 @@ class AvoidObstacle:
     (``sharp_distance``) the turn is a sharp turn, which the swim-pattern
     generator runs to its end by itself.
 
-    Measured (3 x 2 m tank, follow-wall at 0.30 m from a start on the wall,
-    3 seeds x 3 starts): turning to 10 deg past the new wall, straightening
-    at turn_offset_rate, the rigid shapes cleared the end wall by 6-12 cm
-    and the side wall by 4.6-5.9 cm at the first corner; ending the turn at the
-    new wall's direction, or straightening slowly, put the fish on the end
-    wall (its slide).
+    ``turn_past`` and ``hold_past`` are set by ``aifi wall-bumps`` (14 runs of
+    100 s of follow-wall over the default and post tanks, several seeds): with
+    the rotating-frame added-mass terms the fish goes nearly where it points,
+    so the old overturn and hold (0.18 and 0.45 rad, set on the sliding fish)
+    carried it off the new wall and back onto it steeply.
     """
 
     def __init__(self):
-        self.turn = None     # (pattern, side, wall direction aimed at, start heading, start time,
-        #                       narrow?, direction of the wall followed before, front range
-        #                       at the start)
+        self.turn = None     # the turn under way (:class:`_Turn`)
         self.hold = None     # (heading to hold, until)
         self.course = None   # direction of the wall to follow after the last turn (rad)
         self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
@@ -140,8 +153,8 @@ class AvoidObstacle:
         if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
             side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
             heading = seen.mean_yaw(p.heading_window)
-            self.turn = (wanted, side, self._next_wall(side, heading, course, p), heading, now,
-                         False, course, seen.ranges['front'])
+            self.turn = _Turn(wanted, side, self._next_wall(side, seen.yaw, course, p), heading,
+                              now, course, self._wall_lost_at(seen, side, course))
             self.hold = None
         return wanted
 
@@ -156,24 +169,46 @@ class AvoidObstacle:
             return course
         return wrap(course + side * p.corner_angle)
 
+    @staticmethod
+    def _wall_lost_at(seen, side, course):
+        """At an inside corner (``course``, the wall followed, known), how far round from
+        ``course`` the compass will be when a flat next wall, square to it, leaves the front
+        IR's view (rad).
+
+        Met at range ``front`` with the compass ``theta0`` round from the course, the wall is
+        ``front cos(theta0)`` ahead along the course; the beam leaves it at
+        ``acos(front cos(theta0) / range)``. A fish already pointing into the turn (a veer
+        away from the followed wall before it) loses the wall that much sooner, and losing
+        it there is no sign of a post. The instantaneous compass, not the beat-averaged
+        heading: it is the beam's direction now that counts."""
+        if course is None or seen.yaw is None:
+            return None
+        theta0 = side * wrap(seen.yaw - course)
+        ahead = seen.ranges['front'] * math.cos(theta0)
+        return math.acos(max(-1.0, min(1.0, ahead / seen.max_range)))
+
     def _turning(self, seen, now, p):
-        pattern, side, wall, start_heading, start, narrow, followed, front = self.turn
+        turn = self.turn
+        pattern, side, wall, start_heading, start, followed = (
+            turn.pattern, turn.side, turn.wall, turn.start_heading, turn.start, turn.followed)
         if start_heading is None or seen.yaw is None:   # no compass: by time alone
             if now - start < p.turn_timeout:
                 return pattern
             self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
             return None
         turned = side * wrap(seen.yaw - start_heading)
-        # At an inside corner (the next wall expected ahead) a flat wall met at ``front``
-        # stays in the front IR's view until the turn has reached acos(front / range) at
-        # least: one met at the edge of the range (the reflex distance is nearly the IR's
-        # range) leaves it well before narrow_angle. (From open water a post met there
-        # leaves the view as late as that: there narrow_angle alone decides.)
-        narrow_by = p.narrow_angle if wall is None else \
-            min(p.narrow_angle, math.acos(min(1.0, front / seen.max_range)))
-        if turned < narrow_by and not seen.sees('front'):
-            narrow = True    # lost from view this soon: a post, a fish
-            self.turn = (pattern, side, wall, start_heading, start, narrow, followed, front)
+        # At an inside corner (the next wall expected ahead) a flat wall stays in the front
+        # IR's view until the compass is ``lost_at`` round from the wall followed: one met at
+        # the edge of the range (the reflex distance is nearly the IR's range), or with the
+        # fish already pointing into the turn, leaves it well before narrow_angle. (From
+        # open water a post met there leaves the view as late as that: there narrow_angle
+        # alone decides.)
+        early = turned < p.narrow_angle
+        if wall is not None and turn.lost_at is not None:
+            early = early and side * wrap(seen.yaw - followed) < turn.lost_at
+        if early and not seen.sees('front'):
+            turn.narrow = True    # lost from view this soon: a post, a fish
+        narrow = turn.narrow
         far = 'right' if side > 0 else 'left'
         if narrow:
             # (an oblique wall leaves the front IR's view as early; the side IR still closes)

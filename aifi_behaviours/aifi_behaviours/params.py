@@ -66,17 +66,19 @@ class AvoidObstacleParams:
         0.25, 0.0, 0.40, 'side IR range under which a behaviour may not turn away from that '
         'side: the turn pivots the fish and sweeps its tail into the wall (m)')
     turn_past: float = setting(
-        0.18, 0.0, 1.0, 'how far past the direction of the wall to follow next the turn away '
-        'from a wall ahead goes (rad): the slide still carries the fish toward the wall it '
-        'turned from, a little overturn lets it swim off the slide')
+        0.0, 0.0, 1.0, 'how far past the direction of the wall to follow next the turn away '
+        'from a wall ahead goes (rad): an overturn swims the fish off a slide toward the wall '
+        'it turned from (the rotating-frame added-mass terms leave little slide: 0 bumps '
+        'least, aifi wall-bumps)')
     narrow_angle: float = setting(
         0.6, 0.0, 1.5, 'an obstacle the front IR loses within this much turn is narrow (a post, '
         'a fish): the turn ends here (rad)')
     turn_timeout: float = setting(
         3.0, 0.5, 10.0, 'longest turn away from an obstacle ahead (s)')
     hold_past: float = setting(
-        0.45, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
-        'the sideslip dies out (rad)')
+        0.15, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
+        'the sideslip dies out (rad): the fish goes nearly where it points, so more than this '
+        'loses the new wall and brings the fish back onto it steeply')
     corner_angle: float = setting(
         math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
         'is a rectangle): the direction of the next wall, from the one followed')

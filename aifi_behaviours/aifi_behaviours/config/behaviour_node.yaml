@@ -11,8 +11,8 @@
       corner_angle: 1.5707963267948966
       # seconds of compass readings averaged for the heading a turn is measured from (the tail beat swings the head a few degrees each beat) [0.1, 10]
       heading_window: 2.0
-      # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad) [-0.5, 1]
-      hold_past: 0.45
+      # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad): the fish goes nearly where it points, so more than this loses the new wall and brings the fish back onto it steeply [-0.5, 1]
+      hold_past: 0.15
       # heading error swum straight while holding the heading after a turn (rad) [0, 1]
       hold_tolerance: 0.1
       # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here (rad) [0, 1.5]
@@ -29,8 +29,8 @@
       side_distance: 0.22
       # side IR range under which a behaviour may not turn away from that side: the turn pivots the fish and sweeps its tail into the wall (m) [0, 0.4]
       tail_clearance: 0.25
-      # how far past the direction of the wall to follow next the turn away from a wall ahead goes (rad): the slide still carries the fish toward the wall it turned from, a little overturn lets it swim off the slide [0, 1]
-      turn_past: 0.18
+      # how far past the direction of the wall to follow next the turn away from a wall ahead goes (rad): an overturn swims the fish off a slide toward the wall it turned from (the rotating-frame added-mass terms leave little slide: 0 bumps least, aifi wall-bumps) [0, 1]
+      turn_past: 0.0
       # longest turn away from an obstacle ahead (s) [0.5, 10]
       turn_timeout: 3.0
     # arbiter decisions per simulated second (Hz) [1, 50]
