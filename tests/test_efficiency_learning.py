@@ -4,9 +4,9 @@ wave, as ``aifi physics`` measures it (swim_learning.wave_physics), is inside th
 cruising fish (Taylor, Nudds & Thomas 2003).
 
 The start is the hand-tuned wave with four times its amplitude (c1, c2 x 4): the tail tip
-swings 0.66 L peak to peak, at St 0.48. The hand-tuned wave itself is at St 0.24, and the
-old hand-tuned cruise (1.5 Hz, c1 0.25, c2 1.6: 0.39 L) at St 0.31 on the reactive model,
-so neither would show anything: the test checks that its start is outside the band.
+swings more than twice a cruising fish's 0.2 L peak to peak (the servo's rate limit keeps it
+under 0.5 L), at St about 0.5. The hand-tuned wave itself is inside the band (St 0.26), so it
+would show nothing: the test checks that its start is outside the band.
 About 40 s on two cores (8 episodes of m = 12, k = 1: the runs are deterministic but for
 the current sensors' noise, a few parts in 10^4 of the payoff, so one run a trial does).
 """
@@ -25,7 +25,7 @@ OVER_SWUNG = [HAND_TUNED[0], 4 * HAND_TUNED[1], 4 * HAND_TUNED[2], HAND_TUNED[3]
 def test_efficiency_learning_brings_an_over_swung_wave_into_the_fish_strouhal_band():
     start = wave_physics(OVER_SWUNG)
     assert not ST_BAND[0] <= start['strouhal'] <= ST_BAND[1], start      # a test that can fail
-    assert start['steady'] and start['amplitude_l'] > 0.5
+    assert start['steady'] and start['amplitude_l'] > 2 * 0.2
     _, history, wall = learn_swim_pattern(episodes=8, trials=12, repeats=1, seed=0, workers=2,
                                           objective='efficiency', theta0=OVER_SWUNG,
                                           log=lambda *a: None)
