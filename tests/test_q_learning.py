@@ -62,6 +62,50 @@ def test_update_with_alpha_1_and_gamma_0_copies_the_reward():
     assert learner.q[0, 0] == -1.0
 
 
+
+def test_the_visits_schedule_makes_each_entry_the_running_mean_of_its_targets():
+    """alpha_n = alpha / (1 + alpha n), n the entry's updates so far: alpha (0.5) at the first
+    update, 1/3 at the second, 1/4 at the third, so from a start Q0 the entry is
+    (Q0 + r_1 + ... + r_n) / (n + 1) for terminal updates; the other entries keep their own
+    counts. The constant schedule (the default) steps 0.5 every time."""
+    learner = QLearner(2, 2, alpha=0.5, gamma=0.3, alpha_schedule='visits', initial_q=2.0)
+    steps = []
+    for reward in (1.0, 0.0, 3.0, -2.0):
+        steps.append(learner.step_size(0, 1))
+        learner.update(0, 1, reward, 0, terminal=True)
+    assert steps == pytest.approx([0.5, 1 / 3, 1 / 4, 1 / 5])
+    assert learner.q[0, 1] == pytest.approx((2.0 + 1.0 + 0.0 + 3.0 - 2.0) / 5)
+    assert learner.visits.tolist() == [[0, 4], [0, 0]] and learner.updates == 4
+    assert learner.step_size(1, 0) == 0.5
+    # A bootstrapped update steps by the same rule: target r + gamma max Q(s').
+    learner.update(1, 0, 1.0, 0)
+    assert learner.q[1, 0] == pytest.approx(2.0 + 0.5 * (1.0 + 0.3 * 2.0 - 2.0))
+    constant = QLearner(2, 2)
+    assert constant.alpha_schedule == 'constant'
+    for reward in (1.0, 0.0, 3.0):
+        constant.update(0, 1, reward, 0, terminal=True)
+    assert constant.step_size(0, 1) == 0.5
+    assert constant.q[0, 1] == pytest.approx(((0.5 * 1.0) * 0.5 + 0.0) * 0.5 + 0.5 * 3.0)
+    with pytest.raises(ValueError, match='alpha_schedule'):
+        QLearner(2, 2, alpha_schedule='decaying')
+
+
+def test_the_schedule_and_the_visits_survive_a_save_and_load(tmp_path):
+    learner = QLearner(4, 4, alpha_schedule='visits')
+    for k in range(7):
+        learner.update(k % 4, 1, 1.0, 0)
+    loaded, _ = load_q_table(save_q_table(tmp_path / 'q.json', learner), expect_shape=(4, 4))
+    assert loaded.alpha_schedule == 'visits'
+    assert loaded.visits.tolist() == learner.visits.tolist() == [[0, 2, 0, 0], [0, 2, 0, 0],
+                                                                 [0, 2, 0, 0], [0, 1, 0, 0]]
+    assert loaded.step_size(0, 1) == learner.step_size(0, 1) == pytest.approx(0.25)
+    # A file from before the schedule existed: constant steps, no counts.
+    document = json.loads((tmp_path / 'q.json').read_text())
+    del document['alpha_schedule'], document['visits']
+    (tmp_path / 'old.json').write_text(json.dumps(document))
+    old, _ = load_q_table(tmp_path / 'old.json')
+    assert old.alpha_schedule == 'constant' and not old.visits.any()
+
 # --- epsilon-greedy (Algorithm 6.2 line 3) --------------------------------------------
 
 def test_epsilon_greedy_explores_at_the_configured_rate():
@@ -258,6 +302,9 @@ def _corrupt(good_bytes):
         'bad names': (edited(state_names=['a']), 'state_names'),
         'bad meta': (edited(meta=[1]), 'meta'),
         'missing q': (json.dumps({k: v for k, v in document.items() if k != 'q'}).encode(), 'q'),
+        'bad schedule': (edited(alpha_schedule='decaying'), 'alpha_schedule'),
+        'negative visits': (edited(visits=[[-1] * 4] * 4), 'visits'),
+        'ragged visits': (edited(visits=[[0] * 3] * 4), 'visits'),
     }
 
 

@@ -34,6 +34,16 @@ REWARD_BUMP = -3.0
 REWARD_OTHER = 0.0
 
 
+def optimistic_initial_q(gamma):
+    """The largest discounted return of the level MDP, ``r_max / (1 - gamma)`` with r_max
+    :data:`REWARD_KEEPS_FOLLOWING`: a table started there (Algorithm 6.2 line 1 allows any
+    start) tries every action in every state until its value has come down to what it earns
+    (optimistic initial values, Sutton & Barto 2018, section 2.6)."""
+    if not 0.0 <= gamma < 1.0:
+        raise ValueError(f'gamma = {gamma!r} must be in [0, 1) for a finite largest return')
+    return REWARD_KEEPS_FOLLOWING / (1.0 - gamma)
+
+
 class VerticalAction(enum.IntEnum):
     """Depth-control actions va of the vertical MDP: move keep-level's desired depth."""
 

@@ -15,7 +15,7 @@ import dataclasses
 from aifi_msgs_py import coordination
 from aifi_msgs_py.settings import option, setting
 from aifi_cognitive.events import EventConfig
-from aifi_cognitive.q_learning import TIE_RULES
+from aifi_cognitive.q_learning import ALPHA_SCHEDULES, TIE_RULES
 
 MODES = ('learn', 'deploy')
 
@@ -45,6 +45,10 @@ class PlannerNodeParams:
     ties: str = option(
         'first', f"how the greedy choice breaks ties when learning: {', '.join(TIE_RULES)}",
         read_only=True, choices=TIE_RULES)
+    alpha_schedule: str = option(
+        'visits', "alpha of each update (QLearner.step_size): 'constant' (equation 6.15 as "
+        "written) or 'visits' (alpha at an entry's first update, then falling as 1/n)",
+        read_only=True, choices=ALPHA_SCHEDULES)
     coordination_source: str = option(
         coordination.SOURCE_NODE, 'the node whose follow_wall.appointed_distance the events '
         "use (bv2), followed at run time: a node name in this node's namespace, or a full "

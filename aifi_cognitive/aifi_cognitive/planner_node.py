@@ -19,9 +19,11 @@ saved table, never writes). The table is ``q_table`` (JSON, see
 missing one in ``deploy`` mode, stops the node at start-up with an error
 naming the file; a corrupt file is never overwritten. Learning
 hyperparameters default to the chapter's alpha = 0.5, gamma = 0.3,
-epsilon = 0.01 (Figure 6.5); ``initial_q`` and ``ties`` are those of
-:class:`~aifi_cognitive.q_learning.QLearner` (``initial_q`` only fills a
-table learned from scratch). The node never reads the overhead camera.
+epsilon = 0.01 (Figure 6.5); ``initial_q``, ``ties`` and ``alpha_schedule``
+are those of :class:`~aifi_cognitive.q_learning.QLearner` (``initial_q`` only
+fills a table learned from scratch; ``alpha_schedule`` defaults to
+``visits``, alpha falling as 1/n after each entry's first update, as
+``aifi learn-border`` learns). The node never reads the overhead camera.
 
 Coordination. The events' appointed distance (bv2 of section 6.5.2) is not a
 planner parameter: it is the behaviour layer's ``follow_wall.appointed_distance``,
@@ -120,12 +122,14 @@ class PlannerNode(Node):
             for name, value in hyper.items():
                 setattr(learner, name, value)
             learner.ties = own.ties
+            learner.alpha_schedule = own.alpha_schedule
             return learner
         if own.mode == 'deploy':
             raise FileNotFoundError(f'planner_node: deploy mode needs a Q-table; '
                                     f'{self.path or "(q_table is empty)"} does not exist')
         return QLearner(N_LEVEL_STATES, len(LevelAction), seed=own.seed,
-                        initial_q=own.initial_q, ties=own.ties, **hyper)
+                        initial_q=own.initial_q, ties=own.ties,
+                        alpha_schedule=own.alpha_schedule, **hyper)
 
     def save(self):
         """Write the table (learn mode with a file only); atomic, so never half-written."""

@@ -29,6 +29,8 @@ loading it must not run code), one object::
       "action_names": ["WD", "FLW", "AO", "FW"],   # n_actions strings
       "alpha": 0.5, "gamma": 0.3, "epsilon": 0.01,
       "updates": 1234,                 # equation 6.15 updates made so far
+      "alpha_schedule": "visits",      # optional (default "constant"): QLearner.step_size
+      "visits": [[0, 12, ...], ...],   # optional (default zeros): updates of each entry
       "q": [[0.0, 1.25, ...], ...],    # n_states rows of n_actions finite numbers
       "meta": {...}                    # free: whatever the caller wants to keep
     }
@@ -54,6 +56,7 @@ from aifi_msgs_py.files import atomic_open
 Q_TABLE_FORMAT = 'aifi-q-table'
 Q_TABLE_VERSION = 1
 TIE_RULES = ('first', 'random')   # QLearner.select's ways of breaking ties
+ALPHA_SCHEDULES = ('constant', 'visits')   # QLearner.step_size's rules
 
 
 def _is_int(value):
@@ -83,7 +86,7 @@ class QLearner:
     """
 
     def __init__(self, n_states, n_actions, alpha=0.5, gamma=0.3, epsilon=0.01, seed=None,
-                 initial_q=0.0, ties='first'):
+                 initial_q=0.0, ties='first', alpha_schedule='constant'):
         for name, value in (('n_states', n_states), ('n_actions', n_actions)):
             if not _is_int(value) or value < 1:
                 raise ValueError(f'QLearner: {name} = {value!r} is not a positive integer')
@@ -105,7 +108,12 @@ class QLearner:
         if ties not in TIE_RULES:
             raise ValueError(f'QLearner: ties = {ties!r} is not one of {", ".join(TIE_RULES)}')
         self.ties = ties
+        if alpha_schedule not in ALPHA_SCHEDULES:
+            raise ValueError(f'QLearner: alpha_schedule = {alpha_schedule!r} is not one of '
+                             f'{", ".join(ALPHA_SCHEDULES)}')
+        self.alpha_schedule = alpha_schedule
         self.updates = 0
+        self.visits = np.zeros((self.n_states, self.n_actions), dtype=np.int64)
         self.rng = np.random.default_rng(seed)
 
     # The learning ratios are checked whenever they are set (e.g. epsilon = 0
@@ -206,9 +214,28 @@ class QLearner:
         bootstrap = 0.0 if terminal else self.gamma * float(self.q[next_state].max())
         td_target = float(reward) + bootstrap
         td_error = td_target - float(self.q[state, action])
-        self.q[state, action] += self.alpha * td_error
+        self.q[state, action] += self.step_size(state, action) * td_error
+        self.visits[state, action] += 1
         self.updates += 1
         return td_error
+
+    def step_size(self, state, action):
+        """The alpha of equation 6.15 for the next update of Q(state, action).
+
+        * ``'constant'``: ``alpha``, as the equation is written (Figure 6.5: 0.5).
+        * ``'visits'``: ``alpha / (1 + alpha n)``, n the updates that entry has had: the
+          chapter's alpha at the first update, then falling as 1/n, so the entry
+          becomes the running mean of its targets (with alpha = 0.5, the start value
+          weighs as one target). The chapter leaves the schedule unsaid; a constant
+          step never settles when the rewards are noisy (a corner turn that loses the
+          wall, a bump the reflex does not prevent): the last table is then one draw of
+          a table still swinging between actions. Steps falling as 1/n meet the
+          conditions under which Q-learning converges (sum of alpha infinite, sum of
+          alpha^2 finite; Watkins & Dayan 1992).
+        """
+        if self.alpha_schedule == 'constant':
+            return self.alpha
+        return self.alpha / (1.0 + self.alpha * float(self.visits[state, action]))
 
     def copy(self):
         """An independent copy: same ratios, table, counter and generator state."""
@@ -253,6 +280,8 @@ def save_q_table(path, learner, state_names=None, action_names=None, meta=None):
         'gamma': learner.gamma,
         'epsilon': learner.epsilon,
         'updates': int(learner.updates),
+        'alpha_schedule': learner.alpha_schedule,
+        'visits': [[int(v) for v in row] for row in learner.visits],
         'q': [[float(v) for v in row] for row in learner.q],
         'meta': meta if meta is not None else {},
     }
@@ -326,14 +355,24 @@ def load_q_table(path, expect_shape=None, seed=None):
     updates = document.get('updates', 0)
     if not _is_int(updates) or updates < 0:
         raise fail(f'updates = {updates!r} is not a count')
+    schedule = document.get('alpha_schedule', 'constant')
+    if schedule not in ALPHA_SCHEDULES:
+        raise fail(f'alpha_schedule = {schedule!r} is not one of {", ".join(ALPHA_SCHEDULES)}')
+    visits = document.get('visits', [[0] * n_actions for _ in range(n_states)])
+    if not isinstance(visits, list) or len(visits) != n_states or not all(
+            isinstance(row, list) and len(row) == n_actions and
+            all(_is_int(v) and v >= 0 for v in row) for row in visits):
+        raise fail(f'"visits" is not {n_states} rows of {n_actions} counts')
     meta = document.get('meta', {})
     if not isinstance(meta, dict):
         raise fail('"meta" is not an object')
     try:
         learner = QLearner(n_states, n_actions, alpha=document['alpha'],
-                           gamma=document['gamma'], epsilon=document['epsilon'], seed=seed)
+                           gamma=document['gamma'], epsilon=document['epsilon'], seed=seed,
+                           alpha_schedule=schedule)
     except ValueError as error:
         raise fail(f'bad learning ratio: {error}') from None
     learner.q = np.array(q, dtype=float)
+    learner.visits = np.array(visits, dtype=np.int64)
     learner.updates = updates
     return learner, meta

@@ -15,6 +15,7 @@ def learn_border(args):
     trainer_class = BorderTrainer
     from aifi_sim.tank import resolve_tank_file
     optional = {'initial_q': args.initial_q} if args.initial_q is not None else {}
+    optional['alpha_schedule'] = args.alpha_schedule
     tank_file = str(resolve_tank_file(args.tank)) if args.tank else ''
     config = BorderLearningConfig(trips=args.trips, seed=args.seed, steps=args.steps,
                                   starts=args.starts, tank_file=tank_file, **optional)
@@ -66,8 +67,13 @@ def add_commands(subparsers):
                        help='continue: each trip where the last ended, the first in open '
                             'water; random: a fresh open-water start every trip')
     learn.add_argument('--initial-q', type=float, default=None, metavar='Q',
-                       help='initial Q-values (default 0: a planner that knows nothing; '
-                            '1.4286 = 1 / (1 - gamma) starts it optimistic)')
+                       help='initial Q-values (default: the largest discounted return, '
+                            '1 / (1 - gamma) = 1.43, optimistic; 0: a planner that knows '
+                            'nothing, which locks in early)')
+    learn.add_argument('--alpha-schedule', choices=('visits', 'constant'), default='visits',
+                       help="visits: each entry's alpha falls as 1/n after its first update "
+                            '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '
+                            'as written, which keeps swinging between actions')
     learn.add_argument('--out', default='runs/border',
                        help='output folder; its checkpoint.json is resumed if present')
     add_tank_option(learn)

@@ -41,13 +41,27 @@ they may learn follow-wall there; follow-wall swims straight on after
 ``search_after`` without the wall, so such a table still finds a wall when
 deployed in open water (Figure 6.7).
 
-Algorithm 6.2 line 1 initialises Q "arbitrarily": by default at zero, a
-planner that "knows nothing" (section 6.5.2), which with ``ties = 'first'``
-wanders (action 0) until a penalty or an epsilon step moves it.
-``initial_q = 1 / (1 - gamma)`` (the largest discounted return) starts it
-optimistic, so that every action is tried in every state until its value
-has come down to the truth: it learns within a few trips, and its final
-policy is no more reliable.
+Algorithm 6.2 line 1 initialises Q "arbitrarily". The default here is
+optimistic: every entry at the largest discounted return, ``1 / (1 -
+gamma)`` (:func:`~aifi_cognitive.mdp.optimistic_initial_q`), so every action
+is tried in every state until its value has come down to what it earns.
+``initial_q = 0`` is a planner that "knows nothing" (section 6.5.2) in the
+literal sense, which with ``ties = 'first'`` wanders (action 0) until a
+penalty or an epsilon step moves it. Why optimistic: with the chapter's
+alpha = 0.5 and epsilon = 0.01 one penalty on the right action (a lost wall,
+a bump, which the behaviours do not avoid every time) puts it below an
+untried action's zero, and an epsilon of 0.01 hardly ever tries it again;
+the rewards are noisy enough on the reactive physics that a zero start
+locks in whichever action was lucky (docs/results.md has the seeds).
+
+The step size: by default each entry's alpha falls as 1/n after its first
+update, which is the chapter's 0.5 (``alpha_schedule = 'visits'``,
+:meth:`~aifi_cognitive.q_learning.QLearner.step_size`); ``'constant'`` keeps
+0.5, equation 6.15 as written. With the constant step the table never
+settles on these rewards: over the last 100 of 300 trips the greedy action
+where the wall is on the right in range was follow-wall in only half to
+two thirds of the trips, so the table a run ends with is a draw. With the
+falling step it settles on follow-wall there.
 
 Checkpoints: with ``out``, after every trip the trainer writes (atomically)
 ``checkpoint.json`` (the configuration, the learner's table, update count
@@ -66,6 +80,7 @@ from pathlib import Path
 from typing import List, Optional
 
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES
+from aifi_cognitive.mdp import optimistic_initial_q
 from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.q_learning import TIE_RULES, QLearner, save_q_table
 from aifi_msgs_py.enums import LevelAction
@@ -80,6 +95,7 @@ STARTS = ('continue', 'random')
 CHECKPOINT_FORMAT = 'aifi-border-learning-checkpoint'
 # Trips whose camera track is kept for Figure 6.5 (those that exist in a run).
 FIGURE_TRIPS = (1, 10, 50, 100, 200, 300)
+CONTROL_TRIPS = 50   # trips of never_learning_control in the main job: as many as it compares
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,7 +108,9 @@ class BorderLearningConfig:
     alpha: float = 0.5            # eq. 6.15 learning rate (Figure 6.5)
     gamma: float = 0.3            # eq. 6.15 discount (Figure 6.5)
     epsilon: float = 0.01         # epsilon-greedy exploration (Figure 6.5)
-    initial_q: float = 0.0        # Algorithm 6.2 line 1; zero: "knows nothing"
+    initial_q: Optional[float] = None   # Algorithm 6.2 line 1; None: optimistic, see above
+    alpha_schedule: str = 'visits'  # QLearner.step_size: alpha at an entry's first update,
+    #                                 then falling as 1 / n ('constant': eq. 6.15 as written)
     ties: str = 'first'           # QLearner.select tie rule (see its docstring)
     starts: str = 'continue'      # 'continue' or 'random', see the module docstring
     seed: int = 0                 # start pose, simulator noise, wander, epsilon-greedy
@@ -112,9 +130,16 @@ class BorderLearningConfig:
             raise ValueError(f'starts = {self.starts!r} is not one of {", ".join(STARTS)}')
         if self.ties not in TIE_RULES:
             raise ValueError(f'ties = {self.ties!r} is not one of {", ".join(TIE_RULES)}')
-        # alpha, gamma, epsilon, initial_q are checked by QLearner itself.
+        # alpha, gamma, epsilon, initial_q, alpha_schedule are checked by QLearner itself.
         QLearner(1, 1, alpha=self.alpha, gamma=self.gamma, epsilon=self.epsilon,
-                 initial_q=self.initial_q)
+                 initial_q=self.start_q(), alpha_schedule=self.alpha_schedule)
+
+    def start_q(self):
+        """The value every entry of the table starts at: ``initial_q``, or when it is None
+        the largest discounted return (optimistic)."""
+        if self.initial_q is None:
+            return optimistic_initial_q(self.gamma)
+        return self.initial_q
 
     def command(self):
         """The ``aifi learn-border`` command line that makes this run."""
@@ -264,7 +289,8 @@ class BorderTrainer(TripsState):
         super().__init__(config, out, log)
         c = self.config
         self.learner = QLearner(N_LEVEL_STATES, len(LevelAction), alpha=c.alpha, gamma=c.gamma,
-                                epsilon=c.epsilon, seed=c.seed, initial_q=c.initial_q,
+                                epsilon=c.epsilon, seed=c.seed, initial_q=c.start_q(),
+                                alpha_schedule=c.alpha_schedule,
                                 ties=c.ties)
         self.planner = LevelPlanner(self.learner, learn=True)
         if self.out is not None and self.checkpoint_path.exists():
@@ -284,9 +310,14 @@ class BorderTrainer(TripsState):
                     not all(math.isfinite(v) for r in q for v in r):
                 raise ValueError('"learner.q" is not a finite 4 x 4 table')
             updates = int(learner['updates'])
+            visits = [[int(v) for v in row] for row in learner['visits']]
+            if len(visits) != len(q) or any(len(r) != len(LevelAction) for r in visits) or \
+                    min(min(r) for r in visits) < 0:
+                raise ValueError('"learner.visits" is not a 4 x 4 table of counts')
             self.learner.rng.bit_generator.state = learner['rng']
         self._starts.setstate(probe.getstate())
         self.learner.q[:, :] = q
+        self.learner.visits[:, :] = visits
         self.learner.updates = updates
         self.records, self.next_start, self.last_track = records, next_start, last_track
         self.log(f'resumed {path}: {len(records)} trips done')
@@ -302,6 +333,7 @@ class BorderTrainer(TripsState):
         state = trip_checkpoint(
             CHECKPOINT_FORMAT, c, self._starts, self.next_start, self.last_track, self.records,
             learner={'q': self.learner.q.tolist(), 'updates': self.learner.updates,
+                     'visits': self.learner.visits.tolist(),
                      'rng': self.learner.rng.bit_generator.state})
         atomic_write(self.checkpoint_path, json.dumps(state) + '\n')
         write_trips_csv(self.out / 'trips.csv', self.records)
@@ -355,6 +387,23 @@ def write_border_figures(trainer, out):
                                   *written[:2])
     figures.rms_curve(trainer.records, *written[2:])
     return written
+
+
+def never_learning_control(config, trips=CONTROL_TRIPS, log=lambda *_: None):
+    """The records of a control the learner cannot influence: ``config``'s run (seed,
+    starts, tank, steps, decision period) with a planner that never learns, for ``trips``
+    trips.
+
+    The planner is the zero table Algorithm 6.2 may start from ("knows nothing", section
+    6.5.2), deployed greedily and never updated: it wanders (action 0) in every state, as
+    the chapter's learner does before its first update. A learned planner whose error is not
+    well below this one's has not learned the task, however its own error curve runs: a
+    learner that learns within its first trips has no falling curve to show (docs/results.md).
+    """
+    control = BorderTrainer(dataclasses.replace(config, trips=trips, initial_q=0.0), log=log)
+    control.planner = LevelPlanner(control.learner, learn=False)
+    control.run()
+    return control.records
 
 
 def rms_ratio(records, window=50):

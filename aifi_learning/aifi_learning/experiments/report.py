@@ -71,8 +71,9 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     """Run the three stages into ``out``; returns the summary (also written there)."""
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
-    from aifi_learning.experiments.border_learning import (BorderLearningConfig, BorderTrainer, rms_ratio,
-                                               write_border_figures)
+    from aifi_learning.experiments.border_learning import (
+        CONTROL_TRIPS, BorderLearningConfig, BorderTrainer, never_learning_control, rms_ratio,
+        write_border_figures)
     from aifi_learning.experiments.lap import OBSTACLE_TANK, run_lap, write_lap
     from aifi_learning.experiments.swim_learning import learn_swim_pattern, write_swim_outputs
     from aifi_learning.experiments.swim_objectives import get_objective
@@ -108,8 +109,8 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     log(f'[2/3] cognitive layer: Q-learning of the border exploration, {trips} trips of '
         f'{steps} decisions (in-process)')
     border_started = time.perf_counter()
-    trainer = BorderTrainer(BorderLearningConfig(trips=trips, steps=steps, seed=seed), out,
-                            log=log)
+    config = BorderLearningConfig(trips=trips, steps=steps, seed=seed)
+    trainer = BorderTrainer(config, out, log=log)
     trainer.run()
     write_border_figures(trainer, out)
     records = trainer.records
@@ -117,9 +118,16 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     ratio, first, last = (rms_ratio(records, window) if len(records) >= 2 * window
                           else (math.nan, records[0].rms, records[-1].rms))
     policy = [LevelAction(trainer.learner.greedy(s)).name for s in range(len(LEVEL_STATE_NAMES))]
+    control_trips = min(CONTROL_TRIPS, trips)
+    log(f'      the control: {control_trips} trips of the same run with a planner that never '
+        'learns')
+    control = never_learning_control(config, control_trips)
+    control_rms = sum(r.rms for r in control) / len(control)
     summary['stages']['border'] = {
         'trips': len(records), 'window': window, 'first_rms': first, 'last_rms': last,
         'ratio': ratio, 'greedy_policy': dict(zip(LEVEL_STATE_NAMES, policy)),
+        'control_trips': control_trips, 'control_rms': control_rms,
+        'control_ratio': last / control_rms,
         'wall_s': time.perf_counter() - border_started, 'q_table': str(trainer.q_table_path)}
 
     # 3. The whole graph: one lap with both learned layers, recorded.
@@ -231,7 +239,9 @@ def summary_table(summary):
         ('Border exploration (Algorithm 6.2): mean RMS error, first → last '
          f'{border["window"]} trips', CHAPTER['border'],
          f'{border["first_rms"]:.2f} → {border["last_rms"]:.2f}{ratio_text} over '
-         f'{border["trips"]} trips, {border["wall_s"]:.0f} s'),
+         f'{border["trips"]} trips, {border["wall_s"]:.0f} s; a planner that never learns '
+         f'{border["control_rms"]:.2f} over its {border["control_trips"]} (last '
+         f'{border["window"]} at {border["control_ratio"]:.0%} of it)'),
         ('Learned greedy policy (open water / wall left / wall right far / near)',
          CHAPTER['policy'], ' / '.join(border['greedy_policy'].values())),
         ('One lap of the tank with an obstacle (Figure 6.7), through the node graph',

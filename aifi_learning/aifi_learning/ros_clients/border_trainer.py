@@ -234,7 +234,7 @@ class BorderTripClient:
 
 def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_file='',
                      decision_period=1.0, alpha=0.5, gamma=0.3, epsilon=0.01, initial_q=0.0,
-                     ties='first', namespace='aifi'):
+                     ties='first', alpha_schedule='visits', namespace='aifi'):
     """Add sim_node (lockstep, paused), swim_pattern_node, behaviour_node and planner_node
     under ``namespace`` to ``graph`` (a ComposedGraph); returns the nodes."""
     from aifi_behaviours.behaviour_node import BehaviourNode
@@ -252,7 +252,7 @@ def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_f
         'mode': mode, 'q_table': str(q_table), 'seed': int(seed) % 2**31,
         'decision_period': float(decision_period), 'alpha': float(alpha),
         'gamma': float(gamma), 'epsilon': float(epsilon), 'initial_q': float(initial_q),
-        'ties': ties, 'save_every': 0})
+        'ties': ties, 'alpha_schedule': alpha_schedule, 'save_every': 0})
     return sim, swim, behaviour, planner
 
 
@@ -338,7 +338,8 @@ class RosBorderTrainer(TripsState):
                     graph, mode='learn', q_table=self.q_table_path or '', seed=seed,
                     start=self.next_start, tank_file=c.tank_file,
                     decision_period=c.decision_period, alpha=c.alpha, gamma=c.gamma,
-                    epsilon=c.epsilon, initial_q=c.initial_q, ties=c.ties)
+                    epsilon=c.epsilon, initial_q=c.start_q(), ties=c.ties,
+                    alpha_schedule=c.alpha_schedule)
                 client = BorderTripClient(graph.node('q_learning_trainer'), graph.executor,
                                           timeout=self.timeout)
                 client.wait_until_ready()
