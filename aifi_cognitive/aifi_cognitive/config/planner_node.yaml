@@ -5,6 +5,8 @@
   ros__parameters:
     # learning rate of equation 6.15, in (0, 1]: 0 would never learn [0, 1]
     alpha: 0.5
+    # alpha of each update (QLearner.step_size): 'constant' (equation 6.15 as written) or 'visits' (alpha at an entry's first update, then falling as 1/n)
+    alpha_schedule: visits
     # the node whose follow_wall.appointed_distance the events use (bv2), followed at run time: a node name in this node's namespace, or a full name; '' follows none (the default distance holds)
     coordination_source: behaviour_node
     # simulated seconds between decisions [0.1, 10]
