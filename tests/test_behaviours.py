@@ -88,6 +88,23 @@ def test_a_wall_ahead_is_turned_from_by_the_compass_then_the_new_heading_held():
     assert not reflex.busy
 
 
+
+def test_a_wall_ahead_while_the_heading_is_held_starts_a_new_turn_at_once():
+    """The hold after a turn veers to its heading; a wall coming into the reflex distance
+    ahead meanwhile ends it and is turned from, rather than veered on into (the fish goes
+    where it points: a veer toward the held heading swam it head-on into the end wall at
+    the bottom-right corner of the post tank)."""
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle
+    _turn(reflex, p, [(0.0, 0.3, 0.0), (0.1, 0.3, 0.3), (0.2, 0.35, p.narrow_angle + 0.1),
+                      (0.3, 0.4, wall + p.turn_past + 0.01)])
+    assert reflex.hold is not None and reflex.turn is None
+    hold = wall + p.hold_past
+    assert _turn(reflex, p, [(0.4, 0.4, hold - 0.3)]) == [P.CRUISE_VEER_LEFT]   # holding
+    assert _turn(reflex, p, [(0.5, 0.3, hold - 0.3)]) == [P.CRUISE_TURN_LEFT]   # a wall ahead
+    assert reflex.hold is None and reflex.turn is not None
+
 def test_from_open_water_a_wall_is_turned_from_until_out_of_view_and_not_closing():
     p = default_params()['avoid_obstacle']
     reflex = behaviours.AvoidObstacle()

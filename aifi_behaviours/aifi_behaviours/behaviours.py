@@ -102,7 +102,9 @@ class AvoidObstacle:
        least ``settle_time`` s and until reached, whatever the selected
        behaviour asks, while the sideslip dies out: a correction toward or
        away from the new wall meanwhile would swing the tail or the sliding
-       head into it. Still a wall ahead once there: turn on. After a wall
+       head into it. A wall coming into view ahead meanwhile ends the hold
+       and is turned from at once (the fish goes where it points: veering on
+       to the held heading would swim it into that wall). After a wall
        met from open water there is no slide to wait for: the selected
        behaviour has the tail at once.
 
@@ -145,11 +147,10 @@ class AvoidObstacle:
             elif wanted in (P.SHARP_TURN_LEFT, P.SHARP_TURN_RIGHT):
                 self.hold = None
                 return wanted
-            else:
-                held = self._holding(seen, heading, p)
-                if held is not P.CRUISE_STRAIGHT or wanted not in (P.CRUISE_TURN_LEFT,
-                                                                    P.CRUISE_TURN_RIGHT):
-                    return held
+            elif wanted not in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
+                return self._holding(seen, heading, p)
+            # A wall ahead ends the hold at once: the fish goes where it points, so
+            # veering on to the held heading swims it into that wall.
         if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
             side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
             heading = seen.mean_yaw(p.heading_window)
