@@ -47,12 +47,13 @@ gamma)`` (:func:`~aifi_cognitive.mdp.optimistic_initial_q`), so every action
 is tried in every state until its value has come down to what it earns.
 ``initial_q = 0`` is a planner that "knows nothing" (section 6.5.2) in the
 literal sense, which with ``ties = 'first'`` wanders (action 0) until a
-penalty or an epsilon step moves it. Why optimistic: with the chapter's
-alpha = 0.5 and epsilon = 0.01 one penalty on the right action (a lost wall,
-a bump, which the behaviours do not avoid every time) puts it below an
-untried action's zero, and an epsilon of 0.01 hardly ever tries it again;
-the rewards are noisy enough on the reactive physics that a zero start
-locks in whichever action was lucky (docs/results.md has the seeds).
+penalty or an epsilon step moves it. Why optimistic: one penalty on the
+right action (a lost wall, a bump, which the behaviours do not avoid every
+time) puts a zero-started entry below the untried actions' zeros, and an
+epsilon of 0.01 hardly ever tries it again, so a zero start locks in
+whichever action was lucky first; with the falling step below it stays
+locked in (the seeds measured when this was chosen are in the CHANGELOG;
+``aifi learn-border --seed N [--initial-q 0]`` reruns them).
 
 The step size: by default each entry's alpha falls as 1/n after its first
 update, which is the chapter's 0.5 (``alpha_schedule = 'visits'``,
