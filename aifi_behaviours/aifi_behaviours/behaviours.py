@@ -15,6 +15,7 @@ Signs: yaw is counter-clockwise, so turning left increases it.
 import dataclasses
 import math
 import random
+from typing import Optional
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
@@ -51,14 +52,14 @@ def avoid_obstacle(seen, p, sides=('left', 'right')):
 class _Turn:
     """A turn away from a wall ahead, as :class:`AvoidObstacle` commits to it."""
 
-    pattern: P                 # the turn's swim pattern
-    side: float                # +1 left, -1 right
-    wall: float                # direction of the wall to follow next (rad), None if unknown
-    start_heading: float       # beat-averaged compass at the start (rad)
-    start: float               # when it began (s)
-    followed: float            # direction of the wall followed before (rad), None if none
-    lost_at: float             # see AvoidObstacle._wall_lost_at (rad), None if unknown
-    narrow: bool = False       # the obstacle left the front IR's view early: a post, a fish
+    pattern: P                        # the turn's swim pattern
+    side: float                       # +1 left, -1 right
+    wall: Optional[float]             # direction of the wall to follow next (rad), if known
+    start_heading: Optional[float]    # beat-averaged compass at the start (rad), if any
+    start: float                      # when it began (s)
+    followed: Optional[float]         # direction of the wall followed before (rad), if any
+    lost_at: Optional[float]          # see AvoidObstacle._wall_lost_at (rad), if known
+    narrow: bool = False              # left the front IR's view early: a post, a fish
 
 
 class AvoidObstacle:
