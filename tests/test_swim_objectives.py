@@ -51,8 +51,9 @@ def test_the_sharp_turn_payoff_is_the_final_turning_angle_from_the_compass():
 def test_the_cruise_window_measures_the_steady_speed_even_of_a_slow_wave(scale, within):
     """The payoff's window (after ``settle``) against the speed 50-60 s from rest, for the
     hand-tuned wave and for it at half its amplitude (about half its speed, 0.14 m/s:
-    the slowest a learning plausibly tries). The reactive model's fish takes 3-4 m to get
-    up to speed, so the old 6-10 s window measured 80 % and 57 % of these."""
+    the slowest a learning plausibly tries). The reactive model's fish takes metres to get
+    up to speed, so the old 6-10 s window fell short of these by far more than the
+    tolerance (87 % of the hand-tuned wave's on the rotating-frame physics)."""
     from aifi_learning.experiments.swim_objectives import LANE_START, _tank
     from aifi_learning.harness.swim_trials import run_pattern_trial
     from aifi_sim.world import FishSetup
@@ -73,7 +74,7 @@ def test_the_cruise_window_measures_the_steady_speed_even_of_a_slow_wave(scale, 
     measured = objective.payoff(run.samples())        # the first 30 s of the same run
     assert measured == pytest.approx(speed(objective.settle, objective.duration), rel=1e-9)
     assert abs(measured / steady - 1) < within, (measured, steady)
-    assert speed(6.0, 10.0) / steady < 0.85        # the old window would not have held
+    assert 1 - speed(6.0, 10.0) / steady > 2 * within   # the old window would not have held
 
 
 def test_each_objective_learns_its_own_group_from_the_hand_tuned_values():
@@ -81,7 +82,7 @@ def test_each_objective_learns_its_own_group_from_the_hand_tuned_values():
     assert len(turn.names) == 8 and turn.pattern == 'sharp_turn_left' and turn.duration is None
     assert cruise.parameter_names == ['cruise.frequency', 'cruise.c1', 'cruise.c2',
                                       'cruise.wave_number']
-    assert cruise.theta0() == [0.8, 0.135, 0.86, 8.0]   # the hand-tuned cruise (params.py)
+    assert cruise.theta0() == [0.8, 0.149, 0.946, 8.0]   # the hand-tuned cruise (params.py)
     assert cruise.bounds[0] == (0.3, 3.0) and cruise.pattern == 'cruise_straight'
     # 25 s to settle, 5 s measured (the reactive model's start-up; swim_objectives' docstring)
     assert OBJECTIVES['efficiency'].names == cruise.names and cruise.duration == 30.0
@@ -153,8 +154,8 @@ def test_a_cruise_learnings_record_has_its_waves_strouhal_stride_and_amplitude(t
             assert measured[key] == pytest.approx(expected[key])
         assert measured['strouhal'] == pytest.approx(
             theta[0] * measured['amplitude'] / measured['speed'])
-    # the old hand-tuned cruise: its tail tip swings 0.39 L (the published 0.2 L)
-    assert physics['start']['amplitude_l'] > 0.3 and physics['start']['steady']
+    # the old hand-tuned cruise: its tail tip swings wider than a fish's 0.2 L (0.27 L)
+    assert physics['start']['amplitude_l'] > 0.25 and physics['start']['steady']
     sharp = learn_swim_pattern(episodes=1, trials=1, repeats=1, workers=1,
                                log=lambda *a: None)[1]
     write_swim_outputs(tmp_path, 'sharp_turn', sharp, 0.0, 'in-process', 1, 1)

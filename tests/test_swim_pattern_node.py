@@ -60,7 +60,12 @@ def _sharp_turn_through_ros(graph, pattern, seed=3):
 
 
 def _sharp_turn_in_process(pattern, seed=3, rest=0.1):
-    """The core path on the ROS test's schedule: ``rest`` s at rest, then the turn."""
+    """The core path on the graph's schedule: ``rest`` s at rest, the command at that time,
+    and its first targets one control tick later, computed for the tick they reach the
+    simulator. In lockstep swim_pattern_node answers the sensors of the tick the command
+    arrived in with targets for the next tick, which sim_node applies then: the pattern's
+    durations run from the command's arrival, so its first tick passes before its first
+    targets act (the bend acts one tick, 0.02 s, shorter than its bend_duration)."""
     from aifi_sim.world import Simulator
     from aifi_swim_patterns.generator import SwimPatternGenerator, default_params
     sim = Simulator(fish=[FishSetup(x=1.5, y=1.0, depth=0.5)], seed=seed)
@@ -70,6 +75,8 @@ def _sharp_turn_in_process(pattern, seed=3, rest=0.1):
         sim.step(4)
         sim.drain('aifi')
     generator.command(pattern, sim.time)
+    sim.step(4)                      # the tick the command arrived in: the old targets act
+    yaws += [r.yaw for kind, r in sim.drain('aifi') if kind == 'imu']
     while True:
         out = generator.update(sim.time)
         sim.set_tail_targets('aifi', out.joints)
@@ -87,15 +94,12 @@ def test_sharp_turns_turn_their_way_by_the_default_angle_and_report_done(graph, 
     # Positive: turned toward its own side; the default tuning turns 40-70 deg.
     assert 40.0 <= angle <= 70.0, angle
     # The in-process core path gives the same angle within compass noise, on the same
-    # schedule. On the reactive hydrodynamics the angle depends on just when the turn starts
-    # (the noise stream the run has reached): in-process, seed 3, sharp_turn_right turned
-    # 59.1 deg from t = 0, 51.8 after 0.1 s at rest and 53.6 after 0.12 s; sharp_turn_left
-    # 50.0, 57.3 and 55.4 (seeds 1-4 from t = 0: 50-59 deg): a few milliseconds or samples
-    # of noise more or less move it by several degrees. Through ROS the turn starts after the
-    # 0.1 s at rest, from the next control tick (swim_pattern_node's docstring), and the
-    # graph's sim_node has drawn its own noise meanwhile; so the core path runs from t = 0
-    # (run_pattern_trial's schedule), after 0.1 s and after 0.12 s, and the ROS angle must be
-    # within 4 deg of one of them (it was 51.2 / 52.1 deg: 1.2 / 0.3 deg off the nearest).
+    # schedule (_sharp_turn_in_process: the first targets a tick after the command). The
+    # angle depends on just when the turn starts (the noise stream the run has reached) and
+    # on that tick: the bend ends at about 280 deg/s, so a bend one tick shorter turns about
+    # 6 deg less (applied at once, in-process, seeds 1-4: 44-49 deg; a tick later: 36-42,
+    # through ROS 40-42.5). So the core path runs from t = 0, after 0.1 s and after 0.12 s at
+    # rest, and the ROS angle must be within 4 deg of one of them.
     core = [_sharp_turn_in_process(pattern, rest=rest) for rest in (0.0, 0.1, 0.12)]
     assert min(abs(angle - c) for c in core) < 4.0, (angle, core)
     graph.spin_until(lambda: False, 0.2)

@@ -10,8 +10,8 @@
   ros__parameters:
     cruise:
       frequency: 0.8       # Hz
-      c1: 0.135            # y(x,t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)
-      c2: 0.86
+      c1: 0.149            # y(x,t) = (c1 x + c2 x^2) sin(k x - 2 pi f t)
+      c2: 0.946
       wave_number: 8.0     # rad/m
     cruise_turn:
       offset: 0.6          # rad on every joint, toward the turn
