@@ -329,6 +329,28 @@ def test_stop_escalates_to_sigterm_and_sigkill_and_a_self_ended_process_is_repor
     assert 'ignoring SIGINT and SIGTERM' in (tmp_path / 'stubborn-t.log').read_text()
 
 
+
+def test_stop_tells_the_simulator_first_and_a_recorder_last(tmp_path):
+    """The recorder gets its SIGINT once the other nodes are gone: it may run behind the
+    graph, and what it has not yet taken from its subscriptions would be lost."""
+    from aifi_learning.launch.config import NodeSpec
+    from aifi_learning.launch.supervisor import Supervisor
+    supervisor = Supervisor(tmp_path, say=lambda *_: None)
+    stamp = tmp_path / 'order'
+    script = ('import signal, sys, time\n'
+              'def stop(*_):\n'
+              f'    open({str(stamp)!r}, "a").write(sys.argv[1] + "\\n")\n'
+              '    time.sleep(0.2)\n'
+              '    sys.exit(0)\n'
+              'signal.signal(signal.SIGINT, stop)\n'
+              'print("ready", flush=True)\n'
+              'time.sleep(60)\n')
+    for name in ('bag_recorder', 'sim_node', 'planner_node'):
+        supervisor.start(NodeSpec(name, '/t'), [sys.executable, '-c', script, name])
+    time.sleep(1.0)
+    supervisor.stop(sigint_grace=3.0, sigterm_grace=0.5, last=('bag_recorder',))
+    assert stamp.read_text().split() == ['sim_node', 'planner_node', 'bag_recorder']
+
 def test_every_node_gets_the_params_file_then_the_launchers_settings():
     from aifi_learning.launch.config import LaunchConfig, graph_specs, node_command
     config = LaunchConfig(namespaces=['/aifi0', '/aifi1'], sim_namespace='/', seed=5,

@@ -212,7 +212,7 @@ def run_processes(config, stop, say=_say, echo=_echo):
                 watcher.set_paused(sim, True, timeout=0.5)
             except (TimeoutError, RuntimeError):
                 pass
-        took = supervisor.stop()
+        took = supervisor.stop(last=(RECORDER,))
         left = [p.spec.label for p in supervisor.processes if p.poll() is None]
         codes = ', '.join(f'{p.spec.label} {describe_exit(p.poll())}'
                           for p in supervisor.processes)

@@ -156,14 +156,18 @@ class Supervisor:
             raise NodeDied(process)
 
     def stop(self, sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE, first=('sim_node',),
-             first_grace=1.0):
-        """SIGINT every node still running, ``first`` (the simulator) ahead of the others;
-        SIGTERM to those left ``sigint_grace`` s after the first SIGINT, SIGKILL
-        ``sigterm_grace`` s later. Returns the wall seconds until all were gone.
+             first_grace=1.0, last=()):
+        """SIGINT every node still running, ``first`` (the simulator) ahead of the others and
+        ``last`` (a recorder) after them; SIGTERM to those left ``sigint_grace`` s after the
+        first SIGINT, SIGKILL ``sigterm_grace`` s later. Returns the wall seconds until all
+        were gone.
 
         The simulator goes first (the others get SIGINT once it is gone, or after
         ``first_grace`` s): with ``/clock`` stopped the controllers are idle when they
-        are told to stop, instead of in the middle of a tick.
+        are told to stop, instead of in the middle of a tick. A recorder goes last, once
+        the others are gone (or ``first_grace`` s after them): on a loaded machine it runs
+        behind the graph, and what it has not yet taken from its subscriptions when it is
+        told to stop is lost (a lockstep run's last second of camera frames was).
         """
         started = time.monotonic()
         for process in self.processes:
@@ -176,9 +180,13 @@ class Supervisor:
         for process in leading:
             process.send(signal.SIGINT)
         wait(leading, started + min(first_grace, sigint_grace))
-        for process in self.processes:
-            if process not in leading:
-                process.send(signal.SIGINT)
+        trailing = [p for p in self.processes if p.spec.name in last and p not in leading]
+        middle = [p for p in self.processes if p not in leading and p not in trailing]
+        for process in middle:
+            process.send(signal.SIGINT)
+        wait(middle, time.monotonic() + min(first_grace, sigint_grace))
+        for process in trailing:
+            process.send(signal.SIGINT)
         wait(self.processes, started + sigint_grace)
         for sig, grace in ((signal.SIGTERM, sigterm_grace), (signal.SIGKILL, 5.0)):
             running = [p for p in self.processes if p.poll() is None]
