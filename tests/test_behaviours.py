@@ -22,10 +22,11 @@ from aifi_sim.world import FishSetup
 SHOULDER = 0.06  # the right IR sits this far right of the head's centre line
 
 
-def seen(front=0.4, left=0.4, right=0.4, t=0.0):
+def seen(front=0.4, left=0.4, right=0.4, t=0.0, yaw=0.0):
     p = Perception()
     for which, value in (('front', front), ('left', left), ('right', right)):
         p.add_ir(which, t, value)
+    p.add_imu(t, yaw)
     return p
 
 
@@ -41,12 +42,157 @@ def test_avoid_obstacle_turns_away_and_is_silent_in_open_water():
         for i, value in enumerate(ranges):
             s.add_ir(which, i * 0.05, value)
         return s
-    # A side wall close and closing in: turn away from it ...
-    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_LEFT
-    assert behaviours.avoid_obstacle(side('left', [0.2, 0.15, 0.1]), p) is P.CRUISE_TURN_RIGHT
-    # ... but not when the fish is already leaving it (the turn would pivot the tail in).
+    # A side wall close and closing in: veer away from it (a tight turn would first crab the
+    # fish toward it and pivot its tail in) ...
+    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p) is P.CRUISE_VEER_LEFT
+    assert behaviours.avoid_obstacle(side('left', [0.2, 0.15, 0.1]), p) is P.CRUISE_VEER_RIGHT
+    # ... but not when the fish is already leaving it, nor from a side it is told to follow.
     assert behaviours.avoid_obstacle(side('right', [0.1, 0.15, 0.2]), p) is None
+    assert behaviours.avoid_obstacle(side('right', [0.2, 0.15, 0.1]), p, sides=('left',)) is None
 
+
+def _turn(reflex, p, readings):
+    """Feed (t, front, yaw) readings to ``reflex``; the patterns it asks for."""
+    out = []
+    for t, front, yaw in readings:
+        s = Perception()
+        s.add_ir('front', t, front)
+        for dt in (0.2, 0.1, 0.0):          # a wall held at 0.3 m on the right
+            s.add_ir('right', t - dt, 0.3)
+        s.add_imu(t, yaw)
+        out.append(reflex(s, t, p, course=0.0))
+    return out
+
+
+def test_a_wall_ahead_is_turned_from_by_the_compass_then_the_new_heading_held():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle        # following the wall at 0 rad, the next runs corner_angle round
+    # A wall: still in view once the turn is past narrow_angle; the turn goes on, whatever the
+    # front IR says, until the compass is turn_past beyond the next wall's direction.
+    yaws = [0.0, 0.3, p.narrow_angle + 0.1, wall - 0.1, wall + p.turn_past - 0.02]
+    fronts = [0.3, 0.3, 0.35, 0.4, 0.4]
+    assert _turn(reflex, p, [(0.1 * i, f, y) for i, (f, y) in enumerate(zip(fronts, yaws))]) == \
+        [P.CRUISE_TURN_LEFT] * 5
+    # Turned: hold the heading hold_past beyond it, straight on when there (no correction
+    # toward or away from the walls while the fish slides) ...
+    hold = wall + p.hold_past
+    held = _turn(reflex, p, [(0.5, 0.4, wall + p.turn_past + 0.01), (0.6, 0.4, hold + 0.3),
+                             (0.7, 0.4, hold - 0.3), (0.8, 0.4, hold)])
+    assert held == [P.CRUISE_STRAIGHT if abs(p.turn_past + 0.01 - p.hold_past) <= p.hold_tolerance
+                    else held[0], P.CRUISE_VEER_RIGHT, P.CRUISE_VEER_LEFT, P.CRUISE_STRAIGHT]
+    # ... and the wall to follow now runs corner_angle round from the last.
+    assert reflex.course == pytest.approx(wall)
+    # After settle_time, at the heading, the reflex lets go.
+    assert _turn(reflex, p, [(0.8 + p.settle_time, 0.4, hold)]) == [None]
+    assert not reflex.busy
+
+
+
+def test_a_wall_ahead_while_the_heading_is_held_starts_a_new_turn_at_once():
+    """The hold after a turn veers to its heading; a wall coming into the reflex distance
+    ahead meanwhile ends it and is turned from, rather than veered on into (the fish goes
+    where it points: a veer toward the held heading swam it head-on into the end wall at
+    the bottom-right corner of the post tank)."""
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle
+    _turn(reflex, p, [(0.0, 0.3, 0.0), (0.1, 0.3, 0.3), (0.2, 0.35, p.narrow_angle + 0.1),
+                      (0.3, 0.4, wall + p.turn_past + 0.01)])
+    assert reflex.hold is not None and reflex.turn is None
+    hold = wall + p.hold_past
+    assert _turn(reflex, p, [(0.4, 0.4, hold - 0.3)]) == [P.CRUISE_VEER_LEFT]   # holding
+    assert _turn(reflex, p, [(0.5, 0.3, hold - 0.3)]) == [P.CRUISE_TURN_LEFT]   # a wall ahead
+    assert reflex.hold is None and reflex.turn is not None
+
+def test_from_open_water_a_wall_is_turned_from_until_out_of_view_and_not_closing():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    out = []
+    for i, (front, right, yaw) in enumerate([(0.3, 0.4, 0.0), (0.3, 0.3, 0.4),
+                                             (0.35, 0.25, p.narrow_angle + 0.1),
+                                             (0.4, 0.2, 1.0), (0.4, 0.25, 1.2), (0.4, 0.3, 1.3)]):
+        s = Perception()
+        for j in range(i + 1):   # the right IR's history, for its rate
+            s.add_ir('right', 0.1 * j, [0.4, 0.3, 0.25, 0.2, 0.25, 0.3][j])
+        s.add_ir('front', 0.1 * i, front)
+        s.add_imu(0.1 * i, yaw)
+        out.append(reflex(s, 0.1 * i, p))
+    # Out of view ahead from the fourth, but the right IR still closes in until the sixth.
+    assert out == [P.CRUISE_TURN_LEFT] * 5 + [None]   # no slide to wait for: follow-wall next
+    assert reflex.course is None     # its direction is for follow-wall to learn
+
+
+def test_a_narrow_obstacle_is_turned_from_only_until_it_is_out_of_view():
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    out = _turn(reflex, p, [(0.0, 0.3, 0.0), (0.1, 0.4, 0.2), (0.2, 0.4, p.narrow_angle + 0.01),
+                            (0.3, 0.4, p.narrow_angle)])
+    assert out == [P.CRUISE_TURN_LEFT, P.CRUISE_TURN_LEFT, P.CRUISE_STRAIGHT, P.CRUISE_STRAIGHT]
+    assert reflex.course == 0.0     # a post passed: the wall followed is where it was
+
+
+def test_a_corner_met_at_the_edge_of_the_ir_range_is_a_wall_not_a_post():
+    """A flat wall met at range d stays in the front IR's view until the turn reaches
+    acos(d / range): met at the reflex distance (0.39 of 0.40 m) it leaves the view after
+    0.2-0.3 rad. Taken for a post there, the corner was turned 0.6 rad only and the fish held
+    that heading into the next wall (5 of 58 corner turns in 400 s of following)."""
+    p = default_params()['avoid_obstacle']
+    reflex = behaviours.AvoidObstacle()
+    wall = p.corner_angle
+    edge = p.reflex_distance - 0.005
+    lost_at = math.acos(edge / 0.4) + 0.05     # out of view just after a flat wall would be
+    assert lost_at < p.narrow_angle
+    out = _turn(reflex, p, [(0.0, edge, 0.0), (0.1, 0.4, lost_at), (0.2, 0.4, p.narrow_angle),
+                            (0.3, 0.4, p.narrow_angle + 0.2), (0.4, 0.4, wall - 0.05)])
+    assert out == [P.CRUISE_TURN_LEFT] * 5     # on to the next wall, not ended as a post
+    assert _turn(reflex, p, [(0.5, 0.4, wall + p.turn_past + 0.01)]) != [P.CRUISE_TURN_LEFT]
+    assert reflex.course == pytest.approx(wall)
+    # Lost sooner than a flat wall can be, it is narrow still.
+    reflex = behaviours.AvoidObstacle()
+    out = _turn(reflex, p, [(0.0, edge, 0.0), (0.1, 0.4, 0.5 * math.acos(edge / 0.4)),
+                            (0.2, 0.4, p.narrow_angle + 0.01)])
+    assert out == [P.CRUISE_TURN_LEFT, P.CRUISE_TURN_LEFT, P.CRUISE_STRAIGHT]
+    assert reflex.course == 0.0
+
+
+
+def test_a_corner_met_pointing_into_the_turn_leaves_the_view_sooner_and_is_still_a_wall():
+    """The beam leaves a flat next wall once the compass is acos(front cos(theta0) / range)
+    round from the wall followed, theta0 the compass's angle into the turn at its start: a
+    fish already pointing 0.3 rad into the turn loses it after a turn shorter than a fish
+    square to the wall would, and that is no post. (Judged from the turn alone, 0.5 rad of it
+    before narrow_angle, it was taken for one: 14 of about 100 corner turns in the default
+    tank, which has none.)"""
+    p = default_params()['avoid_obstacle']
+    theta0, front = 0.3, 0.3
+    lost = math.acos(front * math.cos(theta0) / 0.4)
+    assert lost - theta0 < p.narrow_angle     # judged by the turn alone it would be narrow
+    for after, narrow in ((0.03, False), (-0.25, True)):
+        reflex = behaviours.AvoidObstacle()
+        out = _turn(reflex, p, [(0.0, front, theta0), (0.1, 0.4, lost + after),
+                                (0.2, 0.4, theta0 + p.narrow_angle + 0.01)])
+        assert reflex.turn is None if narrow else reflex.turn.narrow is False
+        assert out[:2] == [P.CRUISE_TURN_LEFT] * 2
+        assert (out[2] is not P.CRUISE_TURN_LEFT) == narrow
+
+
+def test_the_wall_ahead_is_judged_by_the_compass_as_it_reads_not_its_average():
+    """Mid-veer into the wall followed (course 0), the beat-averaged heading still says the
+    fish points along it while the compass points 0.4 rad into it: the wall ahead is the one
+    followed, and the turn is back along it, not on to a corner's next wall."""
+    p = default_params()['avoid_obstacle']
+    s = Perception()
+    for i in range(20):                       # 2 s at 0.1 rad off the wall, then a quick veer in
+        s.add_imu(0.1 * i, 0.1)
+    s.add_imu(2.0, -0.4)
+    assert s.mean_yaw(p.heading_window) > -p.same_wall_angle    # the average: a corner
+    s.add_ir('front', 2.0, 0.3)
+    for dt in (0.2, 0.1, 0.0):
+        s.add_ir('right', 2.0 - dt, 0.3)
+    reflex = behaviours.AvoidObstacle()
+    assert reflex(s, 2.0, p, course=0.0) is P.CRUISE_TURN_LEFT
+    assert reflex.turn.wall == 0.0            # back along the wall followed
 
 def test_no_tight_turn_away_from_a_near_side_wall():
     p = default_params()['avoid_obstacle']
@@ -62,14 +208,24 @@ def test_follow_wall_steers_on_distance_and_its_rate():
     p = default_params()['follow_wall']
     d = p.appointed_distance
     assert behaviours.follow_wall(seen(right=d), p) is P.CRUISE_STRAIGHT
-    assert behaviours.follow_wall(seen(right=d + 0.1), p) is P.CRUISE_VEER_RIGHT
-    # Too close but not closing in: veer off (a tight turn would pivot the tail in).
+    assert behaviours.follow_wall(seen(right=d + 0.07), p) is P.CRUISE_VEER_RIGHT
+    # Too close: veer off; never a tight turn (it would crab the fish in and pivot the tail in).
     assert behaviours.follow_wall(seen(right=d - 0.1), p) is P.CRUISE_VEER_LEFT
-    assert behaviours.follow_wall(seen(), p) is P.CRUISE_TURN_RIGHT  # lost: the wall is right
     closing = Perception()
     for i in range(8):  # at the appointed distance but closing in fast
         closing.add_ir('right', i * 0.05, d + 0.08 - i * 0.02)
-    assert behaviours.follow_wall(closing, p) is P.CRUISE_TURN_LEFT
+        closing.add_imu(i * 0.05, 0.0)
+    assert behaviours.follow_wall(closing, p) is P.CRUISE_VEER_LEFT
+    # Never a veer that swings the heading more than max_swing off the wall's direction.
+    follow = behaviours.FollowWall()
+    assert follow(seen(right=d), 0.0, p, wall=0.0) is P.CRUISE_STRAIGHT
+    assert follow(seen(right=d - 0.1, t=0.1, yaw=p.max_swing + 0.05), 0.1, p) is \
+        P.CRUISE_STRAIGHT
+    assert follow(seen(right=d + 0.07, t=0.2, yaw=-p.max_swing - 0.05), 0.2, p) is \
+        P.CRUISE_STRAIGHT
+    assert follow(seen(right=d + 0.07, t=0.3, yaw=0.0), 0.3, p) is P.CRUISE_VEER_RIGHT
+    # No wall seen and none followed (open water): straight on to find one.
+    assert behaviours.follow_wall(seen(), p) is P.CRUISE_STRAIGHT
 
 
 def test_find_wall_keep_level_seek_goal_and_wander():
@@ -149,7 +305,8 @@ def _right_distance_along_wall(fish, since):
 
 @pytest.mark.parametrize('appointed', [0.15, 0.25])
 def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointed):
-    tank = tank_from_dict({'tank': {'length': 6.0, 'width': 2.0, 'depth': 1.0}})
+    # Long enough for 25 s of cruising (about 0.3 m/s) without meeting the end wall.
+    tank = tank_from_dict({'tank': {'length': 10.0, 'width': 2.0, 'depth': 1.0}})
     params = default_params()
     params['follow_wall'] = dataclasses.replace(params['follow_wall'],
                                                 appointed_distance=appointed)
@@ -166,7 +323,7 @@ def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointe
 
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():
-    tank = tank_from_dict({'tank': {'length': 8.0, 'width': 2.0, 'depth': 1.0}})
+    tank = tank_from_dict({'tank': {'length': 15.0, 'width': 2.0, 'depth': 1.0}})  # 40 s of wall
     default = default_params()['follow_wall'].appointed_distance
     fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=default + SHOULDER, yaw=0.0), seed=2)
     fish.select('follow_wall')
@@ -224,15 +381,21 @@ def test_sensor_silence_stops_the_tail_and_the_fish_recovers():
 
 def test_follow_wall_turns_toward_a_lost_wall_then_searches_straight_on():
     p = default_params()['follow_wall']
-    recent = Perception()
-    recent.add_ir('right', 0.0, 0.25)
-    recent.add_ir('right', 1.0, 0.4)          # lost a second ago: it is to the right
-    assert behaviours.follow_wall(recent, p) is P.CRUISE_TURN_RIGHT
-    recent.add_ir('right', 1.0 + p.search_after, 0.4)   # not back after more than half a turn
-    assert behaviours.follow_wall(recent, p) is P.CRUISE_STRAIGHT
-    recent.add_ir('right', 8.0, 0.3)          # seen again: follow it
-    assert behaviours.follow_wall(recent, p) is not P.CRUISE_STRAIGHT or \
-        abs(0.3 - p.appointed_distance) <= p.tolerance
+    follow = behaviours.FollowWall()
+    assert follow(seen(right=p.appointed_distance), 0.0, p, wall=0.0) is P.CRUISE_STRAIGHT
+    # Lost (past a post, the end of a wall): it is to the right; turn toward it ...
+    assert follow(seen(t=0.1), 0.1, p) is P.CRUISE_TURN_RIGHT
+    # ... until pointing back at it, then straight on until it is seen again,
+    assert follow(seen(t=0.2, yaw=-p.max_swing - 0.05), 0.2, p) is P.CRUISE_STRAIGHT
+    assert follow(seen(right=0.35, t=0.3, yaw=-p.max_swing - 0.05), 0.3, p) is not \
+        P.CRUISE_TURN_RIGHT
+    # ... and if it has not come back within search_after, it is not near: forget it and
+    # swim straight on.
+    assert follow(seen(t=0.4), 0.4, p) is P.CRUISE_TURN_RIGHT
+    late = seen(t=0.0)
+    late.add_ir('right', 0.4 + p.search_after + 0.1, 0.4)
+    late.add_imu(0.4 + p.search_after + 0.1, 0.0)
+    assert follow(late, 0.5, p) is P.CRUISE_STRAIGHT and follow.wall is None
 
 
 def test_follow_wall_in_open_water_finds_a_wall_instead_of_circling():

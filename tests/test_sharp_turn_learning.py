@@ -1,6 +1,7 @@
 """The chapter's sharp-turn protocol in-process (issue 5): 50 episodes, m = 30, k = 3,
-from the hand-tuned turn (about 45 deg). About 40 s on two cores (run once per session, as
-the main job's first stage: tests/main_job_run.py)."""
+from the hand-tuned turn (about 55 deg on the reactive model; the chapter's about 50).
+About 80 s on two cores: 55 -> 210 deg, stopped by (6.9) after 30 episodes (seed 0); run
+once per session, as the main job's first stage (tests/main_job_run.py)."""
 
 import dataclasses
 import json

@@ -8,13 +8,21 @@ Per decision (``decide(now)``):
    readings return.
 2. Else ``avoid_obstacle``, the low-level reflex, pre-empts when an obstacle
    is close (chapter 6.4.1: it "is not listed as one of actions in the
-   cognitive layer because it is a low-level behaviour").
+   cognitive layer because it is a low-level behaviour"). Its turn from a
+   wall ahead is one committed manoeuvre
+   (:class:`~aifi_behaviours.behaviours.AvoidObstacle`), and while it runs
+   (the turn, then the heading held while the sideslip dies out) it keeps
+   the tail. With follow_wall selected it is told the direction of the wall
+   being followed (an inside corner is then turned by the compass to the
+   next wall's) and hands the next wall's direction back; it does not veer
+   off the followed wall on the right (follow-wall keeps off it itself, and
+   a veer away would crab the fish toward it).
 3. Else the behaviour selected by the cognitive layer (``behaviour/command``)
    drives the tail; ``avoid_obstacle`` selected on purpose runs as the
    reflex does, and swims straight when nothing is close.
    Wander's random turns are kept from pivoting the tail into a near side
    wall (:func:`~aifi_behaviours.behaviours.guard_tail_clearance`); the
-   other behaviours turn away from a wall only when closing in on it.
+   other behaviours steer off walls with veers only.
 4. ``keep_level`` runs alongside in the vertical plane, always.
 
 The result is the tail pattern, the vertical pattern, and the name of the
@@ -49,6 +57,8 @@ class Arbiter:
         self.perception = Perception()
         self.selected = B.FIND_WALL
         self.wander = behaviours.Wander(seed)
+        self.avoid = behaviours.AvoidObstacle()
+        self.follow = behaviours.FollowWall()
 
     def select(self, name):
         """The cognitive layer's choice; ``ValueError`` (naming it) for an unknown behaviour."""
@@ -65,19 +75,20 @@ class Arbiter:
         vertical = behaviours.keep_level(seen, p['keep_level'])
         if seen.silent_for(now) > p['arbiter'].sensor_timeout:
             return Decision(P.STOP, P.LEVEL, B.STOP, silent=True)
-        avoid = p['avoid_obstacle']
-        if self.selected is B.FOLLOW_WALL:
-            # Following a wall means being near it on purpose: the side reflex
-            # keeps out of the way of the appointed distance.
-            follow = p['follow_wall']
-            avoid = dataclasses.replace(avoid, side_distance=min(
-                avoid.side_distance, follow.appointed_distance - 2 * follow.tolerance))
-        reflex = behaviours.avoid_obstacle(seen, avoid)
+        following = self.selected is B.FOLLOW_WALL
+        # Following the wall on the right means being near it on purpose: follow-wall
+        # keeps off it itself, and a veer away from it would only crab the fish toward it.
+        reflex = self.avoid(seen, now, p['avoid_obstacle'],
+                            course=self.follow.following(seen, now, p['follow_wall'])
+                            if following else None,
+                            sides=('left',) if following else ('left', 'right'))
         if reflex is not None:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE)
         selected = self.selected
         if selected is B.FOLLOW_WALL:
-            tail = behaviours.follow_wall(seen, p['follow_wall'])
+            tail = self.follow(seen, now, p['follow_wall'], wall=self.avoid.course,
+                               oblique=self.avoid.oblique)
+            self.avoid.course, self.avoid.oblique = None, False
         elif selected is B.FIND_WALL:
             tail = behaviours.find_wall(seen, p['follow_wall'])
         elif selected is B.WANDER:

@@ -12,19 +12,28 @@ parameters (:mod:`aifi_behaviours.params`), and return a
 Signs: yaw is counter-clockwise, so turning left increases it.
 """
 
+import dataclasses
+import math
 import random
+from typing import Optional
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 
 
-def avoid_obstacle(seen, p):
-    """The reflex: an obstacle close ahead or at a side -> turn away, sharply if very close.
+
+def avoid_obstacle(seen, p, sides=('left', 'right')):
+    """What the reflex asks for now: turn away from an obstacle ahead, veer off a side one.
 
     Returns None when nothing is close (the arbiter then runs the selected
-    behaviour). Ahead, it turns toward the side with more room; a tie goes
-    left, because the task keeps the wall on the right. At a side, it turns
-    away only while that side's range is falling.
+    behaviour). Ahead, it turns toward the side with more room, sharply if
+    very close; a tie goes left, because the task keeps the wall on the
+    right. A turn away from a wall ahead is committed by
+    :class:`AvoidObstacle`. At a side, it veers away only while that side's
+    range is falling: a tight turn away would first push the fish toward
+    the wall (a bent tail steers like a rudder: turning left crabs the fish
+    to the right) and pivot its tail into it, and turning away from a wall
+    the fish is already leaving does only that.
     """
     front, left, right = seen.ranges['front'], seen.ranges['left'], seen.ranges['right']
     if front < p.reflex_distance:
@@ -32,13 +41,211 @@ def avoid_obstacle(seen, p):
         if front < p.sharp_distance:
             return P.SHARP_TURN_LEFT if turn_left else P.SHARP_TURN_RIGHT
         return P.CRUISE_TURN_LEFT if turn_left else P.CRUISE_TURN_RIGHT
-    # A side wall is only a threat while the fish closes in on it: turning
-    # away from a wall it is already leaving pivots the tail into it.
-    if right < p.side_distance and seen.rate('right') < 0.0:
-        return P.CRUISE_TURN_LEFT
-    if left < p.side_distance and seen.rate('left') < 0.0:
-        return P.CRUISE_TURN_RIGHT
+    if 'right' in sides and right < p.side_distance and seen.rate('right') < 0.0:
+        return P.CRUISE_VEER_LEFT
+    if 'left' in sides and left < p.side_distance and seen.rate('left') < 0.0:
+        return P.CRUISE_VEER_RIGHT
     return None
+
+
+@dataclasses.dataclass
+class _Turn:
+    """A turn away from a wall ahead, as :class:`AvoidObstacle` commits to it."""
+
+    pattern: P                        # the turn's swim pattern
+    side: float                       # +1 left, -1 right
+    wall: Optional[float]             # direction of the wall to follow next (rad), if known
+    start_heading: Optional[float]    # beat-averaged compass at the start (rad), if any
+    start: float                      # when it began (s)
+    followed: Optional[float]         # direction of the wall followed before (rad), if any
+    lost_at: Optional[float]          # see AvoidObstacle._wall_lost_at (rad), if known
+    narrow: bool = False              # left the front IR's view early: a post, a fish
+
+
+class AvoidObstacle:
+    """The reflex with its turns committed: a wall ahead is turned from by the compass.
+
+    Chapter 6.5.2 asks the fish to "follow tank walls in an appointed
+    distance, be able to avoid the corner and other fishes". With the
+    reactive hydrodynamics a cruise turn pivots the fish about its heavy
+    head (90 deg in about 1.2 s, the head 0.18 m forward and hardly
+    sideways) while its tail sweeps toward the side it turns from, and the
+    heavy body keeps its course: after the turn it slides on sideways (about
+    0.2 m) and its head weathervanes back toward the old course. Decided
+    afresh every tick from ranges the turn itself sweeps across the walls,
+    the turn overturned, swung the tail into the new wall or stopped short.
+    So a wall ahead is turned from as one manoeuvre:
+
+    1. a wall closer than ``reflex_distance`` ahead starts a cruise turn
+       toward the side with more room. Following a wall, it is an inside
+       corner of the rectangular tank: the next wall runs ``corner_angle``
+       round from the one followed (unless the compass points more than
+       ``same_wall_angle`` into the wall it follows: then that is the wall
+       ahead, and the turn is back along it). The compass as it reads, not
+       its beat average: the fish may be mid-veer, and the average lags it
+       by tens of degrees;
+    2. the turn goes on until the compass is ``turn_past`` beyond that
+       direction, or for ``turn_timeout``. A wall met from open water (its
+       direction unknown) is turned from until it is out of view ahead and
+       the side IR no longer closes on it. An obstacle the front IR loses
+       before the turn has reached ``narrow_angle`` is narrow (a post,
+       another fish: a wall stays in view far longer) and the turn ends at
+       ``narrow_angle``, once the side IR no longer closes (an oblique wall
+       leaves the front IR's view as early). At an inside corner a flat
+       wall leaves the view once the compass is ``acos(front cos(theta0) /
+       range)`` round from the wall followed (``theta0`` the compass's angle
+       into the turn at its start, :meth:`_wall_lost_at`): for one met near
+       the IR's range, or with the fish already pointing into the turn,
+       well short of ``narrow_angle``, and only losing it sooner than that
+       is narrow there;
+    3. then the heading ``hold_past`` beyond the new wall's direction (a
+       narrow obstacle: the heading turned to) is held with veers for at
+       least ``settle_time`` s and until reached, whatever the selected
+       behaviour asks, while the sideslip dies out: a correction toward or
+       away from the new wall meanwhile would swing the tail or the sliding
+       head into it. A wall coming into view ahead meanwhile ends the hold
+       and is turned from at once (the fish goes where it points: veering on
+       to the held heading would swim it into that wall). After a wall
+       met from open water there is no slide to wait for: the selected
+       behaviour has the tail at once.
+
+    ``course`` says afterwards which way the wall to follow runs, and
+    ``oblique`` that it is unknown (for follow-wall). Very close ahead
+    (``sharp_distance``) the turn is a sharp turn, which the swim-pattern
+    generator runs to its end by itself.
+
+    ``turn_past`` and ``hold_past`` are set by ``aifi wall-bumps`` (14 runs of
+    100 s of follow-wall over the default and post tanks, several seeds): with
+    the rotating-frame added-mass terms the fish goes nearly where it points,
+    so the old overturn and hold (0.18 and 0.45 rad, set on the sliding fish)
+    carried it off the new wall and back onto it steeply.
+    """
+
+    def __init__(self):
+        self.turn = None     # the turn under way (:class:`_Turn`)
+        self.hold = None     # (heading to hold, until)
+        self.course = None   # direction of the wall to follow after the last turn (rad)
+        self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
+
+    @property
+    def busy(self):
+        return self.turn is not None or self.hold is not None
+
+    def __call__(self, seen, now, p, course=None, sides=('left', 'right')):
+        """``course``: the direction of the wall being followed, if known. ``sides``: the
+        side walls it veers off (see :func:`avoid_obstacle`)."""
+        if self.turn is not None:
+            pattern = self._turning(seen, now, p)
+            if pattern is not None:
+                return pattern
+        wanted = avoid_obstacle(seen, p, sides)
+        if self.hold is not None:
+            heading, until = self.hold
+            settled = heading is None or seen.yaw is None or \
+                abs(wrap(heading - seen.yaw)) <= p.hold_tolerance
+            if now >= until + p.turn_timeout or (now >= until and settled):
+                self.hold = None
+            elif wanted in (P.SHARP_TURN_LEFT, P.SHARP_TURN_RIGHT):
+                self.hold = None
+                return wanted
+            elif wanted not in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
+                return self._holding(seen, heading, p)
+            # A wall ahead ends the hold at once: the fish goes where it points, so
+            # veering on to the held heading swims it into that wall.
+        if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
+            side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
+            heading = seen.mean_yaw(p.heading_window)
+            self.turn = _Turn(wanted, side, self._next_wall(side, seen.yaw, course, p), heading,
+                              now, course, self._wall_lost_at(seen, side, course))
+            self.hold = None
+        return wanted
+
+    @staticmethod
+    def _next_wall(side, heading, course, p):
+        """The direction of the wall to follow once turned, if known: at an inside corner
+        ``corner_angle`` round from the one followed; the one followed itself if the fish
+        points more than ``same_wall_angle`` into it (what is ahead is that wall)."""
+        if course is None or heading is None:
+            return None
+        if side * wrap(heading - course) < -p.same_wall_angle:
+            return course
+        return wrap(course + side * p.corner_angle)
+
+    @staticmethod
+    def _wall_lost_at(seen, side, course):
+        """At an inside corner (``course``, the wall followed, known), how far round from
+        ``course`` the compass will be when a flat next wall, square to it, leaves the front
+        IR's view (rad).
+
+        Met at range ``front`` with the compass ``theta0`` round from the course, the wall is
+        ``front cos(theta0)`` ahead along the course; the beam leaves it at
+        ``acos(front cos(theta0) / range)``. A fish already pointing into the turn (a veer
+        away from the followed wall before it) loses the wall that much sooner, and losing
+        it there is no sign of a post. The instantaneous compass, not the beat-averaged
+        heading: it is the beam's direction now that counts."""
+        if course is None or seen.yaw is None:
+            return None
+        theta0 = side * wrap(seen.yaw - course)
+        ahead = seen.ranges['front'] * math.cos(theta0)
+        return math.acos(max(-1.0, min(1.0, ahead / seen.max_range)))
+
+    def _turning(self, seen, now, p):
+        turn = self.turn
+        pattern, side, wall, start_heading, start, followed = (
+            turn.pattern, turn.side, turn.wall, turn.start_heading, turn.start, turn.followed)
+        if start_heading is None or seen.yaw is None:   # no compass: by time alone
+            if now - start < p.turn_timeout:
+                return pattern
+            self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
+            return None
+        turned = side * wrap(seen.yaw - start_heading)
+        # At an inside corner (the next wall expected ahead) a flat wall stays in the front
+        # IR's view until the compass is ``lost_at`` round from the wall followed: one met at
+        # the edge of the range (the reflex distance is nearly the IR's range), or with the
+        # fish already pointing into the turn, leaves it well before narrow_angle. (From
+        # open water a post met there leaves the view as late as that: there narrow_angle
+        # alone decides.)
+        early = turned < p.narrow_angle
+        if wall is not None and turn.lost_at is not None:
+            early = early and side * wrap(seen.yaw - followed) < turn.lost_at
+        if early and not seen.sees('front'):
+            turn.narrow = True    # lost from view this soon: a post, a fish
+        narrow = turn.narrow
+        far = 'right' if side > 0 else 'left'
+        if narrow:
+            # (an oblique wall leaves the front IR's view as early; the side IR still closes)
+            done = turned >= p.narrow_angle and not seen.closing(far)
+        elif wall is not None:
+            done = side * wrap(seen.yaw - wall) >= p.turn_past
+        else:
+            # A wall met from open water, its direction unknown: until it is out of view
+            # ahead and no longer closing on the side turned from.
+            done = not seen.sees('front') and not seen.closing(far)
+        if not done and now - start < p.turn_timeout:
+            return pattern
+        self.turn = None
+        if narrow:
+            # Past a post or a fish: on at the heading turned to; the wall is where it was.
+            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time)
+            self.course = followed
+        elif wall is not None:
+            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
+            self.course = wall
+        else:
+            # From open water: no slide to wait for; follow-wall takes over at once.
+            self.hold, self.course, self.oblique = None, None, True
+        return None
+
+    @staticmethod
+    def _holding(seen, heading, p):
+        if heading is None or seen.yaw is None:
+            return P.CRUISE_STRAIGHT
+        error = wrap(heading - seen.yaw)
+        if error > p.hold_tolerance:
+            return P.CRUISE_VEER_LEFT
+        if error < -p.hold_tolerance:
+            return P.CRUISE_VEER_RIGHT
+        return P.CRUISE_STRAIGHT
 
 
 def guard_tail_clearance(pattern, seen, p):
@@ -56,38 +263,121 @@ def guard_tail_clearance(pattern, seen, p):
     return pattern
 
 
-def follow_wall(seen, p):
-    """Keep the wall on the right at the appointed distance.
+class FollowWall:
+    """Keep the wall on the right at the appointed distance (chapter 6.5.2's follow-wall).
 
-    Steering score ``u = gain (right - d) + damping d(right)/dt + yaw_damping
-    yaw_rate`` (the gyro: a left yaw rate swings the fish away from the wall
-    and its tail toward it, so it counts as drifting away): positive
-    means drifting away from the wall (turn right), negative closing in
-    (turn left); inside the dead band swim straight. The corrections are
-    veers (wide turns that keep the IR on the wall and the tail off it),
-    except a tight left turn when closing in on the wall. When the right IR
-    loses the wall (an outside corner, the end of a wall, or it swung away)
-    it turns right, tight: the wall is that way. If the wall has not come
-    back within ``search_after`` seconds (more than half a circle) it is not
+    Steering score ``u = gain e + damping d(right)/dt + yaw_damping yaw_rate``
+    with ``e`` the distance error (right IR less the appointed distance)
+    bounded to ``+-error_limit``: positive means drifting away from the wall
+    (veer right), negative closing in (veer left); inside the dead band
+    swim straight. The right IR's rate is the fish's course relative to the
+    wall: with the reactive hydrodynamics the heavy body keeps its course
+    and the head weathervanes onto it (after a 100 deg turn the heading came
+    back 15 deg to the course within 2 s, the course hardly moved), and a
+    bent tail crabs the fish (a steady veer swims 27 deg to the outside of
+    its heading), so the compass says little about where the fish goes.
+    The bound on ``e`` caps the course the fish takes toward or away from
+    the wall (at the rate ``gain error_limit / damping``) instead of
+    steering ever harder.
+
+    Only veers: a tight turn away from a near wall would first crab the
+    fish into it and pivot its tail in. And no veer may swing the heading
+    more than ``max_swing`` from its course of the last ``course_window`` s
+    (the compass, averaged over ``beat_window``): a veer crabs, so the IR
+    says the fish is still drifting while its heading already points at the
+    wall or away from it, and the swing would wind up.
+
+    When the right IR loses the wall (the end of a wall, a post passed) it
+    turns right, tight: the wall is that way. If the wall has not come back
+    within ``search_after`` seconds (more than half a circle) it is not
     near: swim straight on to find one (the reflex turns at what is ahead),
     rather than circle in open water for ever.
     """
-    if not seen.sees('right'):
-        if seen.unseen_for('right') > p.search_after:
+
+    def __init__(self):
+        self.wall = None             # compass direction of the wall followed (rad), if known
+        self.known = False           # ... measured, not only taken as the heading at first sight
+        self.learnt = 0.0            # seconds of the estimate's updates
+        self.since = None            # when the wall followed was first seen
+        self.last = None             # time of the last decision
+        self.straight_since = None   # since when the tail has been straight
+        self.oblique = False         # the wall was met at an angle: its direction unknown
+
+    def following(self, seen, now, p):
+        """The direction of the wall being followed, if the fish has been following it
+        (measured, or set after a corner, or ``settle_time`` s since it was first seen: then
+        the wall's direction as taken, or the recent course if it was met at an angle)."""
+        if self.last is None or now - self.last > 0.5 or self.since is None:
+            return None
+        if self.wall is not None and self.known:
+            return self.wall
+        if now - self.since >= p.settle_time and seen.sees('right'):
+            return self.wall if self.wall is not None else seen.mean_yaw(p.course_window)
+        return None
+
+    def __call__(self, seen, now, p, wall=None, oblique=False):
+        """``wall``: the wall's direction as the reflex set the fish on it after a corner;
+        ``oblique``: the reflex turned from a wall met at an angle it cannot tell, so the
+        heading at first sight says nothing about the wall's direction."""
+        previous, self.last = self.last, now
+        if previous is None or now - previous > 0.5:   # another behaviour had the tail
+            self.wall, self.known, self.straight_since = None, False, now
+            self.oblique = False
+        if wall is not None:
+            self.wall, self.known, self.since = wall, True, now
+        if oblique:
+            self.oblique, self.since, self.learnt = True, now, 0.0
+        heading = seen.mean_yaw(p.beat_window)
+        if heading is None:
             return P.CRUISE_STRAIGHT
-        return P.CRUISE_TURN_RIGHT
-    u = (p.gain * (seen.ranges['right'] - p.appointed_distance) + p.damping * seen.rate('right')
-         + p.yaw_damping * seen.yaw_rate)
-    if u > p.gain * p.tolerance:
-        # Drifting off: veer back. A tight turn toward the wall would swing the
-        # right IR round to look along the wall, past its range, and lose it.
-        return P.CRUISE_VEER_RIGHT
-    if u < -p.gain * p.tolerance:
-        # Closer than the appointed distance. Closing in: turn away now. Holding
-        # or easing off: veer, since a tight turn away would pivot the tail into
-        # the wall.
-        return P.CRUISE_TURN_LEFT if seen.rate('right') < 0.0 else P.CRUISE_VEER_LEFT
-    return P.CRUISE_STRAIGHT
+        if not seen.sees('right'):
+            if self.wall is not None and seen.unseen_for('right') > p.search_after:
+                self.wall, self.known = None, False
+            # (the compass as it is, not its beat average: a tight turn outruns the average)
+            if self.wall is None or wrap(seen.yaw - self.wall) < -p.max_swing:
+                # No wall known (open water), or pointing back at the one just lost:
+                # straight on until one is seen (the reflex turns at what is ahead).
+                return P.CRUISE_STRAIGHT
+            return P.CRUISE_TURN_RIGHT
+        if self.wall is None and not self.oblique:
+            # First sight: taken as parallel until straight swimming lets the IR rate tell.
+            self.wall, self.known, self.learnt, self.since = heading, False, 0.0, now
+        rate = seen.rate('right')
+        error = max(-p.error_limit, min(p.error_limit,
+                                        seen.ranges['right'] - p.appointed_distance))
+        u = p.gain * error + p.damping * rate + p.yaw_damping * seen.yaw_rate
+        # + away from the wall. After an oblique encounter the wall's direction is unknown
+        # until measured: no bound while the recent course still holds the approach, then
+        # the recent course.
+        if self.wall is not None:
+            swung = wrap(heading - self.wall)
+        elif now - self.since >= p.course_window:
+            swung = wrap(heading - seen.mean_yaw(p.course_window))
+        else:
+            swung = 0.0
+        pattern = P.CRUISE_STRAIGHT
+        if u > p.gain * p.tolerance and swung > -p.max_swing:
+            pattern = P.CRUISE_VEER_RIGHT
+        elif u < -p.gain * p.tolerance and swung < p.max_swing:
+            pattern = P.CRUISE_VEER_LEFT
+        if pattern is not P.CRUISE_STRAIGHT:
+            self.straight_since = now
+        elif now - self.straight_since >= p.settle_time:
+            # Straight long enough for the crab to die out and the head to weathervane onto
+            # the course: the heading less the course angle the IR rate shows is the wall's.
+            seen_wall = wrap(heading - math.asin(max(-1.0, min(1.0, rate / p.speed))))
+            if self.wall is None:
+                self.wall, self.oblique = seen_wall, False
+            self.wall = wrap(self.wall + min(1.0, (now - previous) / p.course_window)
+                             * wrap(seen_wall - self.wall))
+            self.learnt += now - previous
+            self.known = self.known or self.learnt >= p.course_window
+        return pattern
+
+
+def follow_wall(seen, p):
+    """One decision of a fresh :class:`FollowWall` (no wall direction learned yet)."""
+    return FollowWall()(seen, 0.0, p)
 
 
 def find_wall(seen, p):

@@ -34,7 +34,7 @@ class FishConfig:
     head_mass: float = setting(3.6, 0.5, 20.0, 'dry mass of the head+trunk (kg)')
     link_masses: tuple = (0.5, 0.3, 0.15)
     hydrodynamics: str = option(
-        'resistive', "the water's forces: 'resistive' (quadratic drag per link, linear skin "
+        'reactive', "the water's forces: 'resistive' (quadratic drag per link, linear skin "
         "friction, added mass folded into mass equally in all directions) or 'reactive' "
         "(added mass across and along each link, the momentum shed at the caudal fin's "
         "trailing edge after Lighthill 1971, flat-plate skin friction; docs/physics.md)",
@@ -45,6 +45,11 @@ class FishConfig:
     added_mass_coefficient: float = setting(
         1.0, 0.0, 2.0, 'reactive model: C in the lateral added mass per unit length '
         'C rho pi h^2 / 4 of a section of span h (1: slender-body theory, Lighthill 1960)')
+    added_mass_rotation: bool = option(
+        True, "reactive model: the rotating-frame terms of the head's and rigid links' "
+        'anisotropic added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a '
+        'turning fish goes where it points. Off, it slides on like a puck after a turn '
+        '(kept for comparison)')
     axial_added_mass_ratio: float = setting(
         0.08, 0.0, 0.5, 'reactive model: added mass along a link as a fraction of the water it '
         'displaces (a prolate spheroid of fineness ratio 4: about 0.08, Lamb 1932)')
@@ -71,6 +76,10 @@ class FishConfig:
     servo_gain: float = setting(40.0, 1.0, 200.0, 'servo position loop gain (1/s)')
     servo_torque_constant: float = setting(0.6, 0.05, 5.0, 'servo torque per amp (N m/A)')
     servo_idle_current: float = setting(0.08, 0.0, 1.0, 'servo current at rest (A)')
+    servo_winding_resistance: float = setting(
+        2.0, 0.0, 20.0, "servo motor's winding resistance seen through the gearbox (ohm): "
+        'the full battery over it gives the stall current, 8.4 V / 2.0 ohm = 4.2 A = stall '
+        'torque / torque constant')
     # Vertical plane: pump, centre of gravity, depth.
     buoyancy_force_max: float = setting(
         1.0, 0.01, 20.0, 'net weight with the pump full (N); empty gives -this')

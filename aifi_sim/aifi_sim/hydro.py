@@ -49,6 +49,7 @@ _set_force = _cp.cpBodySetForce
 _set_torque = _cp.cpBodySetTorque
 _cos = math.cos
 _sin = math.sin
+_sqrt = math.sqrt
 
 
 @dataclasses.dataclass(frozen=True)
@@ -178,18 +179,30 @@ class ReactiveDynamics:
     resistive model's linear terms; its quadratic terms are applied as in
     :func:`apply_drag`.
 
-    Left out, together: the rotation of the anisotropic impulse, that is the
-    rotating-frame terms of ``-d/dt(m_lat v n + m_ax u t)``, ``(m_lat - m_ax) omega
-    (u n + v t)``, and the Munk moment ``-(m_lat - m_ax) u v`` with which they keep the
-    water's energy in balance. Evaluated explicitly at the start of a step the former
-    left a spurious mean drag of first order in the time step (the cruise speed moved
-    by 15 % between 200 and 800 Hz physics); the Munk moment without them did work
-    that nothing took back, and waves at the edge of the learner's ranges then spun
-    the fish up until the step diverged (14 of 120 random cruise waves).
+    With ``rotation`` (``FishConfig.added_mass_rotation``, on by default) the head and
+    the rigid tail links also get the rotating-frame terms of their added mass and the
+    Munk moment (Kirchhoff's equations of a body in a fluid, in the link's axes)::
+
+        F_t += (m_lat - m_ax) omega v,   F_n += (m_lat - m_ax) omega u,
+        tau += -(m_lat - m_ax) u v                       (the Munk moment).
+
+    With the explicit axial force above the correction is then ``d/dt((m_lat - m_ax)
+    u t)``: a turning link's impulse swings round with it, so the body goes where it
+    points, and the Munk moment keeps the water's energy in balance (alone it did work
+    that nothing took back and spun fish up). Without them the heavy head's lateral
+    added mass acts as if it were isotropic whenever the fish turns: it slides on like
+    a puck and its heading weathervanes back onto the old course.
+    Not on the caudal fin: there the flow leaves the trailing edge and the fin's
+    impulse is shed into the wake, which the trailing-edge term above models (Lighthill
+    1971); the fin's potential-flow terms on top of it (measured) made a held C-bend
+    turn the fish back the other way, the hand-tuned sharp turn ending at -22 deg
+    instead of +55. The terms are evaluated at the start of each step; the cruise speed
+    converges with the step (tests/test_reactive_hydro.py).
     """
 
-    def __init__(self, links, m_te, dt, masses):
+    def __init__(self, links, m_te, dt, masses, rotation=True):
         self.links = links
+        self.rotation = rotation
         self.m_te = m_te
         self.dt = dt
         self.masses = masses             # the pymunk bodies' masses (m + m_lat)
@@ -200,43 +213,67 @@ class ReactiveDynamics:
     def apply(self, handles, drag, current_x, current_y, angles):
         """Set every body's force and torque: the resistive ``drag`` constants
         ``(k_t, k_n, k_r)`` of each link and the reactive terms. Fills ``angles`` and
-        returns the head's forward speed over ground, as :func:`apply_drag` does."""
+        returns the head's forward speed over ground, as :func:`apply_drag` does.
+
+        Two passes, because the centre of mass's acceleration enters every link's force:
+        the first reads each body once, the second sets its load. Written for speed (it
+        runs every physics step): plain index loops, not zips of tuples, and each value
+        computed once (about 10 % faster for the fish's four links)."""
+        masses = self.masses
         states, cm_x, cm_y = [], 0.0, 0.0
-        for handle, mass in zip(handles, self.masses):
+        i = 0
+        for handle in handles:
             velocity = _get_velocity(handle)
-            vx, vy = velocity.x, velocity.y
+            vx = velocity.x
+            vy = velocity.y
+            mass = masses[i]
             cm_x += mass * vx
             cm_y += mass * vy
-            states.append((vx, vy, _get_angle(handle), _get_angular_velocity(handle)))
+            angle = _get_angle(handle)
+            angles[i] = angle
+            states.append((vx, vy, angle, _get_angular_velocity(handle)))
+            i += 1
         cm_x /= self._total
         cm_y /= self._total
         previous, self._previous = self._previous, (cm_x, cm_y)
         if previous is None:
             a_x = a_y = 0.0
         else:
-            a_x, a_y = (cm_x - previous[0]) / self.dt, (cm_y - previous[1]) / self.dt
-        head_forward = None
+            dt = self.dt
+            a_x, a_y = (cm_x - previous[0]) / dt, (cm_y - previous[1]) / dt
+        constants = self._constants
+        rotation = self.rotation
         last = len(handles) - 1
-        for i, (handle, (vx, vy, angle, omega), (k_t, k_n, k_r), (excess, k_f)) in \
-                enumerate(zip(handles, states, drag, self._constants)):
-            angles[i] = angle
+        head_forward = None
+        i = 0
+        for handle in handles:
+            vx, vy, angle, omega = states[i]
+            k_t, k_n, k_r = drag[i]
+            excess, k_f = constants[i]
             c, s = _cos(angle), _sin(angle)
-            if head_forward is None:
+            if i == 0:
                 head_forward = c * vx + s * vy
             vx -= current_x
             vy -= current_y
             u = c * vx + s * vy
             v = c * vy - s * vx
-            f_t = excess * (c * a_x + s * a_y) - (k_t * abs(u) + k_f * math.sqrt(abs(u))) * u
+            abs_u = abs(u)
+            f_t = excess * (c * a_x + s * a_y) - (k_t * abs_u + k_f * _sqrt(abs_u)) * u
             f_n = -k_n * abs(v) * v
             torque = -k_r * abs(omega) * omega
+            if rotation and i != last:   # (the fin's section sheds its impulse: below)
+                f_t += excess * omega * v
+                f_n += excess * omega * u
+                torque -= excess * u * v
             if i == last and u > 0.0:   # the fin's edge trails only while it moves forward
                 half = self.links[i].half_length
+                m_te = self.m_te
                 w = v - half * omega                        # the trailing edge's normal speed
-                f_t += 0.5 * self.m_te * w * w
-                shed = -self.m_te * w * u
+                f_t += 0.5 * m_te * w * w
+                shed = -m_te * w * u
                 f_n += shed
                 torque -= half * shed                       # applied half a link behind
             _set_force(handle, (c * f_t - s * f_n, s * f_t + c * f_n))
             _set_torque(handle, torque)
+            i += 1
         return head_forward

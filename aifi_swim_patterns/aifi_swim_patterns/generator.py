@@ -10,7 +10,21 @@ Two channels run side by side:
 so that keep_level can descend while follow_wall steers. Rules:
 
 * A command for the running continuous pattern changes nothing (its wave
-  keeps its phase); a different tail pattern starts at once, except that a
+  keeps its phase). A change between the cruise patterns (straight, turns,
+  veers) keeps the running wave too and moves its joint offset toward the
+  new pattern's gradually: restarting the wave, or swinging the bent tail
+  across at the servos' speed, would flick the tail, and with the reactive
+  hydrodynamics a flick is a thrust stroke (a follow-wall run that switched
+  its turns that way swam at twice the cruise speed and yawed +-25 deg).
+  Into and out of a tight cruise turn (an offset beyond the veers') it
+  moves at ``turn_offset_rate``: the tail swinging out toward the turn
+  meets the water broadside, which brakes the fish and starts the yaw, and
+  coming out of it promptly ends the turn where it was asked to end
+  (straightening slowly, the fish turned on another 25 deg). Within the
+  veers' range it moves at the slower ``offset_rate``: each swing of the
+  tail is a small stroke, and follow-wall's veers at 1 rad/s swam the fish
+  at 0.32-0.40 m/s, at 0.5 rad/s at 0.28, the cruise's own speed. Any
+  other tail pattern starts at once, except that a
   sharp turn, once started, runs its bend and return stroke to the end: a
   tail command received meanwhile is kept (the latest one) and starts when
   the stroke is over, cutting short the glide that otherwise follows it.
@@ -44,6 +58,7 @@ _TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
               SwimPattern.CRUISE_TURN_RIGHT: +1, SwimPattern.CRUISE_VEER_LEFT: -1,
               SwimPattern.CRUISE_VEER_RIGHT: +1}
 _VEER = (SwimPattern.CRUISE_VEER_LEFT, SwimPattern.CRUISE_VEER_RIGHT)
+_TIGHT = (SwimPattern.CRUISE_TURN_LEFT, SwimPattern.CRUISE_TURN_RIGHT)
 _SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1}
 
 
@@ -96,6 +111,7 @@ class SwimPatternGenerator:
         self._joints = [0.0, 0.0, 0.0]
         self._last_time = None
         self._control_period = control_period
+        self._offset = 0.0  # the cruise wave's joint offset now (rad)
 
     @property
     def params(self):
@@ -121,6 +137,9 @@ class SwimPatternGenerator:
                 self._queued = pattern
             return
         if pattern is self.tail:
+            return
+        if pattern in _TURN_SIDE and self.tail in _TURN_SIDE:
+            self.tail = pattern
             return
         self._start_tail(pattern, now)
 
@@ -169,6 +188,7 @@ class SwimPatternGenerator:
                 t = _since(self._start, now)
                 beat = math.floor(t * p['cruise'].frequency)
             self._beat = beat
+        self._move_offset(p, dt)
         wanted = self._tail_targets(p, t)
         limit = p['generator'].servo_rate_limit * dt
         self._joints = [prev + max(-limit, min(limit, want - prev))
@@ -177,10 +197,20 @@ class SwimPatternGenerator:
         return SwimOutput(joints=tuple(self._joints), pump=pump, cog=cog,
                           tail_pattern=self.tail, vertical_pattern=self.vertical, done=done)
 
+    def _move_offset(self, p, dt):
+        """Move the cruise offset toward the running cruise pattern's (0 for any other)."""
+        target = 0.0
+        if self.tail in _TURN_SIDE:
+            target = cruise.turn_offset(_TURN_SIDE[self.tail], p['cruise_turn'],
+                                        veer=self.tail in _VEER)
+        generator = p['generator']
+        tight = self.tail in _TIGHT or abs(self._offset) > p['cruise_turn'].veer_offset
+        step = (generator.turn_offset_rate if tight else generator.offset_rate) * dt
+        self._offset += max(-step, min(step, target - self._offset))
+
     def _tail_targets(self, p, t):
         if self.tail is SwimPattern.STOP:
             return (0.0, 0.0, 0.0)
         if self.tail.is_finite:
             return sharp_turn.sharp_turn_angles(t, p['sharp_turn'], _SHARP_SIDE[self.tail])
-        return cruise.cruise_angles(t, p['cruise'], _TURN_SIDE[self.tail], p['cruise_turn'],
-                                    ramp=self._ramp, veer=self.tail in _VEER)
+        return cruise.cruise_angles(t, p['cruise'], ramp=self._ramp, offset=self._offset)

@@ -5,6 +5,8 @@
   ros__parameters:
     # learning rate of equation 6.15, in (0, 1]: 0 would never learn [0, 1]
     alpha: 0.5
+    # alpha of each update (QLearner.step_size): 'constant' (equation 6.15 as written) or 'visits' (alpha at an entry's first update, then falling as 1/n)
+    alpha_schedule: visits
     # the node whose follow_wall.appointed_distance the events use (bv2), followed at run time: a node name in this node's namespace, or a full name; '' follows none (the default distance holds)
     coordination_source: behaviour_node
     # simulated seconds between decisions [0.1, 10]
@@ -13,7 +15,7 @@
     epsilon: 0.01
     events:
       # forward specific force below minus this is an impact (m/s^2) [0.1, 100]
-      bump_deceleration: 4.5
+      bump_deceleration: 8.0
       # front IR at or below this is a bump (m) [0, 0.2]
       bump_range: 0.05
       # left or right IR at or below this is a bump (m) [0, 0.2]

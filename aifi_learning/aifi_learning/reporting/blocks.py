@@ -17,12 +17,12 @@ SOURCES = {
     'gym_cma.json': ('aifi gym-cma --out gym_cma.json',
                      '`aifi gym-cma --out FILE`: FILE'),
     'cruise_speed_learning.json': (
-        'aifi learn-swim --objective cruise_speed --episodes 15 --out runs/cruise_speed',
-        '`aifi learn-swim --objective cruise_speed --episodes 15 --out runs/cruise_speed`: '
+        'aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed',
+        '`aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed`: '
         '`runs/cruise_speed/cruise_speed_learning.json`'),
     'efficiency_learning.json': (
-        'aifi learn-swim --objective efficiency --episodes 15 --out runs/efficiency',
-        '`aifi learn-swim --objective efficiency --episodes 15 --out runs/efficiency`: '
+        'aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency',
+        '`aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency`: '
         '`runs/efficiency/efficiency_learning.json`'),
     'physics.json': ('aifi physics', '`aifi physics --out DIR`: `DIR/physics.json`'),
     'follow_wall_tuning.json': (
@@ -74,7 +74,8 @@ def _missing(name):
 
 # -- the blocks ---------------------------------------------------------------------------------
 
-BORDER_CRITERION = 0.40   # last-50 mean RMS error at most this fraction of the first 50's
+BORDER_CRITERION = 0.50   # last-50 mean RMS error at most this fraction of the never-learning
+#                           control's (border_learning.never_learning_control)
 
 CHAPTER = {
     'sharp_turn': 'about 50° → about 110° in 50 episodes (m = 30, k = 3); 90 hours on the fish',
@@ -103,7 +104,11 @@ def _main_rows(summary):
          f'{border.get("window", "—")} trips', CHAPTER['border'],
          f'{_f(border.get("first_rms"), 2)} → {_f(border.get("last_rms"), 2)} '
          f'({_pct(border.get("ratio"))}) over {border.get("trips", "—")} trips, '
-         f'{_f(border.get("wall_s"), 0, " s")}'),
+         f'{_f(border.get("wall_s"), 0, " s")}'
+         + ('' if border.get('control_rms') is None else
+            f'; a planner that never learns {_f(border.get("control_rms"), 2)} over its '
+            f'{border.get("control_trips", "—")} (last {border.get("window", "—")} at '
+            f'{_pct(border.get("control_ratio"))} of it)')),
         ('Learned greedy policy (' + ' / '.join(policy) + ')' if policy else
          'Learned greedy policy', CHAPTER['policy'], ' / '.join(policy.values()) or '—'),
         ('One lap of the tank with a post (Figure 6.7), through the node graph',
@@ -150,11 +155,16 @@ def block_main_job_details(results):
     lines += ['', 'Border task: greedy action of the learned Q-table per state:', '']
     lines += _table(('state', 'action'), [(f'`{s}`', f'`{a}`') for s, a in policy.items()])
     ratio, window = border.get('ratio'), border.get('window', '—')
+    control = border.get('control_ratio')
     if _finite(ratio):
         lines += ['', f'Mean RMS error of the last {window} trips against the first {window}: '
-                      f'{_pct(ratio)}; the criterion set for the learning, at most '
-                      f'{BORDER_CRITERION:.0%}, is ' + ('met.' if ratio <= BORDER_CRITERION
-                                                       else '**not met**.')]
+                      f'{_pct(ratio)}.']
+    if _finite(control):
+        lines += [f'Against a planner that never learns (the zero table deployed, which wanders; '
+                  f'{border.get("control_trips", "—")} trips of the same run settings): '
+                  f'{_pct(control)}; the criterion set for the learning, at most '
+                  f'{BORDER_CRITERION:.0%}, is ' + ('met.' if control <= BORDER_CRITERION
+                                                   else '**not met**.')]
     lines += ['', f'Lap through the node graph ({lap.get("via", "—")}): RMS error against the '
                   f'desired path {_f(lap.get("rms_position"), 3, " m")} (position) + '
                   f'{_f(lap.get("rms_heading"), 3, " rad")} (heading); '
@@ -198,10 +208,31 @@ def block_swim_objectives(results):
         rows.append(_swim_row(name, data, unit, digits))
         sources.append(_source_line(key, results))
     if rows:
-        lines += _table(header, rows) + [''] + sources
+        lines += _table(header, rows) + [''] + _wave_physics_lines(results) + sources
     for key in missing:
         lines += [f'`{key[:-len("_learning.json")]}`: ' + _missing(key)]
     return lines
+
+
+def _wave_physics_lines(results):
+    """The start and learned cruise waves as ``aifi physics`` measures them (St, stride, A)."""
+    rows, band = [], None
+    for name in ('cruise_speed', 'efficiency'):
+        physics = (results.get(f'{name}_learning.json') or {}).get('physics') or {}
+        band = band or physics.get('published_strouhal')
+        for which in ('start', 'learned'):
+            w = physics.get(which)
+            if w:
+                rows.append((name, which, _f(w.get('speed_bl'), 2), _f(w.get('amplitude_l'), 3),
+                             _f(w.get('strouhal'), 3), _f(w.get('stride'), 2),
+                             _f(w.get('servo_power'), 1)))
+    if not rows:
+        return []
+    return (['The start and learned waves, steady in open water (`aifi physics`\'s measures):',
+             ''] + _table(('objective', 'wave', 'U (BL/s)', 'A / L', 'St', 'stride (L)',
+                           'servo power (W)'), rows)
+            + ['', f'Cruising fish: St {band or [0.2, 0.4]}, stride 0.5-0.9 L, A about 0.2 L '
+                   '(docs/physics.md).', ''])
 
 
 def block_follow_wall_tuning(results):
@@ -272,8 +303,45 @@ def block_physics(results):
     lines += ['', f'Published: glide C_D {points}. Fast-start turning rates '
                   f'{turning.get("range_deg_s")} deg/s ({turning.get("source", "—")}).', '']
     lines += _physics_gaps(models, published)
+    lines += [''] + _hand_tuned_lines(models) + _bump_lines(data.get('bump'))
     lines += ['', _source_line('physics.json', results)]
     return lines
+
+
+def _hand_tuned_lines(models):
+    """The hand-tuned cruise wave itself (``cruise_straight``), steady from rest."""
+    rows = [(name, _f(r.get('frequency'), 2), _f(r.get('c1'), 3), _f(r.get('c2'), 2),
+             _f(r.get('speed_bl'), 2), _f(r.get('amplitude_l'), 3), _f(r.get('strouhal'), 2),
+             _f(r.get('stride'), 2))
+            for name, model in models.items()
+            for r in [model.get('hand_tuned_cruise')] if r]
+    if not rows:
+        return []
+    return (['The hand-tuned cruise wave (`cruise.*` of `config/swim_patterns.yaml`), steady '
+             'speed from rest in open water:', '']
+            + _table(('model', 'f (Hz)', 'c1', 'c2', 'U (BL/s)', 'A / L', 'St', 'stride (L)'),
+                     rows) + [''])
+
+
+def _bump_lines(bump):
+    """The accelerometer's bump threshold between free swimming and a bump."""
+    if not bump:
+        return []
+    lines = [f'The accelerometer\'s bump threshold (`events.bump_deceleration`, '
+             f'{bump.get("hydrodynamics", "")} model): free swimming, every pattern and '
+             f'random switching between them, reaches {_f(bump.get("swimming_extreme"), 2)} '
+             f'm/s^2 of forward specific force ({bump.get("swimming_extreme_run", "")}); the '
+             f'weakest head-on bump at swimming speed {_f(bump.get("head_on_weakest"), 1)} '
+             f'm/s^2; the threshold in force is -{_f(bump.get("threshold"), 1)} m/s^2 '
+             f'(rule: {bump.get("rule", "")}; '
+             f'{"it separates them" if bump.get("separates") else "it does NOT separate them"}).']
+    unfelt = bump.get('unfelt') or []
+    if unfelt:
+        lines += ['', 'Hits the accelerometer does not feel (the IR bump rule catches those '
+                      'marked so):', '']
+        lines += [f'- {hit}' for hit in unfelt]
+    return lines + ['']
+
 
 
 def _outside(values, low, high):

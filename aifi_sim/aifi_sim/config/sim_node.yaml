@@ -14,6 +14,8 @@
       added_mass_coefficient: 1.0
       # resistive model: water moved with each link, as a fraction of its mass, folded into mass and inertia; both models: the vertical model's added mass [0, 3]
       added_mass_ratio: 0.5
+      # reactive model: the rotating-frame terms of the head's and rigid links' anisotropic added mass and the Munk moment (Kirchhoff; hydro.ReactiveDynamics): a turning fish goes where it points. Off, it slides on like a puck after a turn (kept for comparison)
+      added_mass_rotation: true
       # reactive model: added mass along a link as a fraction of the water it displaces (a prolate spheroid of fineness ratio 4: about 0.08, Lamb 1932) [0, 0.5]
       axial_added_mass_ratio: 0.08
       # battery capacity (A h) [0.1, 50]
@@ -41,7 +43,7 @@
       # width of the head seen from above (m) [0.05, 0.3]
       head_width: 0.12
       # the water's forces: 'resistive' (quadratic drag per link, linear skin friction, added mass folded into mass equally in all directions) or 'reactive' (added mass across and along each link, the momentum shed at the caudal fin's trailing edge after Lighthill 1971, flat-plate skin friction; docs/physics.md)
-      hydrodynamics: resistive
+      hydrodynamics: reactive
       # joint angle limit (rad, +-) [0.1, 1.5]
       joint_limit: 1.0471975511965976
       # reactive model: the water's kinematic viscosity (m^2/s; 1.0e-6 at 20 C) [3e-07, 2e-06]
@@ -68,6 +70,8 @@
       servo_torque_constant: 0.6
       # servo stall torque (N m) [0.05, 10]
       servo_torque_limit: 2.5
+      # servo motor's winding resistance seen through the gearbox (ohm): the full battery over it gives the stall current, 8.4 V / 2.0 ohm = 4.2 A = stall torque / torque constant [0, 20]
+      servo_winding_resistance: 2.0
       # reactive model: multiplies the laminar flat-plate friction 1.328/sqrt(Re) on the wetted area (an undulating body thins its boundary layer: factors of 1-5, Bone & Lighthill; Ehrenstein & Eloy 2013) [0.1, 10]
       skin_friction_factor: 1.0
       # drag coefficient along a link (streamlined body) [0.001, 2]
