@@ -37,3 +37,30 @@ def test_lap_command_refuses_a_corrupt_table_by_name(tmp_path, capsys):
     assert 'table.json' in capsys.readouterr().err
     assert not (tmp_path / 'out').exists()
     assert table.read_text().endswith('[[0, ')
+
+
+def test_the_in_process_lap_starts_where_it_is_told():
+    """``start`` is (x, y, yaw, depth): the fish's first camera sample is there."""
+    import math
+    lap = run_lap(start=(0.8, 0.6, 0.3, 0.4), duration=2.0)
+    first = lap.track[0]
+    assert (first.x, first.y) == pytest.approx((0.8, 0.6), abs=0.02)
+    assert first.yaw == pytest.approx(0.3, abs=0.05)
+    assert first.depth == pytest.approx(0.4, abs=0.02)
+    assert math.hypot(first.x - 1.0, first.y - 1.0) > 0.3          # not the old (1.0, 1.0)
+
+
+def test_a_lap_past_a_box_is_scored_by_the_closest_approach_to_its_surface(tmp_path):
+    """A block jutting out of a wall: the lap is scored (it ended in an AttributeError on a
+    box), and the closest approach is to the nearest of every obstacle's surface."""
+    tank_file = tmp_path / 'block.yaml'
+    tank_file.write_text('tank: {length: 3.0, width: 2.0, depth: 1.0}\n'
+                         'static_obstacles:\n'
+                         '  - {shape: box, x: 1.5, y: 0.1, length: 0.3, width: 0.2}\n'
+                         '  - {shape: circle, x: 2.5, y: 1.5, radius: 0.05}\n')
+    lap = run_lap(tank_file=tank_file, start=(1.5, 1.0, 0.0, 0.5), duration=3.0)
+    from aifi_sim.tank import load_tank
+    shapes = load_tank(str(tank_file)).static_obstacles
+    expected = min(shape.distance(o.x, o.y) for shape in shapes for o in lap.track)
+    assert lap.closest_obstacle_m == pytest.approx(expected)
+    assert 0.0 < lap.closest_obstacle_m < 1.0

@@ -58,3 +58,18 @@ def test_missing_tank_file_is_a_clear_error(tmp_path):
     with pytest.raises(TankFileError, match='nowhere.yaml: cannot read'):
         load_tank(tmp_path / 'nowhere.yaml')
     assert tank_from_dict({}).length == 3.0
+
+
+def test_an_obstacles_distance_is_from_its_surface_negative_inside():
+    import math
+    post = CircleObstacle(1.0, 1.0, 0.1)
+    assert post.distance(1.5, 1.0) == pytest.approx(0.4)
+    assert post.distance(1.0, 1.05) == pytest.approx(-0.05)
+    box = BoxObstacle(x=2.0, y=1.0, length=0.4, width=0.2)          # x 1.8-2.2, y 0.9-1.1
+    assert box.distance(2.5, 1.0) == pytest.approx(0.3)              # off an end
+    assert box.distance(2.0, 1.4) == pytest.approx(0.3)              # off a side
+    assert box.distance(2.5, 1.5) == pytest.approx(math.hypot(0.3, 0.4))   # off a corner
+    assert box.distance(2.15, 1.0) == pytest.approx(-0.05)           # inside: to the nearer end
+    turned = BoxObstacle(x=2.0, y=1.0, length=0.4, width=0.2, yaw=math.pi / 2)
+    assert turned.distance(2.0, 1.5) == pytest.approx(0.3)           # its length now along y
+    assert turned.distance(2.4, 1.0) == pytest.approx(0.3)

@@ -57,6 +57,10 @@ class CircleObstacle:
     y: float
     radius: float
 
+    def distance(self, x, y):
+        """Distance (m) of the point (x, y) from the post's surface; negative inside it."""
+        return math.hypot(x - self.x, y - self.y) - self.radius
+
 
 @dataclasses.dataclass(frozen=True)
 class BoxObstacle:
@@ -71,6 +75,16 @@ class BoxObstacle:
         hl, hw = self.length / 2, self.width / 2
         return [(self.x + c * dx - s * dy, self.y + s * dx + c * dy)
                 for dx, dy in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+
+    def distance(self, x, y):
+        """Distance (m) of the point (x, y) from the box's surface; negative inside it
+        (the depth to the nearest side)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        along, across = c * (x - self.x) + s * (y - self.y), -s * (x - self.x) + c * (y - self.y)
+        out_x, out_y = abs(along) - self.length / 2, abs(across) - self.width / 2
+        if out_x <= 0 and out_y <= 0:
+            return max(out_x, out_y)
+        return math.hypot(max(out_x, 0.0), max(out_y, 0.0))
 
 
 @dataclasses.dataclass(frozen=True)

@@ -55,8 +55,8 @@ def _score(track, states, tank, bumps, wall, via):
     found = next((t for t, s in states if s == 3), None)
     lap = border_lap(track, tank, since=found) if found is not None else None
     closest = None
-    for post in tank.static_obstacles:
-        gap = min(math.hypot(o.x - post.x, o.y - post.y) for o in track) - post.radius
+    for shape in tank.static_obstacles:    # posts and boxes alike
+        gap = min(shape.distance(o.x, o.y) for o in track)
         closest = gap if closest is None else min(closest, gap)
     position, heading = trip_rms_parts(track, tank, desired_path_offset())
     return LapResult(track=track, states=states, wall_found_s=found, lap_s=lap, bumps=bumps,
@@ -112,7 +112,8 @@ def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None):
     planner = LevelPlanner(learner, learn=False)
     steps = max(1, round(duration))
     swim_params = swim_params_from_parameters(swim_parameters) if swim_parameters else None
-    result = run_trip(planner, FishSetup(*start[:2], yaw=start[2], depth=start[3]), tank=tank,
+    x, y, yaw, depth = start
+    result = run_trip(planner, FishSetup(x=x, y=y, yaw=yaw, depth=depth), tank=tank,
                       seed=seed, steps=steps, decision_period=duration / steps,
                       swim_params=swim_params)
     period = duration / steps
