@@ -441,6 +441,8 @@ def sim_rule(rig, name, value, pending):
             return 'start_poses' if name == 'start_poses' else EITHER
         if not all(math.isfinite(v) for v in poses):
             return 'finite'
+        if not all(-math.pi <= poses[i + 2] <= math.pi for i in range(0, len(poses), 4)):
+            return 'yaw'
         if not all(tank.contains(poses[i], poses[i + 1]) for i in range(0, len(poses), 4)):
             return 'outside the tank'
     return None

@@ -180,6 +180,22 @@ def test_invalid_parameters_are_refused_with_a_reason_and_change_nothing(graph, 
     assert graph.spin_until(lambda: sim.sim.time > 0.05, 5.0)  # still running
 
 
+
+def test_a_start_yaw_outside_plus_minus_pi_is_refused_by_name(graph):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+
+    def poses(values):
+        return Parameter(name='start_poses', value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=values))
+    sim = graph.add(SimNode, namespace='aifi')
+    before = list(sim.get_parameter('start_poses').value)
+    client = graph.node('param_client')
+    for yaw in (3.2, -4.0, 1e9):
+        result = _set_atomically(graph, client, [poses([1.0, 1.0, yaw, 0.5])])
+        assert not result.successful and 'yaw' in result.reason and 'fish 1' in result.reason
+        assert list(sim.get_parameter('start_poses').value) == before
+    assert _set_atomically(graph, client, [poses([1.0, 1.0, -math.pi, 0.5])]).successful
+
 def test_reset_puts_the_fish_back_and_time_keeps_going(graph):
     sim = swim_graph(graph)
     graph.spin_until_sim_time(3.0)

@@ -50,7 +50,8 @@ class SimNodeParams:
         ('',), "name of each fish in the simulator (it keys the fish's noise streams); a missing "
         "or '' entry is taken from the fish's namespace")
     start_poses: tuple = option(
-        (1.5, 1.0, 0.0, 0.5), 'x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish')
+        (1.5, 1.0, 0.0, 0.5), 'x, y (m), yaw (rad, in [-pi, pi]), depth (m) of each fish, four '
+        'numbers per fish')
 
 
 SIM_NODE_GROUPS = {'': SimNodeParams, 'fish': config.FishConfig,

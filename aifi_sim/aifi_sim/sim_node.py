@@ -40,6 +40,7 @@ Physical settings (tank, fish, sensors, seed, start poses) take effect at
 the next ``reset``; timing settings at once.
 """
 
+import math
 import time
 
 from rcl_interfaces.msg import SetParametersResult
@@ -166,6 +167,11 @@ class SimNode(Node):
         if len(poses) != 4 * len(namespaces):
             raise ParameterValueError(f'start_poses needs 4 numbers per fish '
                                       f'({4 * len(namespaces)}), got {len(poses)}', 'start_poses')
+        for i in range(len(namespaces)):
+            yaw = poses[4 * i + 2]
+            if not -math.pi <= yaw <= math.pi:   # (NaN too)
+                raise ParameterValueError(f'start_poses: the yaw of fish {i + 1}, {yaw!r}, is '
+                                          f'outside [-pi, pi] rad', 'start_poses')
         default = self.get_namespace().strip('/') or 'aifi'
         given = list(own.fish_names)
         names = [(given[i] if i < len(given) else '') or ns.strip('/') or default
