@@ -152,6 +152,13 @@ class ControlTicks:
 
     def _on_raw_clock(self, data):
         sec, nanosec = _CLOCK_CDR[data[1] & 1].unpack_from(data, 4)
+        if sec < 0 or nanosec >= 1_000_000_000:
+            # Simulated time starts at 0: such a stamp is no time at all (rclpy's Time
+            # raises on it, which took the node down). Dropped, changing nothing.
+            self.node.get_logger().warning(
+                f'/clock stamp {sec} s {nanosec} ns is not a simulated time (negative, or '
+                'nanoseconds past a second): ignored', throttle_duration_sec=5.0)
+            return
         if self._feed_clock is not None:
             self._feed_clock(sec, nanosec)
         self._at(sec + nanosec / 1_000_000_000)   # == convert.time_to_stamp
