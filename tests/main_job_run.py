@@ -71,10 +71,13 @@ class MainJobRun:
         self.command = [sys.executable, '-m', 'aifi_learning.cli', *COMMAND, '--out',
                         str(self.out)]
         self.started = time.monotonic()
+        # Without this session's ROS_DOMAIN_ID, which a user's choice of domain would be:
+        # the job's lap then takes a free domain, away from the session's graphs.
+        env = {k: v for k, v in ros_subprocess_env().items() if k != 'ROS_DOMAIN_ID'}
         with open(self.log_path, 'wb') as log:
             self.process = subprocess.Popen(
                 [sys.executable, '-c', _LAUNCHER, *self.command[1:]], cwd=self.folder,
-                env=ros_subprocess_env(), stdin=subprocess.DEVNULL, stdout=log,
+                env=env, stdin=subprocess.DEVNULL, stdout=log,
                 stderr=subprocess.STDOUT, start_new_session=True)
 
     def _log_tail(self, lines=40):

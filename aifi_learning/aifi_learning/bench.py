@@ -66,6 +66,7 @@ import time
 from aifi_sim.config import FishConfig
 from aifi_sim.tail_beat import TailBeat
 from aifi_sim.world import Simulator
+from aifi_learning.launch.domains import own_domain
 
 TARGETS = {'sim_rtf': ('>=', 150), 'sim_rtf_resistive': ('>=', 150),
            'physics_vs_bare': ('>=', 0.67), 'graph_rtf_composed': ('>=', 50),
@@ -98,23 +99,6 @@ def _ros_env(domain_id):
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
-
-
-class _domain:
-    """A free ROS domain (domain_coordinator), or the one in ROS_DOMAIN_ID if set."""
-
-    def __enter__(self):
-        preset = os.environ.get('ROS_DOMAIN_ID', '').strip()
-        if preset:
-            self._held = None
-            return int(preset)
-        import domain_coordinator
-        self._held = domain_coordinator.domain_id()
-        return self._held.__enter__()
-
-    def __exit__(self, *exc):
-        if self._held is not None:
-            self._held.__exit__(*exc)
 
 
 def measure_sim_rtf(seconds=60.0, seed=0, hydrodynamics=None, sensors=True):
@@ -185,7 +169,7 @@ def _vm_hwm_kb(pid):
 
 def measure_graph(composed, seconds=30.0, seed=0):
     """One ``aifi launch [--composed] --duration seconds``: {'rtf', 'peak_rss_mb'}."""
-    with _domain() as domain_id, tempfile.TemporaryDirectory(prefix='aifi-bench-') as logs:
+    with own_domain() as domain_id, tempfile.TemporaryDirectory(prefix='aifi-bench-') as logs:
         command = [sys.executable, '-m', 'aifi_learning.launch.launcher', '--quiet', '--seed',
                    str(seed), '--duration', str(seconds), '--log-dir', logs]
         if composed:
@@ -265,7 +249,7 @@ def measure_hop_us(processes, round_trips=2000):
     from rclpy.context import Context
     from std_msgs.msg import Float64
     from aifi_msgs_py.ros_runtime import make_executor
-    with _domain() as domain_id:
+    with own_domain() as domain_id:
         context = Context()
         rclpy.init(context=context, domain_id=domain_id)
         executor = make_executor('events', context=context)
@@ -334,7 +318,7 @@ def measure_q_300_trips_s():
 
 def measure_pg_protocol_ros_s():
     """``aifi learn-sharp-turn --via-ros --out ''`` in a subprocess on a domain of its own."""
-    with _domain() as domain_id:
+    with own_domain() as domain_id:
         start = time.perf_counter()
         done = subprocess.run([sys.executable, '-m', 'aifi_learning.cli', 'learn-sharp-turn',
                                '--via-ros', '--out', ''], env=_ros_env(domain_id),

@@ -2,6 +2,7 @@
 ``aifi explore-sharp-turn`` (a random search of its ranges) and ``aifi demo``
 (a scripted tail beat through ``sim_node``)."""
 
+import os
 import sys
 from pathlib import Path
 
@@ -19,6 +20,7 @@ def _swim_via_ros(args, checkpoint, objective):
     """The learning as a ROS client: sim_node + swim_pattern_node composed in this process
     (default), or ``--fish N`` pairs as separate processes (respawned if they die)."""
     from aifi_learning.launch.composed_graph import ComposedGraph
+    from aifi_learning.launch.domains import own_domain
     from aifi_learning.ros_clients.policy_gradient_tuner import tune_via_ros
     from aifi_learning.ros_clients.swim_trial_client import SwimTrialClient, TrialError
 
@@ -41,7 +43,7 @@ def _swim_via_ros(args, checkpoint, objective):
     if not args.fish:
         from aifi_sim.sim_node import SimNode
         from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
-        with ComposedGraph() as graph:
+        with own_domain() as domain, ComposedGraph(domain_id=domain) as graph:
             graph.add(SimNode, namespace='aifi', parameters={'lockstep': True, 'seed': args.seed})
             graph.add(SwimPatternNode, namespace='aifi')
             return tune(graph.node('policy_gradient_tuner'), graph.executor, ['/aifi'])
@@ -51,8 +53,10 @@ def _swim_via_ros(args, checkpoint, objective):
     log_path.parent.mkdir(parents=True, exist_ok=True)
     print(f'starting {args.fish} pair(s) of sim_node + swim_pattern_node under '
           f'{", ".join(namespaces)} (their output: {log_path})', flush=True)
-    with open(log_path, 'a') as output, PairProcesses(namespaces, seed=args.seed, output=output), \
-            ComposedGraph() as graph:
+    with own_domain() as domain, open(log_path, 'a') as output, \
+            PairProcesses(namespaces, seed=args.seed, output=output,
+                          env=dict(os.environ, ROS_DOMAIN_ID=str(domain))), \
+            ComposedGraph(domain_id=domain) as graph:
         return tune(graph.node('policy_gradient_tuner'), graph.executor, namespaces)
 
 

@@ -131,9 +131,10 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
     from aifi_sim.sim_node import SimNode
     from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
     from aifi_learning.launch.composed_graph import ComposedGraph
+    from aifi_learning.launch.domains import own_domain
 
     track, states = [], []
-    with ComposedGraph(domain_id=domain_id) as graph:
+    with own_domain(domain_id) as domain, ComposedGraph(domain_id=domain) as graph:
         sim = graph.add(SimNode, namespace='aifi', parameters={
             'lockstep': True, 'seed': int(seed), 'tank_file': tank_file,
             'start_poses': [float(v) for v in start]})

@@ -20,13 +20,13 @@ stopped half-way and started again with the same ``--out`` resumes; a folder tha
 already holds a finished report is refused, not overwritten.
 """
 
-import contextlib
 import json
 import math
 import time
 from pathlib import Path
 
 from aifi_msgs_py.files import atomic_write
+from aifi_learning.launch.domains import own_domain
 
 # The report folder's layout: every file a finished report holds (checked by the tests).
 FIGURES = ('figure_6_3_sharp_turn', 'figure_6_5_trajectories', 'figure_6_6_rms',
@@ -134,7 +134,7 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     bag = recording_path(out) if record else None
     log(f'[3/3] the node graph: one lap of the tank with the post, {lap_duration:g} simulated s, '
         f'learned sharp turn and Q-table' + (f', recording every topic to {bag}' if bag else ''))
-    with _own_domain(domain_id) as lap_domain:
+    with own_domain(domain_id) as lap_domain:
         lap = run_lap(trainer.q_table_path, OBSTACLE_TANK, duration=lap_duration, seed=seed,
                       via_ros=True, domain_id=lap_domain, swim_parameters=learned_turn,
                       record=bag)
@@ -194,28 +194,6 @@ def summary_differences(expected, actual, path='', rel=1e-9):
     elif expected == actual:
         return []
     return [f'{path}: {expected!r} != {actual!r}']
-
-
-@contextlib.contextmanager
-def _own_domain(domain_id):
-    """``domain_id``, or a ROS domain no other graph on this host is using: the lap is a
-    lockstep run whose ``/clock`` must not meet another simulator's (the recording, not a
-    live view, is how to watch it)."""
-    if domain_id is not None:
-        yield domain_id
-        return
-    import domain_coordinator
-    failure = None
-    with domain_coordinator.domain_id() as free:
-        try:
-            yield free
-        except BaseException as exc:
-            # Not thrown on into domain_id(): it takes an OSError at its yield for a port
-            # in use and tries the next, so a disk-full error in the lap ended as
-            # "RuntimeError: generator didn't stop after throw()".
-            failure = exc
-    if failure is not None:
-        raise failure
 
 
 def _plain(value):

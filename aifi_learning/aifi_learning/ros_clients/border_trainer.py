@@ -261,7 +261,8 @@ def run_trips_via_ros(starts, seeds, steps=50, decision_period=1.0, mode='deploy
     """Trips from ``starts`` (FishSetups) with simulator ``seeds`` on one composed graph:
     a list of TripResult (the statistical comparison with the in-process path)."""
     from aifi_learning.launch.composed_graph import ComposedGraph
-    with ComposedGraph(domain_id=domain_id) as graph:
+    from aifi_learning.launch.domains import own_domain
+    with own_domain(domain_id) as domain, ComposedGraph(domain_id=domain) as graph:
         add_border_graph(graph, mode=mode, q_table=q_table, seed=seeds[0], start=starts[0],
                          tank_file=tank_file, decision_period=decision_period, **planner)
         client = BorderTripClient(graph.node('q_learning_trainer'), graph.executor)
@@ -328,12 +329,13 @@ class RosBorderTrainer(TripsState):
     def run(self):
         """Bring up the composed graph and run the trips left; returns the records."""
         from aifi_learning.launch.composed_graph import ComposedGraph
+        from aifi_learning.launch.domains import own_domain
         c = self.config
         done_before = len(self.records)
         if not self.done:
             seed = (c.seed + 1_000_003 * done_before) % 2**31
             started = time.perf_counter()
-            with ComposedGraph(domain_id=self.domain_id) as graph:
+            with own_domain(self.domain_id) as domain, ComposedGraph(domain_id=domain) as graph:
                 _, _, _, planner = add_border_graph(
                     graph, mode='learn', q_table=self.q_table_path or '', seed=seed,
                     start=self.next_start, tank_file=c.tank_file,
