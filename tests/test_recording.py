@@ -308,3 +308,90 @@ def test_the_recorder_process_finishes_its_bag_on_a_signal(tmp_path, ros_domain_
     _, messages, metadata = read_back(out)
     assert metadata['storage_identifier'] == 'mcap'
     assert [m.data for _, m in messages['/chatter']] == [f'hello {i}' for i in range(10)]
+
+
+def test_a_recorder_that_joins_before_hearing_the_clock_stamps_nothing_with_time_zero(
+        tmp_path, ros_domain_id):
+    """Messages it takes before its first /clock are written at the first simulated time it
+    hears, not at 0 (a bag that joined a graph at t = 5 s claimed to start at 0)."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    out = tmp_path / 'joined'
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        talker = graph.node('talker')
+        chatter = talker.create_publisher(String, '/chatter', 10)
+        clock = talker.create_publisher(Clock, '/clock', 10)
+        recorder = graph.add(BagRecorderNode, parameters={
+            'output': str(out), 'topics': ['/chatter'], 'discovery_period': 0.05},
+            sim_time=True)
+        assert graph.spin_until(lambda: chatter.get_subscription_count() > 0, 10.0)
+        for i in range(3):
+            chatter.publish(String(data=f'early {i}'))
+        assert graph.spin_until(lambda: len(recorder._held) == 3, 10.0)
+        assert recorder.counts.get('/chatter', 0) == 0          # held, not written at 0
+        assert graph.spin_until(lambda: clock.get_subscription_count() > 0, 10.0)
+        clock.publish(Clock(clock=Time(sec=5)))
+        graph.spin_until(lambda: False, 0.3)
+        chatter.publish(String(data='late'))
+        assert graph.spin_until(lambda: recorder.counts.get('/chatter') == 4, 10.0)
+    _, messages, _ = read_back(out)
+    stamps = [t for t, _ in messages['/chatter']]
+    assert [m.data for _, m in messages['/chatter']] == ['early 0', 'early 1', 'early 2', 'late']
+    assert min(stamps) == pytest.approx(5.0)
+
+
+def test_the_recorder_reports_a_lost_bag_in_its_exit_status(tmp_path, ros_domain_id,
+                                                          monkeypatch):
+    """A write that fails (the disk full) loses the bag: exit_status 1, which
+    ros_runtime.run_nodes returns as the process's status; a finished bag: 0."""
+    import errno
+    from aifi_learning.recording import bag_writer
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        talker = graph.node('talker')
+        chatter = talker.create_publisher(String, '/chatter', 10)
+        good = graph.add(BagRecorderNode, parameters={
+            'output': str(tmp_path / 'good'), 'topics': ['/chatter']})
+        assert graph.spin_until(lambda: chatter.get_subscription_count() > 0, 10.0)
+        chatter.publish(String(data='kept'))
+        assert graph.spin_until(lambda: good.counts.get('/chatter') == 1, 10.0)
+        good.close()
+        assert good.exit_status == 0 and good.bag_path is not None
+
+        def full(self, *args):
+            raise OSError(errno.ENOSPC, 'No space left on device')
+        lost = graph.add(BagRecorderNode, parameters={
+            'output': str(tmp_path / 'lost'), 'topics': ['/chatter']})
+        assert graph.spin_until(lambda: chatter.get_subscription_count() > 0, 10.0)
+        monkeypatch.setattr(lost.writer._writer, 'write', full.__get__(lost.writer._writer))
+        chatter.publish(String(data='lost'))
+        assert graph.spin_until(lambda: lost.failure is not None, 10.0)
+        lost.close()
+        assert lost.exit_status == 1 and not (tmp_path / 'lost').exists()
+
+
+def test_the_recorder_process_exits_non_zero_when_its_bag_cannot_be_finished(tmp_path):
+    """The standalone ``bag_recorder``: a bag that cannot be put at ``output`` (something
+    else took the place while it recorded) is not a success: exit status 1, and the message
+    says where the finished bag is."""
+    out = tmp_path / 'proc'
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'aifi_learning.recording.recorder_node', '--ros-args',
+         '-p', f'output:={out}', '-p', 'topics:=[/chatter]'],
+        env=ros_subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        start_new_session=True)
+    reader = LineReader(process.stdout)
+    try:
+        assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
+        out.mkdir()
+        (out / 'someone_elses.txt').write_text('taken')
+        os.killpg(process.pid, signal.SIGINT)
+        returncode = process.wait(timeout=20)
+        output = reader.drain()
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+        process.stdout.close()
+    assert returncode == 1, output
+    assert 'could not be moved' in output
+    assert (out / 'someone_elses.txt').read_text() == 'taken'

@@ -239,7 +239,9 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
 
     ``setting_groups`` {prefix: dataclass} (with ``defaults`` {name: value}, or a callable
     giving them, and ``skip``, as :func:`aifi_msgs_py.ros_params.serve_setting_groups`
-    takes them): the node's parameters, listed by ``--help``. Returns the exit status."""
+    takes them): the node's parameters, listed by ``--help``. Returns the exit status: 1 when
+    a node cannot start, else the largest ``exit_status`` a node has once destroyed (0 when
+    none has one)."""
     from rclpy.exceptions import ParameterException
 
     def parameters():
@@ -286,4 +288,6 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    # A node that lost what it was for (a recorder whose bag is gone) says so in its
+    # ``exit_status``, read once it is destroyed: the process exits non-zero.
+    return max([0] + [int(getattr(node, 'exit_status', 0) or 0) for node in nodes])

@@ -48,7 +48,12 @@ simulated time), system time otherwise. A reading that ``sim_node``
 publishes just before the ``/clock`` tick it belongs to is therefore stamped
 with the previous tick (one control tick, 20 ms at 50 Hz, early); the exact
 time is in the message's own ``header.stamp``. Messages taken before the
-first ``/clock`` are stamped 0.
+first ``/clock`` (a recorder joining a running graph) are held and written
+at the first simulated time it hears, not at 0; should no ``/clock`` ever
+come, at 0 when the bag is closed, with a warning.
+
+Exit status (the process): 0 with the bag finished, 1 when it was lost (a
+write or the finish failed: the disk full) or the node could not start.
 
 The recorder publishes nothing of its own apart from the ``/rosout`` and
 ``/parameter_events`` every node has; those are graph topics and are
@@ -90,6 +95,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as RosClock
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -183,6 +189,11 @@ class BagRecorderNode(Node):
         self.failure = None   # the OSError that lost the bag (disk full, ...), if one did
         self._recording = {}  # topic -> Subscription
         self._skipped = set()  # topics warned about once and left out
+        self._held = []        # (topic, msgtype, data) taken before the first /clock
+        self._time_known = not self.get_parameter('use_sim_time').value
+        self._first_clock_ns = 0
+        self._clock_watch = None if self._time_known else self.create_subscription(
+            RosClock, '/clock', self._on_first_clock, 10)
         try:
             self._discover()
             self._discovery_timer = self.create_timer(
@@ -252,16 +263,40 @@ class BagRecorderNode(Node):
         self._skipped.add(topic)
         self.get_logger().warn(f'{topic}: {why}')
 
+    def _on_first_clock(self, msg):
+        if self._time_known or msg.clock.sec < 0:
+            return
+        # Its own stamp, not the node's clock: the time source may take this message after us.
+        self._time_known = True
+        self._first_clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        self._flush_held(self._first_clock_ns)
+
+    def _write(self, topic, msgtype, data, stamp_ns):
+        try:
+            self.writer.write(topic, msgtype, data, stamp_ns)
+        except OSError as exc:   # disk full: the bag is gone, say so once, go on
+            self.failure = exc
+            self._say('error', f'recording stopped, the incomplete bag removed: {exc}')
+
+    def _flush_held(self, stamp_ns):
+        held, self._held = self._held, []
+        for topic, msgtype, data in held:
+            if not self.writer.closed:
+                self._write(topic, msgtype, data, stamp_ns)
+
     def _receiver(self, topic, msgtype):
         writer, clock = self.writer, self.get_clock()
 
         def on_message(data):
-            if not writer.closed:
-                try:
-                    writer.write(topic, msgtype, data, clock.now().nanoseconds)
-                except OSError as exc:   # disk full: the bag is gone, say so once, go on
-                    self.failure = exc
-                    self._say('error', f'recording stopped, the incomplete bag removed: {exc}')
+            if writer.closed:
+                return
+            if not self._time_known:
+                # Joined a running graph: until /clock arrives the clock reads 0, a time the
+                # messages do not have. Held, and written at the first simulated time known
+                # (the earliest the recorder can vouch for: they came before it).
+                self._held.append((topic, msgtype, bytes(data)))
+                return
+            self._write(topic, msgtype, data, max(clock.now().nanoseconds, self._first_clock_ns))
         return on_message
 
     def close(self):
@@ -271,6 +306,12 @@ class BagRecorderNode(Node):
         for subscription in self._recording.values():
             self.destroy_subscription(subscription)
         self.destroy_timer(self._discovery_timer)
+        if self._clock_watch is not None:
+            self.destroy_subscription(self._clock_watch)
+        if self._held:
+            self._say('warn', f'{len(self._held)} messages taken before any /clock, and none '
+                              'came: written at time 0')
+            self._flush_held(0)
         missing = sorted(self.wanted - set(self._recording)) if self.wanted else []
         if missing:
             self._say('warn', f'never found, not recorded: {missing}')
@@ -287,6 +328,13 @@ class BagRecorderNode(Node):
         self._say('info', f'bag {self.bag_path}: {total} messages on '
                           f'{len(self.writer.counts)} topics')
         return self.bag_path
+
+    @property
+    def exit_status(self):
+        """1 once the bag is lost (a write or the finish failed), else 0: the process's exit
+        status (:func:`aifi_msgs_py.ros_runtime.run_nodes`)."""
+        lost = self.failure is not None or (self.writer.closed and self.bag_path is None)
+        return 1 if lost else 0
 
     def _say(self, level, text):
         # After Ctrl-C the context is already shut down and /rosout is gone: stderr only.
