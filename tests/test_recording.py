@@ -313,7 +313,8 @@ def test_the_recorder_process_finishes_its_bag_on_a_signal(tmp_path, ros_domain_
 def test_a_recorder_that_joins_before_hearing_the_clock_stamps_nothing_with_time_zero(
         tmp_path, ros_domain_id):
     """Messages it takes before its first /clock are written at the first simulated time it
-    hears, not at 0 (a bag that joined a graph at t = 5 s claimed to start at 0)."""
+    hears, not at 0 (a bag that joined a graph at t = 5 s claimed to start at 0); a /clock
+    with a negative stamp is ignored (rclpy's time source raised on it)."""
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
     out = tmp_path / 'joined'
@@ -330,6 +331,9 @@ def test_a_recorder_that_joins_before_hearing_the_clock_stamps_nothing_with_time
         assert graph.spin_until(lambda: len(recorder._held) == 3, 10.0)
         assert recorder.counts.get('/chatter', 0) == 0          # held, not written at 0
         assert graph.spin_until(lambda: clock.get_subscription_count() > 0, 10.0)
+        clock.publish(Clock(clock=Time(sec=-3)))       # not a time: ignored, not fatal
+        graph.spin_until(lambda: False, 0.3)
+        assert len(recorder._held) == 3
         clock.publish(Clock(clock=Time(sec=5)))
         graph.spin_until(lambda: False, 0.3)
         chatter.publish(String(data='late'))

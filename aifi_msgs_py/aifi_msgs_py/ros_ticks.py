@@ -37,7 +37,7 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def _take_over_time_source(node):
+def take_over_time_source(node):
     """Drop the node's own ``/clock`` subscription (its TimeSource's) and return a
     ``feed(sec, nanosec)`` that sets the node's clock as that subscription did, or None.
 
@@ -75,7 +75,7 @@ class ControlTicks:
             self.subscription = node.create_subscription(
                 Clock, topics.CLOCK, self._on_raw_clock, ros_qos.for_topic(topics.CLOCK),
                 raw=True)
-            self._feed_clock = _take_over_time_source(node)
+            self._feed_clock = take_over_time_source(node)
             self.timer = None
         else:
             self.subscription = None

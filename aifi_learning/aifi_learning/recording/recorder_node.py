@@ -106,6 +106,7 @@ from rosbags.interfaces import (
 )
 
 from aifi_msgs_py.ros_params import declare_settings, read_setting_groups, refuse_undeclared
+from aifi_msgs_py.ros_ticks import take_over_time_source
 from aifi_msgs_py.settings import option, setting
 
 from aifi_learning.recording.bag_writer import BagWriter, RecordingError
@@ -192,8 +193,11 @@ class BagRecorderNode(Node):
         self._held = []        # (topic, msgtype, data) taken before the first /clock
         self._time_known = not self.get_parameter('use_sim_time').value
         self._first_clock_ns = 0
+        # /clock taken here rather than by rclpy's time source, which starts at Time(0)
+        # whether or not it has heard one, and raises on a negative stamp.
+        self._feed_clock = None if self._time_known else take_over_time_source(self)
         self._clock_watch = None if self._time_known else self.create_subscription(
-            RosClock, '/clock', self._on_first_clock, 10)
+            RosClock, '/clock', self._on_clock, 10)
         try:
             self._discover()
             self._discovery_timer = self.create_timer(
@@ -263,13 +267,18 @@ class BagRecorderNode(Node):
         self._skipped.add(topic)
         self.get_logger().warn(f'{topic}: {why}')
 
-    def _on_first_clock(self, msg):
-        if self._time_known or msg.clock.sec < 0:
+    def _on_clock(self, msg):
+        sec, nanosec = msg.clock.sec, msg.clock.nanosec
+        if sec < 0 or nanosec >= 1_000_000_000:
+            self.get_logger().warning(f'/clock stamp {sec} s {nanosec} ns is not a simulated '
+                                      'time: ignored', throttle_duration_sec=5.0)
             return
-        # Its own stamp, not the node's clock: the time source may take this message after us.
-        self._time_known = True
-        self._first_clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-        self._flush_held(self._first_clock_ns)
+        if self._feed_clock is not None:
+            self._feed_clock(sec, nanosec)
+        if not self._time_known:
+            self._time_known = True
+            self._first_clock_ns = sec * 1_000_000_000 + nanosec
+            self._flush_held(self._first_clock_ns)
 
     def _write(self, topic, msgtype, data, stamp_ns):
         try:
