@@ -68,6 +68,11 @@ class QosSpec:
 
 
 SENSOR_QOS = QosSpec(depth=10)
+# The overhead camera is for evaluation and recording, often by another process: 10 s of
+# frames, so that one running behind on a loaded machine catches up instead of losing
+# frames (a RELIABLE KEEP_LAST writer drops unacknowledged samples once its history is full:
+# a recorder process lost 30-140 of 500 frames in suite runs with a depth of 10).
+CAMERA_QOS = QosSpec(depth=250)
 COMMAND_QOS = QosSpec(depth=10)
 STATUS_QOS = QosSpec(depth=10)
 CLOCK_QOS = QosSpec(depth=10)
@@ -80,7 +85,7 @@ LOCKSTEP_QOS = QosSpec(depth=10, transient_local=True)
 TOPIC_QOS = {
     IR_FRONT: SENSOR_QOS, IR_LEFT: SENSOR_QOS, IR_RIGHT: SENSOR_QOS, IR_DOWN: SENSOR_QOS,
     IMU: SENSOR_QOS, PRESSURE: SENSOR_QOS, JOINT_STATES: SENSOR_QOS, BATTERY: SENSOR_QOS,
-    GROUND_TRUTH_ODOM: SENSOR_QOS, MARKERS: MARKER_QOS, CLOCK: CLOCK_QOS,
+    GROUND_TRUTH_ODOM: CAMERA_QOS, MARKERS: MARKER_QOS, CLOCK: CLOCK_QOS,
     TAIL_COMMANDS: COMMAND_QOS, BUOYANCY_COMMAND: COMMAND_QOS, COG_COMMAND: COMMAND_QOS,
     SWIM_PATTERN_COMMAND: COMMAND_QOS, SWIM_PATTERN_ACTIVE: STATUS_QOS,
     SWIM_PATTERN_DONE: STATUS_QOS, BEHAVIOUR_COMMAND: COMMAND_QOS,

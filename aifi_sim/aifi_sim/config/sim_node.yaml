@@ -142,7 +142,7 @@
       pressure_noise: 30.0
       # pressure sampling rate (Hz) [1, 200]
       pressure_rate: 10.0
-    # x, y (m), yaw (rad), depth (m) of each fish, four numbers per fish
+    # x, y (m), yaw (rad, in [-pi, pi]), depth (m) of each fish, four numbers per fish
     start_poses: [1.5, 1.0, 0.0, 0.5]
     # tank YAML file; empty for the built-in 3.0 x 2.0 x 1.0 m tank
     tank_file: ''
