@@ -37,7 +37,7 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def _take_over_time_source(node):
+def take_over_time_source(node):
     """Drop the node's own ``/clock`` subscription (its TimeSource's) and return a
     ``feed(sec, nanosec)`` that sets the node's clock as that subscription did, or None.
 
@@ -75,7 +75,7 @@ class ControlTicks:
             self.subscription = node.create_subscription(
                 Clock, topics.CLOCK, self._on_raw_clock, ros_qos.for_topic(topics.CLOCK),
                 raw=True)
-            self._feed_clock = _take_over_time_source(node)
+            self._feed_clock = take_over_time_source(node)
             self.timer = None
         else:
             self.subscription = None
@@ -152,6 +152,13 @@ class ControlTicks:
 
     def _on_raw_clock(self, data):
         sec, nanosec = _CLOCK_CDR[data[1] & 1].unpack_from(data, 4)
+        if sec < 0 or nanosec >= 1_000_000_000:
+            # Simulated time starts at 0: such a stamp is no time at all (rclpy's Time
+            # raises on it, which took the node down). Dropped, changing nothing.
+            self.node.get_logger().warning(
+                f'/clock stamp {sec} s {nanosec} ns is not a simulated time (negative, or '
+                'nanoseconds past a second): ignored', throttle_duration_sec=5.0)
+            return
         if self._feed_clock is not None:
             self._feed_clock(sec, nanosec)
         self._at(sec + nanosec / 1_000_000_000)   # == convert.time_to_stamp
