@@ -268,18 +268,24 @@ def test_the_node_refuses_an_existing_bag_and_leaves_it_untouched(tmp_path, ros_
 
 # -- process mode --------------------------------------------------------------------------------
 
+def _recorder_process(out):
+    """``python -m aifi_learning.recording.recorder_node`` recording /chatter into ``out``, in
+    a session of its own; with a reader of its output."""
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'aifi_learning.recording.recorder_node', '--ros-args',
+         '-p', f'output:={out}', '-p', 'topics:=[/chatter]'],
+        env=ros_subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        start_new_session=True)
+    return process, LineReader(process.stdout)
+
+
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM, signal.SIGKILL],
                          ids=['SIGINT', 'SIGTERM', 'SIGKILL'])
 def test_the_recorder_process_finishes_its_bag_on_a_signal(tmp_path, ros_domain_id, signum):
     """``python -m aifi_learning.recording.recorder_node``: Ctrl-C or SIGTERM finish the bag; SIGKILL
     leaves only the clearly named temporary directory, never a bag under ``output``."""
     out = tmp_path / 'proc'
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'aifi_learning.recording.recorder_node', '--ros-args',
-         '-p', f'output:={out}', '-p', 'topics:=[/chatter]'],
-        env=ros_subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)
-    reader = LineReader(process.stdout)
+    process, reader = _recorder_process(out)
     try:
         assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
         with ComposedGraph(domain_id=ros_domain_id) as graph:
@@ -378,12 +384,7 @@ def test_the_recorder_process_exits_non_zero_when_its_bag_cannot_be_finished(tmp
     else took the place while it recorded) is not a success: exit status 1, and the message
     says where the finished bag is."""
     out = tmp_path / 'proc'
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'aifi_learning.recording.recorder_node', '--ros-args',
-         '-p', f'output:={out}', '-p', 'topics:=[/chatter]'],
-        env=ros_subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        start_new_session=True)
-    reader = LineReader(process.stdout)
+    process, reader = _recorder_process(out)
     try:
         assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
         out.mkdir()
