@@ -5,6 +5,7 @@ the writer's code, and checked for its topics, types, message counts and
 contents.
 """
 
+import contextlib
 import itertools
 import math
 import os
@@ -268,15 +269,25 @@ def test_the_node_refuses_an_existing_bag_and_leaves_it_untouched(tmp_path, ros_
 
 # -- process mode --------------------------------------------------------------------------------
 
+@contextlib.contextmanager
 def _recorder_process(out):
     """``python -m aifi_learning.recording.recorder_node`` recording /chatter into ``out``, in
-    a session of its own; with a reader of its output."""
+    a session of its own, once it says it records: ``(process, reader of its output)``;
+    killed afterwards if still running."""
     process = subprocess.Popen(
         [sys.executable, '-m', 'aifi_learning.recording.recorder_node', '--ros-args',
          '-p', f'output:={out}', '-p', 'topics:=[/chatter]'],
         env=ros_subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         start_new_session=True)
-    return process, LineReader(process.stdout)
+    reader = LineReader(process.stdout)
+    try:
+        assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
+        yield process, reader
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+        process.stdout.close()
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM, signal.SIGKILL],
@@ -285,9 +296,7 @@ def test_the_recorder_process_finishes_its_bag_on_a_signal(tmp_path, ros_domain_
     """``python -m aifi_learning.recording.recorder_node``: Ctrl-C or SIGTERM finish the bag; SIGKILL
     leaves only the clearly named temporary directory, never a bag under ``output``."""
     out = tmp_path / 'proc'
-    process, reader = _recorder_process(out)
-    try:
-        assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
+    with _recorder_process(out) as (process, reader):
         with ComposedGraph(domain_id=ros_domain_id) as graph:
             talker = graph.node('talker')
             publisher = talker.create_publisher(String, '/chatter', 10)
@@ -298,11 +307,6 @@ def test_the_recorder_process_finishes_its_bag_on_a_signal(tmp_path, ros_domain_
             os.killpg(process.pid, signum)
             returncode = process.wait(timeout=20)
         output = reader.drain()
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-        process.stdout.close()
     if signum == signal.SIGKILL:
         assert returncode == -signal.SIGKILL
         assert not out.exists()
@@ -384,19 +388,12 @@ def test_the_recorder_process_exits_non_zero_when_its_bag_cannot_be_finished(tmp
     else took the place while it recorded) is not a success: exit status 1, and the message
     says where the finished bag is."""
     out = tmp_path / 'proc'
-    process, reader = _recorder_process(out)
-    try:
-        assert reader.wait_for(lambda line: 'recording' in line, 20.0), reader.drain()
+    with _recorder_process(out) as (process, reader):
         out.mkdir()
         (out / 'someone_elses.txt').write_text('taken')
         os.killpg(process.pid, signal.SIGINT)
         returncode = process.wait(timeout=20)
         output = reader.drain()
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-        process.stdout.close()
     assert returncode == 1, output
     assert 'could not be moved' in output
     assert (out / 'someone_elses.txt').read_text() == 'taken'
