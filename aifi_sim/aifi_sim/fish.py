@@ -23,8 +23,12 @@ along the pitched axis::
     (m + m_a) dw_b/dt = p B_max - 1/2 rho C_v A_top |w_b| w_b
     d depth / dt       = w_b + u sin(pitch)
 
-Depth stays between the surface and the bottom (half the body height from
-each); hitting either stops the vertical motion.
+Depth stays between the surface and the floor below the head (half the body
+height from each); hitting either stops the vertical motion. The floor is the
+tank's bottom, or the top of a submerged obstacle the head is over, which the
+simulator sets in ``floor`` before each step (:meth:`aifi_sim.tank.Tank.floor_depth`);
+``landings`` counts the steps on which the fish came down onto a floor above the
+tank's bottom (it struck a submerged obstacle's top).
 """
 
 import math
@@ -159,6 +163,9 @@ class SimulatedFish:
         self._k_vertical = 0.5 * rho * config.vertical_drag_coefficient * top_area
         self._depth_margin = config.head_height / 2
         self._depth_floor = tank_depth - self._depth_margin
+        self.floor = tank_depth
+        self.landings = 0
+        self._on_raised_floor = False
         self.depth = _clip(depth, self._depth_margin, tank_depth - self._depth_margin)
         self.sink_speed = 0.0
         self.pitch = 0.0
@@ -217,10 +224,17 @@ class SimulatedFish:
                  - self._k_vertical * abs(sink) * sink) / self._vertical_mass * dt
         # The head's forward speed as measured by the drag pass just before the step.
         depth = self.depth + (sink + self._head_forward * math.sin(pitch)) * dt
-        lo, hi = self._depth_margin, self._depth_floor
+        lo = self._depth_margin
+        hi = self._depth_floor if self.floor >= self.tank_depth else self.floor - lo
         if depth < lo or depth > hi:
+            landed = depth > hi and hi < self._depth_floor
+            if landed and not self._on_raised_floor:
+                self.landings += 1
+            self._on_raised_floor = landed
             depth = _clip(depth, lo, hi)
             sink = 0.0
+        else:
+            self._on_raised_floor = False
         self.sink_speed = sink
         self.depth = depth
 

@@ -40,6 +40,7 @@ from aifi_msgs_py.angles import wrap
 
 ATMOSPHERE_PA = 101325.0
 GRAVITY = 9.81
+SUBMERGED_CATEGORY = 0b10   # aifi_sim.world's shape category of submerged obstacles
 
 # Straight to chipmunk (pymunk 7.4's cffi handles): the attribute wrappers build a
 # Vec2d per read and cost several times more (see aifi_sim.hydro.apply_drag).
@@ -61,7 +62,11 @@ class FishSensors:
         self.fish = fish
         self.config = config
         self.noise = noise
-        self.filter = pymunk.ShapeFilter(group=fish.group)
+        # The rays leave out submerged obstacles (their own category, set by the
+        # simulator), which ir() tests one by one against the IR's depth.
+        self.filter = pymunk.ShapeFilter(group=fish.group,
+                                         mask=pymunk.ShapeFilter.ALL_MASKS() ^ SUBMERGED_CATEGORY)
+        self.submerged = ()   # (pymunk shape, top) of the tank's submerged obstacles
         # Raycasts are the sensors' main cost: call chipmunk directly with a
         # prebuilt filter and result struct (Space.segment_query_first builds
         # both and a result object per ray). The filter is a cffi struct: handing
@@ -95,7 +100,8 @@ class FishSensors:
         cfg = self.config
         max_range = cfg.ir_max_range
         if which == 'down':
-            distance = self.fish.tank_depth - self.fish.depth - self.fish.config.head_height / 2
+            # fish.floor: the bottom, or a submerged obstacle's top under the head
+            distance = self.fish.floor - self.fish.depth - self.fish.config.head_height / 2
         else:
             (ox, oy), direction = self.mounts[which]
             head = self._head
@@ -112,6 +118,11 @@ class FishSensors:
                 end = (sx + max_range * _cos(a), sy + max_range * _sin(a))
                 if _segment_query_first(space, start, end, 0.0, shape_filter, info) != _NULL:
                     distance = min(distance, info.alpha * max_range)
+                for shape, top in self.submerged:
+                    if self.fish.depth > top:   # the IR is below the top: it sees the side
+                        hit = shape.segment_query(start, end)
+                        if hit is not None:
+                            distance = min(distance, hit.alpha * max_range)
         if distance >= max_range:
             value = max_range
         else:

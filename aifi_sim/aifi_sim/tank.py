@@ -4,9 +4,10 @@ A tank file is YAML::
 
     tank: {length: 3.0, width: 2.0, depth: 1.0}     # metres; x along length
     current: [0.0, 0.0]                              # uniform water velocity (m/s)
-    static_obstacles:                                # full-depth posts and blocks
+    static_obstacles:                                # posts and blocks
       - {shape: circle, x: 1.5, y: 0.2, radius: 0.05}
       - {shape: box, x: 2.0, y: 1.0, length: 0.3, width: 0.1, yaw: 0.0}
+      - {shape: box, x: 1.0, y: 0.3, length: 0.6, width: 0.6, top: 0.7}  # submerged
     moving_obstacles:                                # "other fishes", looped paths
       - {radius: 0.08, speed: 0.1, waypoints: [[0.5, 0.5], [2.5, 0.5]]}
 
@@ -21,7 +22,7 @@ every key. The frame is the one of
 import dataclasses
 import math
 from pathlib import Path
-from typing import Tuple
+from typing import Optional, Tuple
 
 import yaml
 
@@ -53,9 +54,12 @@ class TankFileError(ValueError):
 
 @dataclasses.dataclass(frozen=True)
 class CircleObstacle:
+    """A round post; ``top`` (m below the surface) makes it submerged: see :class:`Tank`."""
+
     x: float
     y: float
     radius: float
+    top: Optional[float] = None
 
     def distance(self, x, y):
         """Distance (m) of the point (x, y) from the post's surface; negative inside it."""
@@ -64,11 +68,14 @@ class CircleObstacle:
 
 @dataclasses.dataclass(frozen=True)
 class BoxObstacle:
+    """A block; ``top`` (m below the surface) makes it submerged: see :class:`Tank`."""
+
     x: float
     y: float
     length: float
     width: float
     yaw: float = 0.0
+    top: Optional[float] = None
 
     def corners(self):
         c, s = math.cos(self.yaw), math.sin(self.yaw)
@@ -96,6 +103,17 @@ class MovingObstacle:
 
 @dataclasses.dataclass(frozen=True)
 class Tank:
+    """The tank; see the module docstring for the file.
+
+    A static obstacle with a ``top`` is submerged: it rises from the bottom to ``top``
+    (m below the surface). The level plane is 2-D, so such an obstacle is a column
+    whose presence depends on the fish's depth: a fish collides with it, and the
+    horizontal IRs see it, only while the fish's underside (``depth + head_height /
+    2``) is below its top, for the collision, or the IR's own depth (the fish's) is,
+    for the IRs; above it, it is the floor the down IR sees and the fish may not sink
+    through (:meth:`floor_depth`).
+    """
+
     length: float = 3.0
     width: float = 2.0
     depth: float = 1.0
@@ -106,6 +124,19 @@ class Tank:
 
     def contains(self, x, y, margin=0.0):
         return margin <= x <= self.length - margin and margin <= y <= self.width - margin
+
+    @property
+    def submerged_obstacles(self):
+        return tuple(o for o in self.static_obstacles if o.top is not None)
+
+    def floor_depth(self, x, y):
+        """Depth (m) of what is below the point (x, y): the tank bottom, or the top of a
+        submerged obstacle the point is over."""
+        floor = self.depth
+        for obstacle in self.static_obstacles:
+            if obstacle.top is not None and obstacle.top < floor and obstacle.distance(x, y) <= 0:
+                floor = obstacle.top
+        return floor
 
 
 def load_tank(path=None):
@@ -168,13 +199,24 @@ def tank_from_dict(data, source='<dict>'):
         shape = item.get('shape', 'circle')
         x, y = number(item.get('x'), f'{key}.x'), number(item.get('y'), f'{key}.y')
         inside(x, y, key)
+        top = item.get('top')
+        if top is not None:
+            top = number(top, f'{key}.top', positive=True)
+            if top >= depth:
+                fail(f'{key}.top', f'{top} m is not above the bottom of the {depth} m deep tank')
+        known = {'shape', 'x', 'y', 'top'} | ({'radius'} if shape == 'circle' else
+                                               {'length', 'width', 'yaw'})
+        unknown = set(item) - known
+        if shape in ('circle', 'box') and unknown:
+            fail(f'{key}.{sorted(unknown)[0]}', f'unknown key for a {shape}')
         if shape == 'circle':
-            static.append(CircleObstacle(x, y, number(item.get('radius'), f'{key}.radius', True)))
+            static.append(CircleObstacle(x, y, number(item.get('radius'), f'{key}.radius', True),
+                                         top=top))
         elif shape == 'box':
             static.append(BoxObstacle(
                 x, y, number(item.get('length'), f'{key}.length', True),
                 number(item.get('width'), f'{key}.width', True),
-                number(item.get('yaw', 0.0), f'{key}.yaw')))
+                number(item.get('yaw', 0.0), f'{key}.yaw'), top=top))
         else:
             fail(f'{key}.shape', f'{shape!r} is neither circle nor box')
 

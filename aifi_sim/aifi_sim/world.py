@@ -36,7 +36,7 @@ from aifi_msgs_py.settings import validate
 from aifi_sim import config as sim_config
 from aifi_sim.fish import FISH_COLLISION_TYPE, SimulatedFish
 from aifi_sim.noise import GaussianNoise
-from aifi_sim.sensors import FishSensors
+from aifi_sim.sensors import SUBMERGED_CATEGORY, FishSensors
 from aifi_sim.tank import BoxObstacle, CircleObstacle, Tank
 
 _get_position = _cp.cpBodyGetPosition
@@ -47,6 +47,9 @@ _set_velocity = _cp.cpBodySetVelocity
 
 WALL_COLLISION_TYPE = 2
 OBSTACLE_COLLISION_TYPE = 3
+SUBMERGED_COLLISION_TYPE = 4
+# The shape category of submerged obstacles: the horizontal IRs' rays leave it out
+# and test those shapes one by one against their tops (aifi_sim.sensors).
 
 SENSOR_KINDS = ('ir_front', 'ir_left', 'ir_right', 'ir_down', 'imu', 'pressure',
                 'joint_states', 'battery', 'ground_truth')
@@ -144,12 +147,16 @@ class Simulator:
                                  setup.y, setup.yaw, setup.depth, self.tank.depth, self.dt)
             noise = GaussianNoise(f'{self.seed}:{setup.name}')
             entry = _Entry(fish, FishSensors(space, fish, self.sensor_config, noise))
+            entry.sensors.submerged = tuple(self._submerged_tops.items())
+            fish.floor = self.tank.floor_depth(setup.x, setup.y)
             self.entries[setup.name] = entry
             self._fishes.append(fish)
             for shape in fish.shapes:
                 self._shape_owner[shape] = entry
         for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, FISH_COLLISION_TYPE):
             space.on_collision(FISH_COLLISION_TYPE, kind, begin=self._on_bump)
+        space.on_collision(FISH_COLLISION_TYPE, SUBMERGED_COLLISION_TYPE,
+                           begin=self._on_submerged, pre_solve=self._over_submerged)
         rate = self.physics.physics_rate
         self._periods = {kind: max(1, round(rate / getattr(self.sensor_config, attr)))
                          for kind, attr in _KIND_RATE.items()}
@@ -180,6 +187,8 @@ class Simulator:
     def _build_tank(self):
         t = self.tank
         static = self.space.static_body
+        self._submerged_tops = {}   # pymunk shape -> its top (m below the surface), for
+        # the collisions (the fish passes over) and the horizontal IRs (sensors)
         # Wall segments are rounded: set them back by their radius so that the
         # water side of each wall lies exactly on the tank's boundary.
         r = 0.01
@@ -197,6 +206,10 @@ class Simulator:
             else:  # pragma: no cover - tank_from_dict only builds the two
                 raise TypeError(obstacle)
             shape.collision_type = OBSTACLE_COLLISION_TYPE
+            if obstacle.top is not None:
+                shape.collision_type = SUBMERGED_COLLISION_TYPE
+                shape.filter = pymunk.ShapeFilter(categories=SUBMERGED_CATEGORY)
+                self._submerged_tops[shape] = obstacle.top
             self.space.add(shape)
         self.movers = []
         for mover in t.moving_obstacles:
@@ -206,6 +219,27 @@ class Simulator:
             shape.collision_type = OBSTACLE_COLLISION_TYPE
             self.space.add(body, shape)
             self.movers.append([body, mover, 1])
+
+    def _fish_passes_over(self, arbiter):
+        """Whether the fish of this contact has its underside above the submerged shape's top."""
+        fish_shape, other = arbiter.shapes
+        entry = self._shape_owner.get(fish_shape)
+        if entry is None:
+            fish_shape, other = other, fish_shape
+            entry = self._shape_owner[fish_shape]
+        fish = entry.fish
+        return fish.depth + fish.config.head_height / 2 <= self._submerged_tops[other]
+
+    def _on_submerged(self, arbiter, space, data):
+        if self._fish_passes_over(arbiter):
+            arbiter.process_collision = False
+        else:
+            self._on_bump(arbiter, space, data)
+
+    def _over_submerged(self, arbiter, space, data):
+        # A fish that rises while touching the side of the block stops colliding with it.
+        if self._fish_passes_over(arbiter):
+            arbiter.process_collision = False
 
     def _on_bump(self, arbiter, space, data):
         """Count a contact: a *bump* for the head and the rigid tail links, a *fin touch*
@@ -286,13 +320,31 @@ class Simulator:
             for fish in fishes:
                 fish.apply_forces(cx, cy)
             space_step(space, dt)
-            for fish in fishes:
-                fish.step_vertical(dt)
+            if self._submerged_tops:
+                self._step_vertical_over_floor()
+            else:
+                for fish in fishes:
+                    fish.step_vertical(dt)
             tick += 1
             self.tick = tick
             if tick >= next_sample:
                 self._sample_due()
                 next_sample = self._next_sample_tick
+
+    def _step_vertical_over_floor(self):
+        """The vertical step with the floor under each head, which a submerged obstacle
+        raises; a fish that comes down onto one has bumped it (with its head)."""
+        floor_depth = self.tank.floor_depth
+        for entry in self.entries.values():
+            fish = entry.fish
+            position = _get_position(fish.head_handle)
+            fish.floor = floor_depth(position.x, position.y)
+            landings = fish.landings
+            fish.step_vertical(self.dt)
+            if fish.landings != landings:
+                entry.bumps += 1
+                entry.last_bump_time = self.time
+                entry.bump_record.append((self.time, 0))
 
     def advance(self, seconds):
         """Advance by ``seconds`` of simulated time (rounded to whole steps)."""
