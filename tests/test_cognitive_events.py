@@ -360,7 +360,9 @@ def test_level_actions():
     assert LEVEL_ACTIONS == (WD, FLW, AO, FW)
     assert [int(a) for a in LEVEL_ACTIONS] == [0, 1, 2, 3]
     assert [int(a) for a in VerticalAction] == [0, 1, 2]
-    assert [a.depth_sign for a in VerticalAction] == [1, 0, -1]
+    assert [a.name for a in VerticalAction] == ['RISE', 'HOLD', 'SINK']
+    assert [a.depth_sign for a in VerticalAction] == [-1, 0, 1]
+    assert [a.set_point(0.5, 0.2) for a in VerticalAction] == pytest.approx([0.3, 0.5, 0.7])
 
 
 def test_state_has_wall_right():

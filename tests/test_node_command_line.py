@@ -65,7 +65,9 @@ def test_help_needs_no_ros(ros_domain_id):
 def test_the_planner_lists_no_appointed_distance_of_its_own(ros_domain_id):
     result = run('planner_node', '--help')
     assert 'events.distance_tolerance (a number' in result.stdout
-    assert 'appointed_distance (' not in result.stdout   # behaviour_node's, followed
+    assert 'events.appointed_distance (' not in result.stdout   # behaviour_node's, followed
+    # what the task asks behaviour_node to keep, set through its parameter service
+    assert 'task.appointed_distance (a number, default 0.0' in result.stdout
     assert "coordination_source (a string, default 'behaviour_node', read-only)" in \
         result.stdout
 

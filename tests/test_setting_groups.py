@@ -138,7 +138,7 @@ def test_each_node_declares_exactly_its_groups_with_their_descriptors(ros_contex
         for group, cls in groups.items():
             for field in parameter_fields(cls):
                 expected[full_name(group, field.name)] = field
-        skipped = getattr(node_class, 'FOLLOWED', {})
+        skipped = getattr(node_class, 'NOT_DECLARED', getattr(node_class, 'FOLLOWED', {}))
         declared = set(node._parameters) - {'use_sim_time', 'start_type_description_service'}
         assert declared == set(expected) - set(skipped)
         for name in declared:

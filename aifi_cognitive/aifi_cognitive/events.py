@@ -318,13 +318,19 @@ class EventExtractor:
 class VerticalEventConfig:
     """Thresholds of the vertical events (depth positive downward, m)."""
 
-    desired_depth: float = setting(0.5, 0.0, 5.0, "keep-level's desired depth (m)")
+    desired_depth: float = setting(
+        coordination.DESIRED_DEPTH_DEFAULT, *coordination.DESIRED_DEPTH_RANGE,
+        "the task's depth (m below the surface): at_desired_depth is measured from it")
     depth_tolerance: float = setting(
         0.05, 0.005, 0.5, 'how far from desired_depth still counts as at it (m)')
     near_bottom_range: float = setting(
-        0.15, 0.0, 2.0, 'down IR at or below this means near the bottom (m)')
+        0.3, 0.0, 2.0, 'down IR at or below this means near the bottom (m): over an '
+        'obstacle 0.1-0.2 m below the fish\'s underside, whatever the set-point')
     near_surface_depth: float = setting(
         0.1, 0.0, 2.0, 'depth at or above this (shallower) means near the surface (m)')
+    contact_range: float = setting(
+        0.03, 0.0, 0.2, "down IR at or below this is touching what is below (m; the IR's "
+        'least range is 0.02 m)')
 
 
 N_VERTICAL_STATES = 6

@@ -9,9 +9,11 @@
 
 The vertical MDP Gamma_v has depth-control actions va that "change the
 parameters of the behaviours which control the swimming depth, for example
-keep-level behaviour" (section 6.4.1): :class:`VerticalAction` moves
-keep-level's desired depth by one step. The tank border task has no
-vertical actions (keep-level is enough, section 6.5.2).
+keep-level behaviour" (section 6.4.1): :class:`VerticalAction` gives keep-level's
+desired depth (the coordination parameter ``keep_level.desired_depth``) one of
+three set-points round the task's depth; :func:`vertical_reward` is the reward of
+the submerged-obstacle task (:mod:`aifi_cognitive.vertical`). The tank border task
+itself has no vertical actions (keep-level is enough, section 6.5.2).
 """
 
 import enum
@@ -21,7 +23,7 @@ import numpy as np
 
 from aifi_msgs_py.enums import LevelAction
 
-from .events import N_LEVEL_STATES, check_state
+from .events import N_LEVEL_STATES, N_VERTICAL_STATES, check_state
 
 LEVEL_ACTIONS = tuple(LevelAction)
 N_LEVEL_ACTIONS = len(LEVEL_ACTIONS)
@@ -45,21 +47,76 @@ def optimistic_initial_q(gamma):
 
 
 class VerticalAction(enum.IntEnum):
-    """Depth-control actions va of the vertical MDP: move keep-level's desired depth."""
+    """Depth-control actions va of the vertical MDP: the set-point given to keep-level.
 
-    DEEPER = 0
+    Each names a set-point relative to the task's depth d*, not a step from the present
+    one: RISE is d* - step, HOLD is d*, SINK is d* + step (:meth:`set_point`). The
+    chapter leaves the form open ("change the parameters of the behaviours which control
+    the swimming depth", section 6.4.1). Relative steps would make the set-point part of
+    what the next state depends on, and the vertical state (from the pressure sensor and
+    the down IR) does not hold it: "off the depth in mid-water" would not say how far or
+    which way. With set-points the action alone fixes where keep-level takes the fish.
+    """
+
+    RISE = 0
     HOLD = 1
-    SHALLOWER = 2
+    SINK = 2
 
     @property
     def depth_sign(self):
-        """+1, 0 or -1: the sign of the desired-depth change (depth is positive down)."""
-        return {VerticalAction.DEEPER: 1, VerticalAction.HOLD: 0,
-                VerticalAction.SHALLOWER: -1}[self]
+        """-1, 0 or +1: the set-point's side of the task depth (depth is positive down)."""
+        return {VerticalAction.RISE: -1, VerticalAction.HOLD: 0,
+                VerticalAction.SINK: 1}[self]
+
+    def set_point(self, task_depth, step):
+        """keep-level's desired depth (m) for this action: ``task_depth + sign * step``."""
+        return task_depth + self.depth_sign * step
 
 
 VERTICAL_ACTIONS = tuple(VerticalAction)
 N_VERTICAL_ACTIONS = len(VERTICAL_ACTIONS)
+
+
+# The rewards of the vertical task (aifi_cognitive.vertical), on the level MDP's scale.
+REWARD_AT_DEPTH = 1.0
+REWARD_STRIKES = -3.0
+
+
+def vertical_reward(action, state, struck):
+    """The reward r_{t+1} of the submerged-obstacle task for taking ``action`` and arriving
+    in vertical ``state``.
+
+    The chapter gives no vertical task; this one is built like section 6.5.2's, where
+    the action that does the task (FLW keeping the wall) earns +1:
+
+    * r = -3 when the fish struck something since the previous decision (``struck``:
+      the accelerometer's impact, or the down IR at its contact range:
+      :meth:`aifi_cognitive.vertical.VerticalEvents.struck`), whatever the action, as
+      the level task punishes a bump;
+    * r = +1 in mid-water at the task's depth (state 1, ``mid_water_at_depth``),
+      whatever the action: the task is to "keep itself in a desired depth level"
+      (section 6.5.2);
+    * r = +1 for RISE arriving near the bottom off the depth (state 4,
+      ``near_bottom_off_depth``): risen above something the fish would strike at its
+      depth, which is the task too. Without it, rising over an obstacle pays nothing
+      for the ten-odd seconds keep-level takes to go up and come back, and a strike
+      costs only 3: keeping the depth and striking would out-earn passing over
+      (measured on ``submerged_step``: return 22 for HOLD everywhere against 15 for
+      the policy that passes, before this term). SINK arriving there earns 0: that is
+      going down toward the bottom, not clearing it;
+    * r = 0 otherwise, near the bottom at the depth included.
+    """
+    if isinstance(action, bool) or not isinstance(action, numbers.Integral) or \
+            action not in tuple(VerticalAction):
+        raise ValueError(f'action = {action!r} is not a vertical action')
+    check_state('state', state, N_VERTICAL_STATES)
+    if not isinstance(struck, (bool, np.bool_)):
+        raise ValueError(f'struck = {struck!r} is not a bool')
+    if struck:
+        return REWARD_STRIKES
+    if state == 1 or (state == 4 and VerticalAction(action) is VerticalAction.RISE):
+        return REWARD_AT_DEPTH
+    return REWARD_OTHER
 
 
 def state_has_wall_right(state):

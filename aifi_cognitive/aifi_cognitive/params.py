@@ -14,10 +14,12 @@ import dataclasses
 
 from aifi_msgs_py import coordination
 from aifi_msgs_py.settings import option, setting
-from aifi_cognitive.events import EventConfig
+from aifi_cognitive.events import EventConfig, VerticalEventConfig
 from aifi_cognitive.q_learning import ALPHA_SCHEDULES, TIE_RULES
+from aifi_cognitive.vertical import VerticalTaskConfig
 
 MODES = ('learn', 'deploy')
+VERTICAL_MODES = ('off',) + MODES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,7 +57,47 @@ class PlannerNodeParams:
         "name; '' follows none (the default distance holds)", read_only=True)
 
 
-PLANNER_NODE_GROUPS = {'': PlannerNodeParams, 'events': EventConfig}
+@dataclasses.dataclass(frozen=True)
+class TaskParams:
+    """The task's coordination parameters, set on the coordination source (behaviour_node)
+    through its parameter service at start-up and whenever they change here: "it changes
+    the coordination parameters which are used to coordinate all individual behaviours"
+    (chapter 6.1). 0 leaves the behaviour layer's value as it is."""
+
+    appointed_distance: float = setting(
+        0.0, 0.0, coordination.APPOINTED_DISTANCE_RANGE[1],
+        'distance to the wall the task asks follow-wall to keep (m; '
+        f'{coordination.APPOINTED_DISTANCE} of the coordination source); 0: leave it')
+    desired_depth: float = setting(
+        0.0, 0.0, coordination.DESIRED_DEPTH_RANGE[1],
+        f"the task's depth (m; {coordination.DESIRED_DEPTH}); 0: leave it, or with the "
+        f'vertical MDP on, {coordination.DESIRED_DEPTH_DEFAULT} m. With the vertical MDP on, '
+        'its actions set the depth round this one')
+
+
+@dataclasses.dataclass(frozen=True)
+class VerticalPlannerParams:
+    """The vertical MDP (aifi_cognitive.vertical): Algorithm 6.2 on the depth, beside the
+    level MDP, its set-point sent as keep_level.desired_depth. alpha and its schedule are
+    the level learner's."""
+
+    mode: str = option(
+        'off', "'off', 'learn' (epsilon-greedy, updates, saves) or 'deploy' (greedy, "
+        'read-only)', read_only=True, choices=VERTICAL_MODES)
+    q_table: str = option(
+        '', 'vertical Q-table file (JSON); empty: learn from scratch in memory', read_only=True)
+    gamma: float = setting(
+        0.9, 0.0, 0.99, 'discount of equation 6.15: the pump takes seconds, so a strike comes '
+        'several decisions after the choice that causes it')
+    epsilon: float = setting(0.1, 0.0, 1.0, 'exploration rate of epsilon-greedy')
+
+
+PLANNER_NODE_GROUPS = {'': PlannerNodeParams, 'events': EventConfig, 'task': TaskParams,
+                       'vertical': VerticalPlannerParams, 'vertical_events': VerticalEventConfig,
+                       'vertical_task': VerticalTaskConfig}
 # Fields of the groups that are not planner parameters -> the coordination_source's
 # parameter they follow.
 FOLLOWED = {'events.appointed_distance': coordination.APPOINTED_DISTANCE}
+# Every field of the groups that is not declared: the followed ones, and the vertical
+# events' depth, which is the task's (task.desired_depth).
+NOT_DECLARED = (*FOLLOWED, 'vertical_events.desired_depth')

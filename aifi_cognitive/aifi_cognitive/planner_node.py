@@ -33,6 +33,23 @@ through ``/parameter_events``, after asking it once with ``get_parameters`` at
 start-up (:class:`~aifi_msgs_py.ros_remote_params.RemoteParameters`), and uses the
 shared default (:mod:`aifi_msgs_py.coordination`, 0.25 m) until it has heard.
 
+Coordination from the cognitive layer. The node also *sets* coordination parameters on
+the coordination source, through its ``set_parameters`` service
+(:class:`~aifi_msgs_py.ros_remote_params.RemoteParameterSetter`), so that the behaviour
+layer stays their one owner and checks every value: the task's (``task.*``: the
+appointed distance and the depth; 0 leaves one as it is) at start-up and whenever they
+change, and keep-level's set-point at every decision of the vertical MDP. Each change
+is logged with its reason; a refusal is a warning with behaviour_node's reason. A change
+takes effect at behaviour_node's first decision after it has handled the request, not on
+a given tick: the lockstep covers topics, not services (docs/lockstep.md).
+
+The vertical MDP (``vertical.mode`` ``learn`` or ``deploy``;
+:class:`~aifi_cognitive.vertical.VerticalPlanner`) runs beside the level one, on the same
+decision ticks, from ``pressure`` and ``ir/down`` (and the accelerometer's strikes):
+each decision publishes its state on ``cognitive/vertical_state`` and reward on
+``cognitive/vertical_reward`` and sends the action's set-point as
+``keep_level.desired_depth``. Its table is ``vertical.q_table``, saved with the level one.
+
 Trips. The service ``cognitive/end_trip`` (std_srvs/Trigger, under the
 fish's namespace like the topics; ``topics.COGNITIVE_END_TRIP_SERVICE``)
 ends the trip in progress and begins the next, as
@@ -56,7 +73,7 @@ from pathlib import Path
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from sensor_msgs.msg import Imu, Range
+from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import Float64, String, UInt8
 from std_srvs.srv import Trigger
 
@@ -65,11 +82,16 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.ros_runtime import warn_undecodable
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import ParameterValueError, default_to_sim_time, serve_setting_groups
-from aifi_msgs_py.ros_remote_params import RemoteParameters, resolve_node_name
-from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES
-from aifi_cognitive.params import FOLLOWED, PLANNER_NODE_GROUPS
+from aifi_msgs_py.ros_remote_params import (RemoteParameterSetter, RemoteParameters,
+                                             resolve_node_name)
+from aifi_msgs_py import coordination as coordination_names
+from aifi_cognitive.events import (LEVEL_STATE_NAMES, N_LEVEL_STATES, N_VERTICAL_STATES,
+                                   VERTICAL_STATE_NAMES)
+from aifi_cognitive.mdp import VerticalAction, optimistic_initial_q
+from aifi_cognitive.params import FOLLOWED, NOT_DECLARED, PLANNER_NODE_GROUPS
 from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.q_learning import QLearner, load_q_table, save_q_table
+from aifi_cognitive.vertical import VerticalPlanner
 
 _RATES = ('alpha', 'gamma', 'epsilon')   # the learner's, changeable at run time
 
@@ -77,18 +99,23 @@ _RATES = ('alpha', 'gamma', 'epsilon')   # the learner's, changeable at run time
 class PlannerNode(Node):
 
     FOLLOWED = FOLLOWED
+    NOT_DECLARED = NOT_DECLARED
 
     def __init__(self, **kwargs):
         super().__init__('planner_node', **kwargs)
         default_to_sim_time(self)
         self.settings = serve_setting_groups(self, PLANNER_NODE_GROUPS, self._apply_settings,
-                                             skip=FOLLOWED)
+                                             skip=NOT_DECLARED)
         own = self.settings['']
         self.path = Path(own.q_table) if own.q_table else None
         learner = self._load_or_create(own)
         self.planner = LevelPlanner(learner, self.settings['events'], learn=(own.mode == 'learn'))
+        vertical = self.settings['vertical']
+        self.vertical_path = Path(vertical.q_table) if vertical.q_table else None
+        self.vertical = self._vertical_planner(own, vertical)
         self.add_on_set_parameters_callback(self._check_learner)
         self.coordination = self._follow(own.coordination_source)
+        self.coordinator = self._coordinate(own.coordination_source)
         qos = ros_qos.for_topic
         self._ir = {}
         for which in ('front', 'left', 'right'):
@@ -97,6 +124,15 @@ class PlannerNode(Node):
             self.create_subscription(Range, topic, lambda m, w=which: self._on_range(w, m),
                                      qos(topic), raw=True)
         self.create_subscription(Imu, topics.IMU, self._on_imu, qos(topics.IMU), raw=True)
+        if self.vertical is not None:
+            self.create_subscription(FluidPressure, topics.PRESSURE, self._on_pressure,
+                                     qos(topics.PRESSURE), raw=True)
+            self.create_subscription(Range, topics.IR_DOWN, self._on_down, qos(topics.IR_DOWN),
+                                     raw=True)
+            self.vertical_state_pub = self.create_publisher(
+                UInt8, topics.COGNITIVE_VERTICAL_STATE, qos(topics.COGNITIVE_VERTICAL_STATE))
+            self.vertical_reward_pub = self.create_publisher(
+                Float64, topics.COGNITIVE_VERTICAL_REWARD, qos(topics.COGNITIVE_VERTICAL_REWARD))
         self.command_pub = self.create_publisher(String, topics.BEHAVIOUR_COMMAND,
                                                  qos(topics.BEHAVIOUR_COMMAND))
         self.state_pub = self.create_publisher(UInt8, topics.COGNITIVE_STATE,
@@ -110,7 +146,11 @@ class PlannerNode(Node):
         self.ticks = ControlTicks(self, own.decision_period, self._decide, answer=True)
         self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
         self.get_logger().info(f'planner_node ready: {own.mode}, table '
-                               f'{self.path or "in memory"} ({learner.updates} updates so far)')
+                               f'{self.path or "in memory"} ({learner.updates} updates so far)'
+                               + ('' if self.vertical is None else
+                                  f'; vertical MDP {vertical.mode}, table '
+                                  f'{self.vertical_path or "in memory"}'))
+        self._set_up_task()
 
     # -- the table ----------------------------------------------------------------
 
@@ -131,13 +171,46 @@ class PlannerNode(Node):
                         initial_q=own.initial_q, ties=own.ties,
                         alpha_schedule=own.alpha_schedule, **hyper)
 
+    def _vertical_planner(self, own, vertical):
+        """The vertical MDP's planner, or None when ``vertical.mode`` is off."""
+        if vertical.mode == 'off':
+            return None
+        hyper = dict(alpha=own.alpha, gamma=vertical.gamma, epsilon=vertical.epsilon)
+        shape = (N_VERTICAL_STATES, len(VerticalAction))
+        path = self.vertical_path
+        if path is not None and path.exists():
+            learner, _ = load_q_table(path, expect_shape=shape, seed=own.seed)
+            for name, value in hyper.items():
+                setattr(learner, name, value)
+            learner.alpha_schedule = own.alpha_schedule
+        elif vertical.mode == 'deploy':
+            raise FileNotFoundError(f'planner_node: vertical.mode deploy needs a Q-table; '
+                                    f'{path or "(vertical.q_table is empty)"} does not exist')
+        else:
+            learner = QLearner(*shape, seed=own.seed, initial_q=optimistic_initial_q(vertical.gamma),
+                               alpha_schedule=own.alpha_schedule, **hyper)
+        events = dataclasses.replace(self.settings['vertical_events'],
+                                     desired_depth=self._task_depth())
+        return VerticalPlanner(learner, events, self.settings['vertical_task'],
+                               learn=(vertical.mode == 'learn'))
+
+    def _task_depth(self):
+        depth = self.settings['task'].desired_depth
+        return depth if depth > 0 else coordination_names.DESIRED_DEPTH_DEFAULT
+
     def save(self):
-        """Write the table (learn mode with a file only); atomic, so never half-written."""
+        """Write the tables (learn mode with a file only); atomic, so never half-written.
+        Returns the level table's path (None if not written)."""
+        meta = {'decisions': self.decisions, 'node': self.get_fully_qualified_name()}
+        if self.vertical is not None and self.vertical.learn and self.vertical_path is not None:
+            save_q_table(self.vertical_path, self.vertical.learner,
+                         state_names=VERTICAL_STATE_NAMES,
+                         action_names=[a.name for a in VerticalAction],
+                         meta={**meta, 'task_depth': self.vertical.task_depth})
         if self.path is None or not self.planner.learn:
             return None
         return save_q_table(self.path, self.planner.learner, state_names=LEVEL_STATE_NAMES,
-                            action_names=[a.name for a in LevelAction],
-                            meta={'decisions': self.decisions, 'node': self.get_fully_qualified_name()})
+                            action_names=[a.name for a in LevelAction], meta=meta)
 
     def destroy_node(self):
         try:
@@ -160,7 +233,19 @@ class PlannerNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply_settings(self, settings):
+        task_changed = settings['task'] != self.settings['task']
         self.settings = settings
+        if task_changed:
+            if self.vertical is not None:
+                self.vertical.events.config = dataclasses.replace(
+                    settings['vertical_events'], desired_depth=self._task_depth())
+            self._set_up_task()
+        if self.vertical is not None:
+            learner = self.vertical.learner
+            learner.gamma, learner.epsilon = settings['vertical'].gamma, settings['vertical'].epsilon
+            self.vertical.events.task = settings['vertical_task']
+            self.vertical.events.config = dataclasses.replace(
+                settings['vertical_events'], desired_depth=self._task_depth())
         learner = self.planner.learner
         for name in _RATES:
             if getattr(learner, name) != getattr(settings[''], name):
@@ -181,6 +266,26 @@ class PlannerNode(Node):
             raise ParameterValueError(f'coordination_source: {exc}', 'coordination_source') \
                 from None
         return RemoteParameters(self, full, list(FOLLOWED.values()), self._on_coordination)
+
+    def _coordinate(self, source):
+        """The setter of the coordination source's parameters (None for ``''``)."""
+        if not source:
+            return None
+        return RemoteParameterSetter(self, resolve_node_name(self, source))
+
+    def _set_up_task(self):
+        """Send the task's coordination parameters (``task.*``, the non-zero ones)."""
+        task = self.settings['task']
+        wanted = {coordination_names.APPOINTED_DISTANCE: task.appointed_distance}
+        if self.vertical is None:   # else the vertical MDP sets the depth at each decision
+            wanted[coordination_names.DESIRED_DEPTH] = task.desired_depth
+        for name, value in wanted.items():
+            if value > 0:
+                if self.coordinator is None:
+                    self.get_logger().warn(f'task: {name} = {value} not set: no '
+                                           'coordination_source', once=True)
+                else:
+                    self.coordinator.set(name, float(value), 'task set-up')
 
     def _on_coordination(self, name, value):
         """The coordination source's appointed distance, for bv2 from the next decision."""
@@ -205,12 +310,29 @@ class PlannerNode(Node):
 
     def _on_imu(self, data):
         try:
-            self.planner.observe_accel(cdr.imu_acceleration_x(data))
+            forward = cdr.imu_acceleration_x(data)
         except ValueError as exc:
-            warn_undecodable(self, topics.IMU, exc)
+            return warn_undecodable(self, topics.IMU, exc)
+        self.planner.observe_accel(forward)
+        if self.vertical is not None:
+            self.vertical.events.add_accel(forward)
+
+    def _on_pressure(self, data):
+        try:
+            self.vertical.events.add_pressure(cdr.pressure_fields(data)[1])
+        except ValueError as exc:
+            warn_undecodable(self, topics.PRESSURE, exc)
+
+    def _on_down(self, data):
+        try:
+            self.vertical.events.add_down(cdr.range_fields(data)[2])
+        except ValueError as exc:
+            warn_undecodable(self, topics.IR_DOWN, exc)
 
     def _on_end_trip(self, request, response):
         self.planner.end_trip()
+        if self.vertical is not None:
+            self.vertical.end_trip()
         try:
             saved = self.save()
         except OSError as exc:
@@ -239,15 +361,29 @@ class PlannerNode(Node):
         self.state_pub.publish(UInt8(data=step.state))
         if step.reward is not None:
             self.reward_pub.publish(Float64(data=float(step.reward)))
+        if self.vertical is not None:
+            self._decide_vertical()
         save_every = self.settings[''].save_every
         if self.planner.learn and save_every > 0 and self.decisions % save_every == 0:
             self.save()
 
 
+    def _decide_vertical(self):
+        """One step of Algorithm 6.2 on the vertical MDP; its set-point to keep-level."""
+        step = self.vertical.decide()
+        self.vertical_state_pub.publish(UInt8(data=step.state))
+        if step.reward is not None:
+            self.vertical_reward_pub.publish(Float64(data=float(step.reward)))
+        if self.coordinator is not None:
+            self.coordinator.set(coordination_names.DESIRED_DEPTH, round(step.set_point, 6),
+                                 f'vertical {step.action.name} in '
+                                 f'{VERTICAL_STATE_NAMES[step.state]}')
+
+
 def main(argv=None):
     from aifi_msgs_py.ros_runtime import run_nodes
     return run_nodes([PlannerNode], argv, description=__doc__.split('\n')[0],
-                     setting_groups=PLANNER_NODE_GROUPS, skip=FOLLOWED)
+                     setting_groups=PLANNER_NODE_GROUPS, skip=NOT_DECLARED)
 
 
 if __name__ == '__main__':

@@ -18,14 +18,19 @@ with :class:`RemoteParameters`, the way ``ros2 param`` sees it:
 Each value heard goes to ``on_change(name, value)``; a value the follower refuses
 (it raises ``ValueError`` or ``TypeError``) is ignored with a warning naming the
 owner and the parameter, and the follower keeps what it had.
+
+A node that *changes* the owner's parameters (the cognitive layer: "it changes the
+coordination parameters", chapter 6.1) does it with :class:`RemoteParameterSetter`,
+through the owner's ``set_parameters`` service, as ``ros2 param set`` does: the
+owner checks the value and stays its one owner.
 """
 
 import re
 
 from rcl_interfaces.msg import ParameterEvent, ParameterType
-from rcl_interfaces.srv import GetParameters
+from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.parameter import parameter_value_to_python
+from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
 
 PARAMETER_EVENTS = '/parameter_events'
@@ -117,4 +122,73 @@ class RemoteParameters:
             self.node.destroy_timer(self._timer)
             self._timer = None
         self.node.destroy_subscription(self._events)
+        self.node.destroy_client(self._client)
+
+
+class RemoteParameterSetter:
+    """Set parameters of the node ``target`` (a fully qualified name) through its
+    ``set_parameters`` service, without blocking, and log each change.
+
+    :meth:`set` sends ``name = value`` unless that is already the value last set
+    (or on its way); until the service is there the latest value of each name waits,
+    and a wall timer sends it when the service appears. Every change is logged at info
+    with its reason when sent, and the owner's answer when it comes: a refusal (a value
+    out of the owner's range, say) is a warning with the owner's reason, and the owner
+    keeps what it had. ``changes`` lists ``(name, value, why, outcome)`` of every answer
+    (``outcome`` True, or the reason of a refusal), for tests and reports.
+    """
+
+    def __init__(self, node, target, retry_period=0.2):
+        self.node = node
+        self.target = target
+        self.changes = []
+        self._last = {}        # name -> the value last sent
+        self._waiting = {}     # name -> (value, why) not sent yet: no service
+        self._client = node.create_client(SetParameters, target.rstrip('/') + '/set_parameters')
+        self._timer = node.create_timer(retry_period, self._send_waiting,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def set(self, name, value, why):
+        """Set ``name`` to ``value`` (a bool, int, float or str) on the target, for ``why``;
+        False if it already is (or is being) set to that."""
+        if name not in self._waiting and self._last.get(name, object()) == value:
+            return False
+        self._waiting[name] = (value, why)
+        self._send_waiting()
+        return True
+
+    def _send_waiting(self):
+        if not self._waiting or not self._client.service_is_ready():
+            return
+        waiting, self._waiting = self._waiting, {}
+        for name, (value, why) in waiting.items():
+            previous = self._last.get(name)
+            self._last[name] = value
+            shown = 'unknown' if previous is None else repr(previous)
+            self.node.get_logger().info(
+                f'coordination: {self.target} {name} {shown} -> {value!r} ({why})')
+            request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+            future = self._client.call_async(request)
+            future.add_done_callback(
+                lambda done, name=name, value=value, why=why, previous=previous:
+                self._on_answer(name, value, why, previous, done))
+
+    def _on_answer(self, name, value, why, previous, future):
+        try:
+            result = future.result().results[0]
+        except Exception as exc:   # the service went away, the context shut down, ...
+            outcome = f'no answer ({exc})'
+        else:
+            outcome = True if result.successful else (result.reason or 'refused')
+        if outcome is not True:
+            if self._last.get(name) == value:   # not overtaken by a later set
+                self._last[name] = previous
+            self.node.get_logger().warn(
+                f'coordination: {self.target} refused {name} = {value!r} ({why}): {outcome}')
+        self.changes.append((name, value, why, outcome))
+
+    def destroy(self):
+        if self._timer is not None:
+            self.node.destroy_timer(self._timer)
+            self._timer = None
         self.node.destroy_client(self._client)

@@ -46,6 +46,9 @@ BEHAVIOUR_COMMAND = 'behaviour/command'
 BEHAVIOUR_ACTIVE = 'behaviour/active'
 COGNITIVE_STATE = 'cognitive/state'
 COGNITIVE_REWARD = 'cognitive/reward'
+# The vertical MDP's (planner_node with vertical.mode learn or deploy): std_msgs/UInt8, Float64
+COGNITIVE_VERTICAL_STATE = 'cognitive/vertical_state'
+COGNITIVE_VERTICAL_REWARD = 'cognitive/vertical_reward'
 # Service of the cognitive layer (std_srvs/Trigger, planner_node): end the trip in
 # progress and begin the next at once (see aifi_cognitive.planner_node).
 COGNITIVE_END_TRIP_SERVICE = 'cognitive/end_trip'
@@ -90,6 +93,7 @@ TOPIC_QOS = {
     SWIM_PATTERN_COMMAND: COMMAND_QOS, SWIM_PATTERN_ACTIVE: STATUS_QOS,
     SWIM_PATTERN_DONE: STATUS_QOS, BEHAVIOUR_COMMAND: COMMAND_QOS,
     BEHAVIOUR_ACTIVE: STATUS_QOS, COGNITIVE_STATE: STATUS_QOS, COGNITIVE_REWARD: STATUS_QOS,
+    COGNITIVE_VERTICAL_STATE: STATUS_QOS, COGNITIVE_VERTICAL_REWARD: STATUS_QOS,
     LOCKSTEP_ANSWER: LOCKSTEP_QOS,
 }
 

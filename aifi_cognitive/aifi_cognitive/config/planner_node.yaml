@@ -42,5 +42,35 @@
     save_every: 50
     # seed of epsilon-greedy
     seed: 0
+    task:
+      # distance to the wall the task asks follow-wall to keep (m; follow_wall.appointed_distance of the coordination source); 0: leave it [0, 0.35]
+      appointed_distance: 0.0
+      # the task's depth (m; keep_level.desired_depth); 0: leave it, or with the vertical MDP on, 0.5 m. With the vertical MDP on, its actions set the depth round this one [0, 0.9]
+      desired_depth: 0.0
     # how the greedy choice breaks ties when learning: first, random
     ties: first
+    vertical:
+      # exploration rate of epsilon-greedy [0, 1]
+      epsilon: 0.1
+      # discount of equation 6.15: the pump takes seconds, so a strike comes several decisions after the choice that causes it [0, 0.99]
+      gamma: 0.9
+      # 'off', 'learn' (epsilon-greedy, updates, saves) or 'deploy' (greedy, read-only)
+      mode: 'off'
+      # vertical Q-table file (JSON); empty: learn from scratch in memory
+      q_table: ''
+    vertical_events:
+      # down IR at or below this is touching what is below (m; the IR's least range is 0.02 m) [0, 0.2]
+      contact_range: 0.03
+      # how far from desired_depth still counts as at it (m) [0.005, 0.5]
+      depth_tolerance: 0.05
+      # down IR at or below this means near the bottom (m): over an obstacle 0.1-0.2 m below the fish's underside, whatever the set-point [0, 2]
+      near_bottom_range: 0.3
+      # depth at or above this (shallower) means near the surface (m) [0, 2]
+      near_surface_depth: 0.1
+    vertical_task:
+      # forward specific force below minus this is an impact (m/s^2; the level events' threshold) [0.1, 100]
+      bump_deceleration: 8.0
+      # pressure readings averaged for the depth (5 = 0.5 s at 10 Hz) [1, 100, step 1]
+      depth_window: 5
+      # distance of RISE's and SINK's set-points from the task's depth (m): enough to lift the fish's underside over a ledge a few cm above it at the task's depth [0.02, 0.5]
+      set_point_step: 0.15

@@ -8,6 +8,6 @@
 tank: {length: 3.0, width: 2.0, depth: 1.0}
 current: [0.0, 0.0]
 static_obstacles:
-  - {shape: box, x: 1.3, y: 0.35, length: 0.8, width: 0.7, top: 0.72}   # the step
-  - {shape: box, x: 2.1, y: 0.35, length: 0.8, width: 0.7, top: 0.58}   # the ledge
+  - {shape: box, x: 1.2, y: 0.35, length: 1.2, width: 0.7, top: 0.72}   # the step
+  - {shape: box, x: 2.15, y: 0.35, length: 0.7, width: 0.7, top: 0.58}  # the ledge
 moving_obstacles: []
