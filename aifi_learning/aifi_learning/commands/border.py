@@ -55,6 +55,26 @@ def lap(args):
     return 0
 
 
+def learn_vertical(args):
+    from aifi_learning.experiments.vertical_learning import (VerticalLearningConfig,
+                                                             learn_vertical as learn)
+    from aifi_learning.plots.vertical import vertical_figure
+    from aifi_sim.tank import load_tank
+    config = VerticalLearningConfig(trips=args.trips, seed=args.seed, eval_trips=args.eval_trips)
+    out = Path(args.out)
+    summary, trips, deployed, control = learn(config, out)
+    png = vertical_figure(summary, trips, deployed, control, load_tank(config.tank_file),
+                          out / 'vertical_learning.png', out / 'vertical_learning.csv')
+    for state, action in summary['greedy'].items():
+        print(f'{state:>24}: {action}')
+    for name, scores in (('learned, greedy', summary['deployed']),
+                         ('control, HOLD always', summary['hold_control'])):
+        print(f'{name:>22}: mean strikes {scores["mean_strikes"]:.1f}, mean return '
+              f'{scores["mean_return"]:.1f} over {config.eval_trips} trips')
+    print(f'wrote {summary["q_table"]}, vertical.json, {png.name} and vertical_learning.csv in {out}')
+    return 0
+
+
 def add_commands(subparsers):
     learn = add_command(subparsers, 'learn-border',
                         'the q_learning_trainer: Q-learning of the tank border exploration, '
@@ -74,6 +94,16 @@ def add_commands(subparsers):
                        help="visits: each entry's alpha falls as 1/n after its first update "
                             '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '
                             'as written, which keeps swinging between actions')
+    vertical = add_command(subparsers, 'learn-vertical',
+                           "Q-learning of the vertical MDP on the submerged-obstacle task "
+                           "(the submerged_step tank), the level MDP deployed beside it "
+                           "(in-process; planner_node's vertical.mode learns the same "
+                           "through the graph)", learn_vertical)
+    vertical.add_argument('--trips', type=int, default=60, help='learning trips (40 s each)')
+    vertical.add_argument('--eval-trips', type=int, default=5,
+                          help='greedy trips of the learned table and of the HOLD control')
+    add_seed_option(vertical, what='the exploration and the simulator')
+    vertical.add_argument('--out', default='runs/vertical', help='output folder')
     learn.add_argument('--out', default='runs/border',
                        help='output folder; its checkpoint.json is resumed if present')
     add_tank_option(learn)

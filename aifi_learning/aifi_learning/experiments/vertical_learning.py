@@ -50,7 +50,8 @@ VERTICAL_TABLE = 'vertical_q_table.json'
 class VerticalLearningConfig:
     """The trainer's settings; the learner's are those of ``aifi learn-border``."""
 
-    trips: int = 30             # learning trips
+    trips: int = 60             # learning trips
+    eval_trips: int = 5         # greedy trips of the learned table and of the control
     steps: int = 40             # decisions per trip (one a simulated second)
     seed: int = 0               # epsilon-greedy's and the simulator's
     alpha: float = 0.5          # equation 6.15's, the chapter's (Figure 6.5)
@@ -144,14 +145,12 @@ def new_vertical_planner(config, learn=True, learner=None):
                            VerticalTaskConfig(), learn=learn)
 
 
-def fixed_policy_trip(config, action, trip=0):
-    """A trip with keep-level's set-point held by one action (the control: HOLD is the
-    border task's keep-level alone)."""
+def _fixed_table(config, action):
+    """A table whose greedy choice is ``action`` in every state: the control (HOLD is the
+    border task's keep-level alone, the set-point at the task's depth)."""
     learner = QLearner(N_VERTICAL_STATES, len(VERTICAL_ACTIONS), seed=config.seed)
     learner.q[:, int(action)] = 1.0
-    return run_vertical_trip(level_planner(config.level_table),
-                             new_vertical_planner(config, learn=False, learner=learner),
-                             config, trip)
+    return learner
 
 
 def learn_vertical(config, out):
@@ -163,21 +162,35 @@ def learn_vertical(config, out):
     trips = [run_vertical_trip(level, vertical, config, trip) for trip in range(config.trips)]
     table = save_q_table(out / VERTICAL_TABLE, vertical.learner, state_names=VERTICAL_STATE_NAMES,
                          action_names=[a.name for a in VerticalAction],
-                         meta={'task': config.tank_file, 'trips': config.trips,
+                         meta={'command': f'aifi learn-vertical --trips {config.trips} '
+                                          f'--seed {config.seed}',
+                               'task': config.tank_file, 'trips': config.trips,
                                'task_depth': config.task_depth})
-    deployed = run_vertical_trip(level, new_vertical_planner(config, learn=False,
-                                                             learner=vertical.learner),
-                                 config, config.trips)
-    control = fixed_policy_trip(config, VerticalAction.HOLD, config.trips)
+    deployed = evaluate_vertical(config, vertical.learner)
+    control = evaluate_vertical(config, _fixed_table(config, VerticalAction.HOLD))
     summary = {
         'config': dataclasses.asdict(config),
         'trips': [{'trip': t.trip, 'strikes': t.strikes, 'return': t.total_reward}
                   for t in trips],
         'greedy': {name: VerticalAction(vertical.learner.greedy(s)).name
                    for s, name in enumerate(VERTICAL_STATE_NAMES)},
-        'deployed': {'strikes': deployed.strikes, 'return': deployed.total_reward},
-        'hold_control': {'strikes': control.strikes, 'return': control.total_reward},
+        'deployed': _scores(deployed),
+        'hold_control': _scores(control),
         'q_table': str(table),
     }
     files.atomic_write(out / 'vertical.json', json.dumps(summary, indent=2) + '\n')
     return summary, trips, deployed, control
+
+
+def evaluate_vertical(config, learner):
+    """``config.eval_trips`` greedy trips of ``learner``'s table, after the learning trips'
+    seeds (so never a trip it learned on)."""
+    level = level_planner(config.level_table)
+    return [run_vertical_trip(level, new_vertical_planner(config, learn=False, learner=learner),
+                              config, config.trips + i) for i in range(config.eval_trips)]
+
+
+def _scores(trips):
+    return {'strikes': [t.strikes for t in trips], 'return': [t.total_reward for t in trips],
+            'mean_strikes': sum(t.strikes for t in trips) / len(trips),
+            'mean_return': sum(t.total_reward for t in trips) / len(trips)}

@@ -62,8 +62,13 @@ def _draw_tank(ax, tank, offset=None):
         ax.plot([offset, tank.length - offset, tank.length - offset, offset, offset],
                 [offset, offset, tank.width - offset, tank.width - offset, offset], 'k--', lw=1,
                 label='desired path')
-    for post in tank.static_obstacles:
-        ax.add_patch(pyplot().Circle((post.x, post.y), post.radius, color='0.4'))
+    plt = pyplot()
+    for obstacle in tank.static_obstacles:
+        shade = '0.4' if obstacle.top is None else '0.8'   # submerged: lighter
+        if hasattr(obstacle, 'radius'):
+            ax.add_patch(plt.Circle((obstacle.x, obstacle.y), obstacle.radius, color=shade))
+        else:
+            ax.add_patch(plt.Polygon(obstacle.corners(), closed=True, color=shade))
     ax.set_xlim(-0.1, tank.length + 0.1)
     ax.set_ylim(-0.1, tank.width + 0.1)
     ax.set_aspect('equal')

@@ -1,0 +1,158 @@
+"""The vertical MDP (issue 14 item 2): its events, reward and planner, and Q-learning of the
+submerged-obstacle task in-process (``aifi learn-vertical``'s core) and through the graph
+(planner_node's ``vertical.mode``)."""
+
+import math
+
+import pytest
+
+from aifi_cognitive.events import N_VERTICAL_STATES, VerticalEventConfig
+from aifi_cognitive.mdp import VerticalAction, vertical_reward
+from aifi_cognitive.q_learning import QLearner, load_q_table
+from aifi_cognitive.vertical import VerticalEvents, VerticalPlanner
+
+RISE, HOLD, SINK = VerticalAction
+ATMOSPHERE = 101325.0
+
+
+def pressure_at(depth):
+    return ATMOSPHERE + 1000.0 * 9.81 * depth
+
+
+@pytest.mark.parametrize('action, state, struck, reward', [
+    (HOLD, 1, False, 1.0), (RISE, 1, False, 1.0), (SINK, 1, False, 1.0),   # at the depth
+    (RISE, 4, False, 1.0),     # risen over something below: the task too
+    (SINK, 4, False, 0.0),     # sunk toward the bottom: not clearing it
+    (HOLD, 5, False, 0.0),     # at the depth, something close below
+    (RISE, 0, False, 0.0), (HOLD, 2, False, 0.0),
+    (RISE, 1, True, -3.0), (RISE, 4, True, -3.0),   # a strike overrides everything
+])
+def test_vertical_reward(action, state, struck, reward):
+    assert vertical_reward(int(action), state, struck) == reward
+
+
+def test_vertical_reward_refuses_what_is_not_an_action_a_state_or_a_bool():
+    with pytest.raises(ValueError, match='action'):
+        vertical_reward(3, 1, False)
+    with pytest.raises(ValueError, match='state'):
+        vertical_reward(RISE, N_VERTICAL_STATES, False)
+    with pytest.raises(ValueError, match='struck'):
+        vertical_reward(RISE, 1, 1)
+
+
+def test_vertical_events_from_pressure_and_down_ir_and_the_strikes():
+    events = VerticalEvents(VerticalEventConfig(desired_depth=0.5))
+    assert events.state() == 1 and events.depth is None      # nothing heard: the start
+    for _ in range(5):
+        assert events.add_pressure(pressure_at(0.5))
+    assert events.depth == pytest.approx(0.5)
+    assert events.add_down(0.4) and events.state() == 1       # nothing below in range
+    assert events.add_down(0.12) and events.state() == 5      # a step 0.12 m below
+    assert not events.struck()
+    assert events.add_down(0.02) and events.struck()          # touching: a strike
+    assert not events.struck()                                # read once
+    assert events.add_accel(-20.0) and events.struck()        # an impact
+    for bad in (math.nan, math.inf, None, 'x'):
+        assert not events.add_pressure(bad)
+    assert not events.add_down(-0.1)
+    assert events.rejected == 5 and events.depth == pytest.approx(0.5)
+
+
+def test_the_planners_step_is_equation_6_15_and_its_set_point_the_action():
+    learner = QLearner(N_VERTICAL_STATES, 3, alpha=0.5, gamma=0.9, epsilon=0.0, seed=0)
+    learner.q[1] = [0.0, 2.0, 0.0]     # HOLD at the depth
+    learner.q[5] = [1.0, 0.0, 0.0]     # RISE over something
+    planner = VerticalPlanner(learner, VerticalEventConfig(desired_depth=0.5))
+    for _ in range(5):
+        planner.events.add_pressure(pressure_at(0.5))
+    first = planner.decide()
+    assert (first.state, first.action, first.reward, first.set_point) == (1, HOLD, None, 0.5)
+    planner.events.add_down(0.12)
+    second = planner.decide()
+    assert (second.state, second.action, second.reward) == (5, RISE, 0.0)
+    assert second.set_point == pytest.approx(0.35)            # 0.5 - 0.15
+    # Q(1, HOLD) <- Q + alpha (r + gamma max_a Q(5, a) - Q) = 2 + 0.5 (0 + 0.9 - 2)
+    assert learner.q[1, 1] == pytest.approx(1.45)
+    with pytest.raises(ValueError, match='6 x 3'):
+        VerticalPlanner(QLearner(4, 4))
+
+
+def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
+    from aifi_learning.experiments.vertical_learning import (VERTICAL_TABLE,
+                                                             VerticalLearningConfig,
+                                                             learn_vertical)
+    summary, trips, deployed, control = learn_vertical(
+        VerticalLearningConfig(trips=40, eval_trips=3), tmp_path)
+    # keep-level alone (HOLD) strikes the ledge on each pass; the learned table passes it
+    assert summary['hold_control']['mean_strikes'] >= 1.5
+    assert summary['deployed']['mean_strikes'] < 0.5 * summary['hold_control']['mean_strikes']
+    assert summary['greedy']['near_bottom_at_depth'] == 'RISE'
+    learner, meta = load_q_table(tmp_path / VERTICAL_TABLE, expect_shape=(N_VERTICAL_STATES, 3))
+    assert meta['trips'] == 40 and learner.updates == sum(len(t.rewards) for t in trips)
+
+
+
+def _shipped_vertical_table():
+    from importlib import resources
+    return resources.files('aifi_cognitive') / 'data' / 'vertical_q_table.json'
+
+
+def test_the_shipped_vertical_table_says_how_it_was_made_and_rises_over_what_is_below():
+    learner, meta = load_q_table(_shipped_vertical_table(), expect_shape=(N_VERTICAL_STATES, 3))
+    assert meta['command'] == 'aifi learn-vertical --trips 60 --seed 0'
+    assert learner.greedy(5) == int(RISE) and learner.greedy(4) == int(RISE)
+
+
+def _vertical_graph(graph, vertical_parameters):
+    from importlib import resources
+    from aifi_behaviours.behaviour_node import BehaviourNode
+    from aifi_cognitive.planner_node import PlannerNode
+    from swim_graph import SwimGraph
+    fish = SwimGraph(graph, start=(0.5, 0.35, 0.0, 0.5), seed=3,
+                     sim_parameters={'tank_file': 'submerged_step'})
+    behaviour = graph.add(BehaviourNode, namespace='aifi',
+                          parameters={'initial_behaviour': 'follow_wall'})
+    level_table = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
+    planner = graph.add(PlannerNode, namespace='aifi', parameters={
+        'mode': 'deploy', 'q_table': str(level_table), **vertical_parameters})
+    return fish, behaviour, planner
+
+
+def _run_over_the_step(ros_domain_id, vertical_parameters, seconds=14.0):
+    from aifi_learning.launch.composed_graph import ComposedGraph
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        fish, behaviour, planner = _vertical_graph(graph, vertical_parameters)
+        fish.run_for(seconds)
+        return (fish.sim.sim.bumps('aifi'), max(o.x for o in fish.odometry),
+                list(planner.coordinator.changes),
+                behaviour.arbiter.params['keep_level'].desired_depth)
+
+
+@pytest.mark.ros
+def test_the_deployed_vertical_mdp_lifts_the_fish_over_the_ledge_through_the_graph(
+        ros_domain_id):
+    from aifi_msgs_py.coordination import DESIRED_DEPTH
+    # the control: keep-level alone at 0.5 m strikes the ledge (x = 1.8) and turns back
+    strikes, furthest, changes, kept = _run_over_the_step(ros_domain_id, {})
+    assert strikes >= 1 and furthest < 1.8 and changes == [] and kept == 0.5
+    strikes, furthest, changes, kept = _run_over_the_step(ros_domain_id, {
+        'vertical.mode': 'deploy', 'vertical.q_table': str(_shipped_vertical_table())})
+    assert strikes == 0 and furthest > 2.5                       # past the ledge (x 1.8-2.5)
+    assert changes[0][:2] == (DESIRED_DEPTH, 0.35)               # RISE: 0.5 - 0.15
+    assert changes[0][2].startswith('vertical RISE in ')         # the reason, logged
+    assert all(outcome is True for *_, outcome in changes)
+    assert kept == changes[-1][1]                                # the owner has the last one
+
+
+@pytest.mark.ros
+def test_the_vertical_mdp_learns_through_the_graph_and_saves_its_table(ros_domain_id, tmp_path):
+    from aifi_learning.launch.composed_graph import ComposedGraph
+    table = tmp_path / 'vertical.json'
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        fish, behaviour, planner = _vertical_graph(graph, {
+            'vertical.mode': 'learn', 'vertical.q_table': str(table)})
+        fish.run_for(20.0)
+        decisions = planner.decisions
+    learner, meta = load_q_table(table, expect_shape=(N_VERTICAL_STATES, 3))   # saved at exit
+    assert learner.updates >= decisions - 2 >= 17                # eq. 6.15 at every decision
+    assert meta['task_depth'] == 0.5
