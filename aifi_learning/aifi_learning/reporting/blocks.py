@@ -29,6 +29,10 @@ SOURCES = {
         'aifi tune-follow-wall --episodes 25 --out runs/follow_wall_tuning',
         '`aifi tune-follow-wall --episodes 25 --out runs/follow_wall_tuning`: '
         '`runs/follow_wall_tuning/follow_wall_tuning.json`'),
+    'vertical_learning.json': (
+        'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
+        '`aifi learn-vertical --trips 60 --seed 0 --out runs/vertical`: '
+        '`runs/vertical/vertical.json`'),
 }
 
 
@@ -260,6 +264,29 @@ def block_follow_wall_tuning(results):
     return lines
 
 
+def block_vertical_learning(results):
+    data = results.get('vertical_learning.json')
+    if data is None:
+        return [_missing('vertical_learning.json')]
+    config = data.get('config') or {}
+    rows = []
+    for label, key in (('learned table, greedy', 'deployed'),
+                       ('control: HOLD always (keep-level alone)', 'hold_control')):
+        scores = data.get(key) or {}
+        rows.append((label, _f(scores.get('mean_strikes'), 1), _f(scores.get('mean_return'), 1),
+                     ' '.join(str(n) for n in scores.get('strikes', []))))
+    greedy = data.get('greedy') or {}
+    lines = _table(('planner', 'strikes per trip (mean)', 'return per trip (mean)',
+                    'strikes, trip by trip'), rows)
+    lines += ['', f'{config.get("trips", "—")} learning trips of {config.get("steps", "—")} '
+                  f'decisions, gamma {config.get("gamma", "—")}, epsilon '
+                  f'{config.get("epsilon", "—")}; {config.get("eval_trips", "—")} greedy trips '
+                  'each, on seeds the learning never saw. Greedy policy: '
+              + ', '.join(f'{state} → {action}' for state, action in greedy.items()) + '.',
+              '', _source_line('vertical_learning.json', results)]
+    return lines
+
+
 def block_gym_cma(results):
     data = results.get('gym_cma.json')
     if data is None:
@@ -425,6 +452,7 @@ BLOCKS = {
         'main-job': block_main_job, 'main-job-details': block_main_job_details,
         'swim-objectives': block_swim_objectives,
         'follow-wall-tuning': block_follow_wall_tuning, 'gym-cma': block_gym_cma,
+        'vertical-learning': block_vertical_learning,
         'bench': block_bench},
     'docs/performance.md': {'bench-table': block_bench_table},
     'docs/physics.md': {'physics': block_physics},
