@@ -18,6 +18,9 @@ data_files = [
 tank_files = sorted(glob(os.path.join(package_name, 'tanks', '*.yaml')))
 if tank_files:
     data_files.append(('share/' + package_name + '/tanks', tank_files))
+matrix_files = sorted(glob(os.path.join(package_name, 'tanks', 'matrix', '*.yaml')))
+if matrix_files:   # the evaluation's tank matrix (aifi evaluate)
+    data_files.append(('share/' + package_name + '/tanks/matrix', matrix_files))
 # The nodes' parameters files (--params-file format) and the RViz view, share/aifi_sim/config.
 data_files.append(('share/' + package_name + '/config',
                    sorted(glob(os.path.join(package_name, 'config', '*.yaml'))
@@ -31,7 +34,8 @@ setup(
     # through a plain .pth entry, so the package wins over the same-named
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
-    package_data={package_name: ['tanks/*.yaml', 'config/*.yaml', 'config/*.rviz']},
+    package_data={package_name: ['tanks/*.yaml', 'tanks/matrix/*.yaml', 'config/*.yaml',
+                                 'config/*.rviz']},
     data_files=data_files,
     install_requires=['setuptools', 'numpy', 'pymunk', 'PyYAML'],
     zip_safe=True,

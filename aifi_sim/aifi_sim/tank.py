@@ -28,6 +28,8 @@ import yaml
 
 TANKS_DIR = Path(__file__).with_name('tanks')
 DEFAULT_TANK_FILE = TANKS_DIR / 'default.yaml'
+# The evaluation's tanks (aifi evaluate): none of them was learned or tuned on.
+MATRIX_DIR = TANKS_DIR / 'matrix'
 
 
 def shipped_tanks():

@@ -48,6 +48,8 @@ _set_velocity = _cp.cpBodySetVelocity
 WALL_COLLISION_TYPE = 2
 OBSTACLE_COLLISION_TYPE = 3
 SUBMERGED_COLLISION_TYPE = 4
+_STRUCK = {WALL_COLLISION_TYPE: 'wall', OBSTACLE_COLLISION_TYPE: 'obstacle',
+           SUBMERGED_COLLISION_TYPE: 'obstacle', FISH_COLLISION_TYPE: 'fish'}
 # The shape category of submerged obstacles: the horizontal IRs' rays leave it out
 # and test those shapes one by one against their tops (aifi_sim.sensors).
 
@@ -85,6 +87,7 @@ class _Entry:
         self.queue_readings = False
         self.samplers = {}   # kind -> reading at a stamp (Simulator._samplers)
         self.bumps = 0
+        self.bump_kinds = {'wall': 0, 'obstacle': 0, 'fish': 0}   # what each bump struck
         self.fin_touches = 0
         self.last_bump_time = None
         self.bump_record = []   # (time, index of the shape that struck: 0 head, 1.. tail links)
@@ -246,7 +249,8 @@ class Simulator:
         for the caudal fin, which is a soft, flexible plate on the real fish (it
         brushes along a wall rather than striking it, and neither the front IR nor
         the accelerometer would feel it)."""
-        for shape in arbiter.shapes:
+        first, second = arbiter.shapes
+        for shape, other in ((first, second), (second, first)):
             entry = self._shape_owner.get(shape)
             if entry is None:
                 continue
@@ -254,6 +258,7 @@ class Simulator:
                 entry.fin_touches += 1
             else:
                 entry.bumps += 1
+                entry.bump_kinds[_STRUCK.get(other.collision_type, 'obstacle')] += 1
                 entry.last_bump_time = self.time
                 entry.bump_record.append((self.time, entry.fish.shapes.index(shape)))
 
@@ -343,6 +348,7 @@ class Simulator:
             fish.step_vertical(self.dt)
             if fish.landings != landings:
                 entry.bumps += 1
+                entry.bump_kinds['obstacle'] += 1
                 entry.last_bump_time = self.time
                 entry.bump_record.append((self.time, 0))
 
@@ -434,6 +440,12 @@ class Simulator:
     def bumps(self, name='aifi'):
         """Collisions of the head or the rigid tail links with walls, obstacles, other fish."""
         return self.entry(name).bumps
+
+    def bump_kinds(self, name='aifi'):
+        """The bumps of :meth:`bumps` by what was struck: ``{'wall', 'obstacle', 'fish'}``
+        (a fish's caudal-fin touches are not bumps; a moving or submerged obstacle is an
+        obstacle)."""
+        return dict(self.entry(name).bump_kinds)
 
     def bump_record(self, name='aifi'):
         """Every bump so far as (time, shape): 0 the head, 1 and 2 the rigid tail links."""

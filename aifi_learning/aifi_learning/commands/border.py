@@ -75,6 +75,21 @@ def learn_vertical(args):
     return 0
 
 
+def evaluate(args):
+    import shlex
+    import sys
+    from aifi_learning.experiments.tank_matrix import evaluate as run, table, write_evaluation
+    runs = run(args.tanks or None, args.q_table or None, args.starts, args.seed,
+               via_ros=args.via_ros, laps=args.laps)
+    command = 'aifi ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
+        if sys.argv[1:2] == ['evaluate'] else 'aifi evaluate'
+    summary, png = write_evaluation(runs, args.out, args.tanks or None,
+                                    'ros' if args.via_ros else 'in-process', command)
+    print(table(runs), end='')
+    print(f'wrote evaluation.json, evaluation.csv, evaluation.md and {png.name} in {args.out}')
+    return 0 if summary['passed'] == summary['total'] else 1
+
+
 def add_commands(subparsers):
     learn = add_command(subparsers, 'learn-border',
                         'the q_learning_trainer: Q-learning of the tank border exploration, '
@@ -94,6 +109,22 @@ def add_commands(subparsers):
                        help="visits: each entry's alpha falls as 1/n after its first update "
                             '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '
                             'as written, which keeps swinging between actions')
+    ev = add_command(subparsers, 'evaluate',
+                     'a deployed planner over a folder of tank files, several starts each '
+                     '(in-process or --via-ros): wall found, lap time, bumps, RMS error, '
+                     'closest approach; exits 1 unless every run laps without a bump', evaluate)
+    ev.add_argument('--tanks', default='', metavar='FOLDER',
+                    help="folder of tank files (default: the shipped matrix, "
+                         "aifi_sim/aifi_sim/tanks/matrix)")
+    ev.add_argument('--q-table', default='', help='Q-table (default: the shipped border table)')
+    ev.add_argument('--starts', type=int, default=2, choices=range(1, 5),
+                    help='starts in each tank')
+    ev.add_argument('--laps', type=float, default=2.0,
+                    help="each run's length, in laps of its tank at 0.25 m/s (plus 40 s)")
+    add_seed_option(ev, default=3, what='the simulator')
+    ev.add_argument('--via-ros', action='store_true',
+                    help='through the node graph (lockstep, one executor) instead of in-process')
+    ev.add_argument('--out', default='runs/evaluation', help='output folder')
     vertical = add_command(subparsers, 'learn-vertical',
                            "Q-learning of the vertical MDP on the submerged-obstacle task "
                            "(the submerged_step tank), the level MDP deployed beside it "

@@ -45,13 +45,14 @@ class LapResult:
     rms_heading: float
     wall_s: float
     via: str
+    bump_kinds: Optional[dict] = None   # the bumps by what was struck: wall, obstacle, fish
 
     def summary(self):
         return {k: v for k, v in dataclasses.asdict(self).items()
                 if k not in ('track', 'states')}
 
 
-def _score(track, states, tank, bumps, wall, via):
+def _score(track, states, tank, bumps, wall, via, bump_kinds=None):
     found = next((t for t, s in states if s == 3), None)
     lap = border_lap(track, tank, since=found) if found is not None else None
     closest = None
@@ -61,7 +62,7 @@ def _score(track, states, tank, bumps, wall, via):
     position, heading = trip_rms_parts(track, tank, desired_path_offset())
     return LapResult(track=track, states=states, wall_found_s=found, lap_s=lap, bumps=bumps,
                      closest_obstacle_m=closest, rms_position=position, rms_heading=heading,
-                     wall_s=wall, via=via)
+                     wall_s=wall, via=via, bump_kinds=bump_kinds)
 
 
 def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, seed=3,
@@ -85,13 +86,13 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
         raise ValueError('a recording needs the node graph: record= needs via_ros=True')
     swim_parameters = dict(swim_parameters or {})
     if via_ros:
-        track, states, bumps = _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id,
+        track, states, kinds = _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id,
                                             swim_parameters, record)
     else:
-        track, states, bumps = _lap_in_process(learner, tank, start, duration, seed,
+        track, states, kinds = _lap_in_process(learner, tank, start, duration, seed,
                                                swim_parameters)
-    return _score(track, states, tank, bumps, time.perf_counter() - started,
-                  'ros' if via_ros else 'in-process')
+    return _score(track, states, tank, sum(kinds.values()), time.perf_counter() - started,
+                  'ros' if via_ros else 'in-process', bump_kinds=kinds)
 
 
 def swim_params_from_parameters(swim_parameters):
@@ -117,7 +118,7 @@ def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None):
                       seed=seed, steps=steps, decision_period=duration / steps,
                       swim_params=swim_params)
     period = duration / steps
-    return result.truth, [(i * period, s) for i, s in enumerate(result.states)], result.bumps
+    return result.truth, [(i * period, s) for i, s in enumerate(result.states)], result.bump_kinds
 
 
 def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_parameters=None,
@@ -158,10 +159,10 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
             lambda m: states.append((sim.sim.time, m.data)),
             ros_qos.for_topic(topics.COGNITIVE_STATE))
         graph.spin_until_sim_time(duration, timeout_sec=max(300.0, 10 * duration))
-        bumps = sim.sim.bumps('aifi')
+        kinds = sim.sim.bump_kinds('aifi')
     if record is not None and recorder.failure is not None:
         raise recorder.failure   # the recording was lost (disk full): not a finished lap
-    return track, states, bumps
+    return track, states, kinds
 
 
 def write_lap(result, tank, out):

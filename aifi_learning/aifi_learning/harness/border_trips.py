@@ -32,6 +32,7 @@ class TripResult:
     rewards: List[float]
     bumps: int
     truth: list             # GroundTruth at 25 Hz (camera; evaluation only)
+    bump_kinds: dict = None  # the bumps by what was struck: wall, obstacle, fish
 
     @property
     def total_reward(self):
@@ -109,7 +110,8 @@ def run_trip(planner, start, tank=None, seed=0, steps=50, decision_period=1.0,
         rewards.append(final.reward)
     planner.end_trip()
     return TripResult(start=start, actions=actions, states=states, rewards=rewards,
-                      bumps=fish.sim.bumps(fish.name), truth=fish.trace.truth)
+                      bumps=fish.sim.bumps(fish.name), truth=fish.trace.truth,
+                      bump_kinds=fish.sim.bump_kinds(fish.name))
 
 
 def trip_starts(tank, trips, seed):

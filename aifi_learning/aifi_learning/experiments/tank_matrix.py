@@ -1,0 +1,182 @@
+"""``aifi evaluate``: a deployed planner over a folder of tank files (issue 14 item 4).
+
+For every tank file of the folder (by default the shipped matrix,
+``aifi_sim/aifi_sim/tanks/matrix``: none of its tanks was learned or tuned on) and every
+start of :func:`starts_for`, one run of :func:`~aifi_learning.experiments.lap.run_lap`
+(the planner deployed, greedy; in-process or through the node graph), long enough for
+about two laps of that tank. Each run is scored from the overhead camera: when the
+wall was found, the first full lap with the wall on the right, the bumps by what was
+struck (walls, obstacles, other fish), the RMS error to the desired path and the
+closest approach to a static obstacle. The table and the figures are written to the
+output folder (``evaluation.json``, ``evaluation.csv``, ``evaluation.md``,
+``evaluation_tracks.png``).
+
+A tank passes when every one of its runs completes a lap without a bump.
+"""
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import List, Optional
+
+from aifi_msgs_py import files
+from aifi_sim.tank import MATRIX_DIR, load_tank
+from aifi_learning.experiments.lap import run_lap
+
+CRUISE_SPEED = 0.25   # m/s, about follow-wall's (docs/results.md), for the run's length
+
+
+@dataclasses.dataclass
+class EvaluationRun:
+    tank: str
+    start: tuple
+    wall_found_s: Optional[float]
+    lap_s: Optional[float]
+    bumps: int
+    bump_kinds: dict
+    rms_position: float
+    rms_heading: float
+    closest_obstacle_m: Optional[float]
+    duration: float
+    track: list = dataclasses.field(repr=False, default=None)
+
+    @property
+    def passed(self):
+        return self.lap_s is not None and self.bumps == 0
+
+    def row(self):
+        return {k: v for k, v in dataclasses.asdict(self).items() if k != 'track'} | \
+            {'passed': self.passed}
+
+
+def run_duration(tank, laps=2.0, settle=40.0):
+    """Simulated seconds for ``laps`` laps of ``tank``'s border at the cruise speed, plus
+    ``settle`` to find the wall."""
+    return settle + laps * 2 * (tank.length + tank.width) / CRUISE_SPEED
+
+
+def starts_for(tank, count=2, clearance=0.35):
+    """``count`` starts in open water: the first at the tank's centre heading away from the
+    wall the fish will follow (as the chapter's S), the next ones at fixed fractions of the
+    tank with other headings; each moved off any obstacle by ``clearance``."""
+    fractions = ((0.5, 0.5, -1.2), (0.3, 0.65, 2.4), (0.7, 0.35, 0.6), (0.35, 0.3, -2.6))
+    starts = []
+    for fx, fy, yaw in fractions[:count]:
+        x, y = fx * tank.length, fy * tank.width
+        for _ in range(20):   # step clear of the static obstacles
+            near = [o for o in tank.static_obstacles if o.distance(x, y) < clearance]
+            if not near:
+                break
+            x += 0.1
+        starts.append((round(x, 3), round(y, 3), yaw, 0.5))
+    return starts
+
+
+def tank_files(folder=None):
+    folder = Path(folder) if folder else MATRIX_DIR
+    found = sorted(folder.glob('*.yaml'))
+    if not found:
+        raise FileNotFoundError(f'aifi evaluate: no tank files (*.yaml) in {folder}')
+    return found
+
+
+def evaluate(folder=None, q_table=None, starts=2, seed=3, via_ros=False, laps=2.0,
+             progress=print):
+    """Every tank of ``folder`` from ``starts`` starts; returns the runs."""
+    runs = []
+    for path in tank_files(folder):
+        tank = load_tank(path)       # refused here, naming the file, if bad
+        duration = run_duration(tank, laps)
+        for start in starts_for(tank, starts):
+            result = run_lap(q_table, str(path), start, duration, seed, via_ros=via_ros)
+            run = EvaluationRun(
+                tank=path.stem, start=start, wall_found_s=result.wall_found_s,
+                lap_s=result.lap_s, bumps=result.bumps, bump_kinds=result.bump_kinds,
+                rms_position=result.rms_position, rms_heading=result.rms_heading,
+                closest_obstacle_m=result.closest_obstacle_m, duration=duration,
+                track=[(o.x, o.y) for o in result.track])
+            runs.append(run)
+            if progress:
+                progress(_line(run))
+    return runs
+
+
+def _f(value, digits=1, unit=''):
+    return '—' if value is None or not math.isfinite(value) else f'{value:.{digits}f}{unit}'
+
+
+def _line(run):
+    kinds = ', '.join(f'{k} {n}' for k, n in run.bump_kinds.items() if n) or 'none'
+    return (f'{run.tank:>18} from ({run.start[0]:.2f}, {run.start[1]:.2f}): wall '
+            f'{_f(run.wall_found_s, 1, " s")}, lap {_f(run.lap_s, 1, " s")}, {run.bumps} bumps '
+            f'({kinds}), RMS {_f(run.rms_position, 3)} m, closest {_f(run.closest_obstacle_m, 2, " m")}'
+            f' {"PASS" if run.passed else "FAIL"}')
+
+
+def table(runs):
+    """The Markdown table of the runs, one row each."""
+    lines = ['| tank | start (x, y, yaw) | wall found | lap | bumps (wall/obstacle/fish) | '
+             'RMS position | RMS heading | closest obstacle | passed |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for r in runs:
+        k = r.bump_kinds
+        lines.append(
+            f'| {r.tank} | ({r.start[0]:.2f}, {r.start[1]:.2f}, {r.start[2]:.1f}) | '
+            f'{_f(r.wall_found_s, 1, " s")} | {_f(r.lap_s, 1, " s")} | {r.bumps} '
+            f'({k.get("wall", 0)}/{k.get("obstacle", 0)}/{k.get("fish", 0)}) | '
+            f'{_f(r.rms_position, 3, " m")} | {_f(r.rms_heading, 3, " rad")} | '
+            f'{_f(r.closest_obstacle_m, 2, " m")} | {"yes" if r.passed else "**no**"} |')
+    passed = sum(r.passed for r in runs)
+    lines += ['', f'{passed} of {len(runs)} runs completed a lap without a bump.']
+    return '\n'.join(lines) + '\n'
+
+
+def write_evaluation(runs, out, folder=None, via='in-process', command=None):
+    """evaluation.json / .csv / .md and the tracks figure under ``out``."""
+    from aifi_learning.plots.figures import write_csv
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [r.row() for r in runs]
+    summary = {'command': command, 'via': via, 'folder': str(folder or MATRIX_DIR),
+               'runs': rows, 'passed': sum(r.passed for r in runs), 'total': len(runs),
+               'tanks_passed': sorted({r.tank for r in runs} - {r.tank for r in runs
+                                                               if not r.passed})}
+    files.atomic_write(out / 'evaluation.json', json.dumps(summary, indent=1) + '\n')
+    header = ['tank', 'x', 'y', 'yaw', 'wall_found_s', 'lap_s', 'bumps', 'wall_bumps',
+              'obstacle_bumps', 'fish_bumps', 'rms_position', 'rms_heading',
+              'closest_obstacle_m', 'passed']
+    write_csv(out / 'evaluation.csv', header, [
+        (r.tank, *r.start[:3], r.wall_found_s, r.lap_s, r.bumps, r.bump_kinds.get('wall', 0),
+         r.bump_kinds.get('obstacle', 0), r.bump_kinds.get('fish', 0), r.rms_position,
+         r.rms_heading, r.closest_obstacle_m, r.passed) for r in runs])
+    files.atomic_write(out / 'evaluation.md', table(runs))
+    png = tracks_figure(runs, folder, out / 'evaluation_tracks.png')
+    return summary, png
+
+
+def tracks_figure(runs, folder, path_png):
+    """One panel per tank: the tank, its obstacles and every run's track."""
+    from aifi_learning.plots.figures import _draw_tank, pyplot, save_figure
+    plt = pyplot()
+    by_tank = {}
+    for r in runs:
+        by_tank.setdefault(r.tank, []).append(r)
+    paths = {p.stem: p for p in tank_files(folder)}
+    n = len(by_tank)
+    cols = min(3, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), dpi=100, squeeze=False)
+    for ax, (name, tank_runs) in zip(axes.flat, by_tank.items()):
+        _draw_tank(ax, load_tank(paths[name]))
+        for r, colour in zip(tank_runs, ('tab:blue', 'tab:orange', 'tab:green', 'tab:purple')):
+            ax.plot([x for x, _ in r.track], [y for _, y in r.track], '-', lw=0.7, color=colour)
+            ax.plot(*r.start[:2], 'o', ms=4, color=colour)
+        verdict = ', '.join(f'{r.bumps} bumps' + ('' if r.lap_s is not None else ', no lap')
+                            for r in tank_runs)
+        ax.set_title(f'{name}: {verdict}', fontsize=8)
+        ax.tick_params(labelsize=6)
+    for ax in list(axes.flat)[n:]:
+        ax.axis('off')
+    fig.tight_layout()
+    return save_figure(fig, path_png)

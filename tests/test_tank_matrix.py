@@ -1,0 +1,80 @@
+"""``aifi evaluate`` (issue 14 item 4): a deployed planner over a folder of tank files."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from aifi_learning.experiments.tank_matrix import run_duration, starts_for, tank_files
+from aifi_sim.tank import MATRIX_DIR, load_tank
+
+
+def test_the_shipped_matrix_spans_the_issues_conditions():
+    tanks = {p.stem: load_tank(p) for p in tank_files()}
+    sizes = [(t.length, t.width) for t in tanks.values()]
+    assert (2.0, 1.4) in sizes and (6.0, 4.0) in sizes
+    assert any(t.moving_obstacles for t in tanks.values())
+    assert any(o.__class__.__name__ == 'BoxObstacle' for t in tanks.values()
+               for o in t.static_obstacles)
+    currents = [t.current for t in tanks.values() if t.current != (0.0, 0.0)]
+    assert len(currents) >= 3 and max(abs(complex(*c)) for c in currents) <= 0.05 + 1e-9
+
+
+def test_starts_lie_in_open_water_and_runs_last_about_two_laps():
+    for path in tank_files():
+        tank = load_tank(path)
+        for x, y, _, depth in starts_for(tank, 4):
+            assert tank.contains(x, y, margin=0.3)
+            assert all(o.distance(x, y) >= 0.35 for o in tank.static_obstacles)
+    assert run_duration(load_tank(MATRIX_DIR / 'small.yaml')) == pytest.approx(40 + 2 * 6.8 / 0.25)
+
+
+def _evaluate(tmp_path, *args):
+    return subprocess.run([sys.executable, '-m', 'aifi_learning.cli', 'evaluate',
+                           '--out', str(tmp_path / 'out'), *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_evaluate_writes_its_table_and_figure_and_exits_by_the_verdict(tmp_path):
+    folder = tmp_path / 'tanks'
+    folder.mkdir()
+    shutil.copy(MATRIX_DIR / 'small.yaml', folder)
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '1')
+    assert done.returncode == 0, done.stdout + done.stderr
+    summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
+    (run,) = summary['runs']
+    assert run['tank'] == 'small' and run['passed'] and run['bumps'] == 0
+    assert run['lap_s'] is not None and run['wall_found_s'] is not None
+    assert summary['via'] == 'in-process' and summary['command'].startswith('aifi evaluate')
+    assert '| small |' in done.stdout and (tmp_path / 'out' / 'evaluation_tracks.png').stat().st_size
+    # a planner that only wanders (a zero table: greedy WD everywhere) laps nowhere: the
+    # run fails and so does the command
+    from aifi_cognitive.q_learning import QLearner, save_q_table
+    wander = save_q_table(tmp_path / 'zero.json', QLearner(4, 4))
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '1',
+                     '--q-table', str(wander))
+    assert done.returncode == 1, done.stdout
+    assert not json.loads((tmp_path / 'out' / 'evaluation.json').read_text())['runs'][0]['passed']
+
+
+def test_evaluate_refuses_a_folder_without_tanks_and_a_bad_tank_naming_it(tmp_path):
+    done = _evaluate(tmp_path, '--tanks', str(tmp_path))
+    assert done.returncode != 0 and 'no tank files' in done.stderr
+    (tmp_path / 'bad.yaml').write_text('tank: {length: -1}\n')
+    done = _evaluate(tmp_path, '--tanks', str(tmp_path))
+    assert done.returncode != 0 and 'bad.yaml' in done.stderr and 'tank.length' in done.stderr
+    assert not (tmp_path / 'out' / 'evaluation.json').exists()
+
+
+@pytest.mark.ros
+def test_evaluate_through_the_graph_scores_the_same_way(tmp_path, ros_domain_id):
+    folder = tmp_path / 'tanks'
+    folder.mkdir()
+    shutil.copy(MATRIX_DIR / 'small.yaml', folder)
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '1',
+                     '--via-ros')
+    assert done.returncode == 0, done.stdout + done.stderr
+    summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
+    assert summary['via'] == 'ros' and summary['runs'][0]['passed']
