@@ -90,6 +90,19 @@ def evaluate(args):
     return 0 if summary['passed'] == summary['total'] else 1
 
 
+def learning_criterion(args):
+    from aifi_learning.experiments.learning_criterion import criterion_figure, measure
+    summary = measure(args.seeds, args.out, trips=args.trips, workers=args.workers)
+    png = criterion_figure(summary, Path(args.out) / 'criterion.png')
+    for name, part in summary['criterion'].items():
+        if 'bound' in part:
+            print(f'{name:>13}: {part["mean"]:.3f} ± {part["sd"]:.3f} (at most {part["bound"]}) '
+                  f'{"met" if part["met"] else "NOT met"}'
+                  f'{"" if part["met_every_seed"] else " (not on every seed)"}')
+    print(f'wrote criterion.json and {png.name} in {args.out}')
+    return 0 if summary['met'] else 1
+
+
 def add_commands(subparsers):
     learn = add_command(subparsers, 'learn-border',
                         'the q_learning_trainer: Q-learning of the tank border exploration, '
@@ -109,6 +122,17 @@ def add_commands(subparsers):
                        help="visits: each entry's alpha falls as 1/n after its first update "
                             '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '
                             'as written, which keeps swinging between actions')
+    crit = add_command(subparsers, 'learning-criterion',
+                       "the border task's learning criterion over several seeds: Q-learning "
+                       'against a zero table that never learns and a uniformly random planner '
+                       '(same trips and seeds); exits 1 unless met', learning_criterion,
+                       resume_from(lambda args: args.out))
+    crit.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4])
+    crit.add_argument('--trips', type=int, default=300, help='trips of each run (at least 100)')
+    crit.add_argument('--workers', type=int, default=None,
+                      help='worker processes (default: one per core)')
+    crit.add_argument('--out', default='runs/criterion',
+                      help='output folder; each run checkpoints in it and resumes')
     ev = add_command(subparsers, 'evaluate',
                      'a deployed planner over a folder of tank files, several starts each '
                      '(in-process or --via-ros): wall found, lap time, bumps, RMS error, '
