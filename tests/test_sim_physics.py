@@ -221,6 +221,29 @@ def test_bumping_a_wall_is_counted():
     swim(sim, TailBeat(frequency=2.0), 5.0)
     assert sim.bumps() >= 1
     assert sim.ground_truth().x < 3.0
+    kinds = sim.bump_kinds()
+    assert kinds['wall'] == sim.bumps() and kinds['obstacle'] == kinds['fish'] == 0
+
+
+def test_bumps_are_counted_by_what_was_struck():
+    tank = tank_from_dict({'static_obstacles': [{'shape': 'circle', 'x': 1.9, 'y': 0.5,
+                                                 'radius': 0.1}]})
+    # one fish swims into a post, another into a third fish's flank
+    sim = Simulator(tank=tank, seed=1, fish=[
+        FishSetup('post', x=1.4, y=0.5, yaw=0.0), FishSetup('rammer', x=1.0, y=1.4, yaw=0.0),
+        FishSetup('flank', x=1.85, y=1.6, yaw=-math.pi / 2)])
+    beat = TailBeat(frequency=2.0)
+    end = sim.time + 6.0
+    while sim.time < end:
+        targets = beat.angles(sim.time)
+        for name in ('post', 'rammer'):
+            sim.set_tail_targets(name, targets)
+        sim.advance(0.02)
+    assert sim.bump_kinds('post')['obstacle'] >= 1 and sim.bump_kinds('post')['fish'] == 0
+    assert sim.bump_kinds('rammer')['fish'] >= 1
+    assert sim.bump_kinds('flank')['fish'] >= 1 and sim.bump_kinds('flank')['obstacle'] == 0
+    for name in ('post', 'rammer', 'flank'):
+        assert sum(sim.bump_kinds(name).values()) == sim.bumps(name)
 
 
 def test_moving_obstacle_follows_its_waypoints_and_current_drifts_the_fish():

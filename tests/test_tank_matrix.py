@@ -78,3 +78,18 @@ def test_evaluate_through_the_graph_scores_the_same_way(tmp_path, ros_domain_id)
     assert done.returncode == 0, done.stdout + done.stderr
     summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
     assert summary['via'] == 'ros' and summary['runs'][0]['passed']
+
+
+@pytest.mark.ros
+def test_evaluate_with_several_fish_runs_them_together_through_the_graph(tmp_path, ros_domain_id):
+    folder = tmp_path / 'tanks'
+    folder.mkdir()
+    shutil.copy(MATRIX_DIR / 'large.yaml', folder)
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '20')
+    assert done.returncode in (0, 1), done.stdout + done.stderr
+    summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
+    (run,) = summary['runs']
+    assert [f['name'] for f in run['fish']] == ['aifi0', 'aifi1'] and run['duration'] == 20.0
+    assert run['fish_bumps'] == sum(f['bump_kinds']['fish'] for f in run['fish']) // 2
+    assert done.returncode == (1 if summary['fish_bumps'] else 0)
+    assert '| large | 2 | 20 |' in done.stdout

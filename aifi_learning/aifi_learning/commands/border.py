@@ -79,6 +79,8 @@ def evaluate(args):
     import shlex
     import sys
     from aifi_learning.experiments.tank_matrix import evaluate as run, table, write_evaluation
+    if args.fish > 1:
+        return _evaluate_school(args)
     runs = run(args.tanks or None, args.q_table or None, args.starts, args.seed,
                via_ros=args.via_ros, laps=args.laps)
     command = 'aifi ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
@@ -101,6 +103,21 @@ def learning_criterion(args):
                   f'{"" if part["met_every_seed"] else " (not on every seed)"}')
     print(f'wrote criterion.json and {png.name} in {args.out}')
     return 0 if summary['met'] else 1
+
+
+def _evaluate_school(args):
+    from aifi_learning.experiments.school import run_school, school_table, write_school
+    from aifi_learning.experiments.tank_matrix import tank_files
+    runs = []
+    for path in tank_files(args.tanks or None):
+        run = run_school(str(path), args.fish, args.duration, args.seed, args.q_table or None)
+        runs.append(run)
+        print(f'{path.stem}: {args.fish} fish, {args.duration:g} s: {run.fish_bumps} '
+              f'fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
+    summary = write_school(runs, args.out)
+    print(school_table(runs), end='')
+    print(f'wrote school.json and school.md in {args.out}')
+    return 0 if summary['fish_bumps'] == 0 else 1
 
 
 def add_commands(subparsers):
@@ -148,6 +165,11 @@ def add_commands(subparsers):
     add_seed_option(ev, default=3, what='the simulator')
     ev.add_argument('--via-ros', action='store_true',
                     help='through the node graph (lockstep, one executor) instead of in-process')
+    ev.add_argument('--fish', type=int, default=1,
+                    help='fish in each tank; more than 1 runs them together through the node '
+                         'graph for --duration s and scores the fish-to-fish bumps (exit 1 if any)')
+    ev.add_argument('--duration', type=float, default=300.0,
+                    help='simulated s of each run with --fish N > 1')
     ev.add_argument('--out', default='runs/evaluation', help='output folder')
     vertical = add_command(subparsers, 'learn-vertical',
                            "Q-learning of the vertical MDP on the submerged-obstacle task "
