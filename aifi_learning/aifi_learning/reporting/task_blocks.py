@@ -1,0 +1,135 @@
+"""The generated blocks of the chapter's task under harder conditions (issue 14): the vertical
+MDP, the tank matrix, several fish in one tank and the learning criterion over seeds. Each a
+function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
+"""
+
+from aifi_learning.reporting.format import _f, _table, missing_line, source_line
+
+SOURCES = {
+    'vertical_learning.json': (
+        'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
+        '`aifi learn-vertical --trips 60 --seed 0 --out runs/vertical`: '
+        '`runs/vertical/vertical.json`'),
+    'evaluation.json': (
+        'aifi evaluate --via-ros --out runs/evaluation',
+        '`aifi evaluate --via-ros --out runs/evaluation`: `runs/evaluation/evaluation.json`'),
+    'school.json': (
+        'aifi evaluate --fish 3 --duration 300 --out runs/school',
+        '`aifi evaluate --fish 3 --duration 300 --out runs/school`: `runs/school/school.json`'),
+    'criterion.json': (
+        'aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion',
+        '`aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion`: '
+        '`runs/criterion/criterion.json`'),
+}
+
+
+def _source_line(name, results):
+    return source_line(name, SOURCES[name][0], results)
+
+
+def _missing(name):
+    return missing_line(name, *SOURCES[name])
+
+
+def block_vertical_learning(results):
+    data = results.get('vertical_learning.json')
+    if data is None:
+        return [_missing('vertical_learning.json')]
+    config = data.get('config') or {}
+    rows = []
+    for label, key in (('learned table, greedy', 'deployed'),
+                       ('control: HOLD always (keep-level alone)', 'hold_control')):
+        scores = data.get(key) or {}
+        rows.append((label, _f(scores.get('mean_strikes'), 1), _f(scores.get('mean_return'), 1),
+                     ' '.join(str(n) for n in scores.get('strikes', []))))
+    greedy = data.get('greedy') or {}
+    lines = _table(('planner', 'strikes per trip (mean)', 'return per trip (mean)',
+                    'strikes, trip by trip'), rows)
+    lines += ['', f'{config.get("trips", "—")} learning trips of {config.get("steps", "—")} '
+                  f'decisions, gamma {config.get("gamma", "—")}, epsilon '
+                  f'{config.get("epsilon", "—")}; {config.get("eval_trips", "—")} greedy trips '
+                  'each, on seeds the learning never saw. Greedy policy: '
+              + ', '.join(f'{state} → {action}' for state, action in greedy.items()) + '.',
+              '', _source_line('vertical_learning.json', results)]
+    return lines
+
+
+def block_tank_matrix(results):
+    data = results.get('evaluation.json')
+    if data is None:
+        return [_missing('evaluation.json')]
+    rows = []
+    for r in data.get('runs', []):
+        k = r.get('bump_kinds') or {}
+        start = r.get('start') or [None] * 3
+        rows.append((r.get('tank'), f'({_f(start[0], 2)}, {_f(start[1], 2)}, {_f(start[2], 1)})',
+                     _f(r.get('wall_found_s'), 1, ' s'), _f(r.get('lap_s'), 1, ' s'),
+                     f'{r.get("bumps")} ({k.get("wall", 0)}/{k.get("obstacle", 0)}/'
+                     f'{k.get("fish", 0)})', _f(r.get('rms_position'), 3, ' m'),
+                     _f(r.get('rms_heading'), 3, ' rad'), _f(r.get('closest_obstacle_m'), 2, ' m'),
+                     'yes' if r.get('passed') else '**no**'))
+    lines = _table(('tank', 'start (x, y, yaw)', 'wall found', 'first lap',
+                    'bumps (wall/obstacle/fish)', 'RMS position', 'RMS heading',
+                    'closest obstacle', 'lap, no bump'), rows)
+    lines += ['', f'{data.get("passed")} of {data.get("total")} runs ({data.get("via")}) completed '
+                  'a lap without a bump; tanks where every run did: '
+                  + (', '.join(data.get('tanks_passed') or []) or 'none') + '.',
+              '', _source_line('evaluation.json', results)]
+    return lines
+
+
+def block_school(results):
+    data = results.get('school.json')
+    if data is None:
+        return [_missing('school.json')]
+    from pathlib import Path
+    rows = []
+    for r in data.get('runs', []):
+        fish = r.get('fish') or []
+        rows.append((Path(r.get('tank', '')).stem, len(fish), _f(r.get('duration'), 0, ' s'),
+                     r.get('fish_bumps'),
+                     ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
+                     ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
+                     ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
+    lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps', 'wall bumps, per fish',
+                    'obstacle bumps, per fish', 'first lap, per fish'), rows)
+    return lines + ['', _source_line('school.json', results)]
+
+
+_CRITERION_PARTS = (
+    ('zero_ratio', 'last 50 trips / the zero table\'s last 50 (never learns)'),
+    ('random_ratio', 'last 50 trips / the uniformly random planner\'s last 50'),
+    ('first_ratio', 'last 50 trips / its own first 10'),
+    ('block_spread', '(max - min) / mean of the four 25-trip blocks of the last 100'),
+)
+
+
+def block_criterion(results):
+    data = results.get('criterion.json')
+    if data is None:
+        return [_missing('criterion.json')]
+    crit = data.get('criterion') or {}
+    rows = []
+    for name, meaning in _CRITERION_PARTS:
+        part = crit.get(name) or {}
+        rows.append((meaning, f'{_f(part.get("mean"), 3)} ± {_f(part.get("sd"), 3)}',
+                     f'≤ {part.get("bound", "—")}',
+                     ('yes' if part.get('met') else '**no**')
+                     + ('' if part.get('met_every_seed') else ' (not on every seed)')))
+    lines = _table(('part of the criterion', f'mean ± sd over {len(data.get("seeds", []))} seeds',
+                    'bound', 'met'), rows)
+    rms = {k: crit.get(k) or {} for k in ('last50', 'zero_last50', 'random_last50', 'first10')}
+    lines += ['', 'RMS error (m + rad), mean ± sd over seeds: learned, last 50 trips '
+                  f'{_f(rms["last50"].get("mean"), 3)} ± {_f(rms["last50"].get("sd"), 3)}; '
+                  f'first 10 {_f(rms["first10"].get("mean"), 3)} ± '
+                  f'{_f(rms["first10"].get("sd"), 3)}; zero table, last 50 '
+                  f'{_f(rms["zero_last50"].get("mean"), 3)} ± {_f(rms["zero_last50"].get("sd"), 3)}; '
+                  f'random planner, last 50 {_f(rms["random_last50"].get("mean"), 3)} ± '
+                  f'{_f(rms["random_last50"].get("sd"), 3)}. Seeds '
+                  + ', '.join(str(s) for s in data.get('seeds', [])) + '.',
+              '', _source_line('criterion.json', results)]
+    return lines
+
+
+BLOCKS = {'vertical-learning': block_vertical_learning, 'tank-matrix': block_tank_matrix,
+          'school': block_school, 'criterion': block_criterion}
