@@ -156,3 +156,51 @@ def test_the_vertical_mdp_learns_through_the_graph_and_saves_its_table(ros_domai
     learner, meta = load_q_table(table, expect_shape=(N_VERTICAL_STATES, 3))   # saved at exit
     assert learner.updates >= decisions - 2 >= 17                # eq. 6.15 at every decision
     assert meta['task_depth'] == 0.5
+
+
+@pytest.mark.ros
+def test_planner_node_refuses_a_missing_corrupt_or_level_shaped_vertical_table(
+        ros_context, tmp_path):
+    from rclpy.parameter import Parameter
+    from aifi_cognitive.planner_node import PlannerNode
+    from aifi_cognitive.q_learning import QTableError, save_q_table
+
+    def node(mode, path):
+        return PlannerNode(context=ros_context, parameter_overrides=[
+            Parameter('vertical.mode', value=mode), Parameter('vertical.q_table', value=str(path))])
+    with pytest.raises(FileNotFoundError, match='vertical.*none.json'):
+        node('deploy', tmp_path / 'none.json')
+    corrupt = tmp_path / 'bad.json'
+    corrupt.write_text('{"format": "aifi-q-table", "q": [[1, 2')
+    level_shaped = save_q_table(tmp_path / 'level.json', QLearner(4, 4))
+    for path in (corrupt, level_shaped):
+        before = path.read_bytes()
+        for mode in ('deploy', 'learn'):
+            with pytest.raises(QTableError, match=path.name):
+                node(mode, path)
+        assert path.read_bytes() == before    # the user's file is left as it was
+
+
+@pytest.mark.ros
+def test_planner_node_hears_the_depth_sensors_only_with_the_vertical_mdp_on(ros_context):
+    from rclpy.parameter import Parameter
+    from aifi_cognitive.planner_node import PlannerNode
+    from aifi_msgs_py import topics
+    depth_topics = {'/' + topics.PRESSURE, '/' + topics.IR_DOWN}
+    for mode, expected in (('off', set()), ('learn', depth_topics)):
+        planner = PlannerNode(context=ros_context, parameter_overrides=[
+            Parameter('vertical.mode', value=mode)])
+        try:
+            assert (planner.vertical is None) == (mode == 'off')
+            subscribed = {s.topic_name for s in planner.subscriptions}
+            assert subscribed & depth_topics == expected
+        finally:
+            planner.destroy_node()
+
+
+@pytest.mark.parametrize('bad', [{'trips': 0}, {'eval_trips': 0}, {'steps': -1}, {'seed': -1},
+                                 {'gamma': 1.5}, {'epsilon': float('nan')}])
+def test_the_vertical_learning_settings_refuse_bad_values_naming_them(bad):
+    from aifi_learning.experiments.vertical_learning import VerticalLearningConfig
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        VerticalLearningConfig(**bad)

@@ -64,6 +64,17 @@ class VerticalLearningConfig:
     tank_file: str = VERTICAL_TANK
     level_table: str = ''       # '' : the shipped border table
 
+    def __post_init__(self):
+        for name in ('trips', 'eval_trips', 'steps'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f'{name} = {value!r} must be a positive whole number')
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'seed = {self.seed!r} must be a whole number >= 0')
+        # the rates and the start value are checked by QLearner itself
+        QLearner(1, 1, alpha=self.alpha, gamma=self.gamma, epsilon=self.epsilon,
+                 initial_q=self.start_q(), alpha_schedule=self.alpha_schedule)
+
     def start_q(self):
         return optimistic_initial_q(self.gamma) if self.initial_q is None else self.initial_q
 
