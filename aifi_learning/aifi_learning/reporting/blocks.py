@@ -7,7 +7,7 @@ blocks (``aifi docs``). A core module: no ``rclpy``.
 """
 
 from aifi_learning.reporting import task_blocks
-from aifi_learning.reporting.format import _f, _finite, _pct, _table, missing_line, source_line
+from aifi_learning.reporting.format import _f, _finite, _pct, _table, provenance
 
 # name -> (the command that produces it, where its JSON is in that command's output)
 SOURCES = {
@@ -31,12 +31,7 @@ SOURCES = {
 }
 
 
-def _source_line(name, results):
-    return source_line(name, SOURCES[name][0], results)
-
-
-def _missing(name):
-    return missing_line(name, *SOURCES[name])
+_source_line, _missing = provenance(SOURCES)
 
 
 # -- the blocks ---------------------------------------------------------------------------------

@@ -46,3 +46,11 @@ def missing_line(name, command, where):
     return (f'*Not measured into `docs/results/` yet. Run {where}; then '
             f'`aifi docs --add {name} <that file> --command "{command}"` and '
             f'{GENERATOR}.*')
+
+
+def provenance(sources):
+    """``(source line, missing line)`` functions of a block module whose result files are
+    ``sources`` ({name: (command, where its JSON is)}): where a block's numbers came from,
+    and what to run when its file is not there yet."""
+    return (lambda name, results: source_line(name, sources[name][0], results),
+            lambda name: missing_line(name, *sources[name]))

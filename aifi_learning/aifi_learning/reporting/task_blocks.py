@@ -3,7 +3,7 @@ MDP, the tank matrix, several fish in one tank and the learning criterion over s
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
-from aifi_learning.reporting.format import _f, _table, missing_line, source_line
+from aifi_learning.reporting.format import _f, _table, provenance
 
 SOURCES = {
     'vertical_learning.json': (
@@ -23,12 +23,7 @@ SOURCES = {
 }
 
 
-def _source_line(name, results):
-    return source_line(name, SOURCES[name][0], results)
-
-
-def _missing(name):
-    return missing_line(name, *SOURCES[name])
+_source_line, _missing = provenance(SOURCES)
 
 
 def block_vertical_learning(results):
