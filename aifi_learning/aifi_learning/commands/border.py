@@ -144,7 +144,8 @@ def add_commands(subparsers):
                        'against a zero table that never learns and a uniformly random planner '
                        '(same trips and seeds); exits 1 unless met', learning_criterion,
                        resume_from(lambda args: args.out))
-    crit.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4])
+    crit.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4],
+                      help='the seeds, each one run of every planner')
     crit.add_argument('--trips', type=int, default=300, help='trips of each run (at least 100)')
     crit.add_argument('--workers', type=int, default=None,
                       help='worker processes (default: one per core)')
