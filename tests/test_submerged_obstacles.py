@@ -36,12 +36,12 @@ def test_a_bad_top_or_an_unknown_obstacle_key_is_refused_naming_it(item, key):
         tank_from_dict({'static_obstacles': [obstacle]})
 
 
-def _follow_wall_over_the_step(depth, seconds=11.5):
-    """Follow the wall at y = 0 from x = 0.6 over the step (x 0.9-1.7) and the ledge (1.7-2.5)."""
+def _follow_wall_over_the_step(depth, seconds=14.0):
+    """Follow the wall at y = 0 from x = 0.5 over the step (x 0.6-1.8) and the ledge (1.8-2.5)."""
     params = default_params()
     params['keep_level'] = dataclasses.replace(params['keep_level'], desired_depth=depth)
     fish = InProcessFish(tank=load_tank(STEP_TANK), seed=0, behaviour_params=params,
-                         start=FishSetup(x=0.6, y=0.35, yaw=0.0, depth=depth))
+                         start=FishSetup(x=0.5, y=0.35, yaw=0.0, depth=depth))
     fish.select('follow_wall')
     down = []
     fish.run(seconds, on_tick=lambda f: down.append(
@@ -53,15 +53,15 @@ def test_a_fish_below_the_ledges_top_strikes_it_and_one_above_passes_over():
     low, _ = _follow_wall_over_the_step(0.5)    # underside 0.6 m, the ledge's top 0.58 m
     high, down = _follow_wall_over_the_step(0.3)
     assert low.sim.bumps(low.name) >= 1
-    assert max(t.x for t in low.trace.truth) < 1.75     # stopped at the ledge (x = 1.7)
+    assert max(t.x for t in low.trace.truth) < 1.85     # stopped at the ledge (x = 1.8)
     assert high.sim.bumps(high.name) == 0
     assert max(t.x for t in high.trace.truth) > 2.5     # past it
     # the down IR sees the bottom (out of range), the step, then the ledge
-    over_step = [r for x, r in down if 1.0 < x < 1.6]
-    over_ledge = [r for x, r in down if 1.8 < x < 2.4]
+    over_step = [r for x, r in down if 0.7 < x < 1.7]
+    over_ledge = [r for x, r in down if 1.9 < x < 2.4]
     assert all(0.27 < r < 0.35 for r in over_step)      # 0.72 - 0.3 - 0.1 = 0.32
     assert all(0.13 < r < 0.21 for r in over_ledge)     # 0.58 - 0.4 = 0.18
-    assert min(r for x, r in down if x < 0.85) == pytest.approx(0.4)   # the bottom: 0.6 away
+    assert min(r for x, r in down if x < 0.57) == pytest.approx(0.4)   # the bottom: 0.6 away
 
 
 def test_the_horizontal_irs_see_a_submerged_side_only_from_below_its_top():
