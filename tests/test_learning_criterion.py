@@ -49,3 +49,10 @@ def test_the_controls_never_learn_and_the_random_one_chooses_uniformly():
     assert learned.learner.updates > 0
     with pytest.raises(ValueError, match='planner'):
         planner_trainer('greedy', config, None)
+
+
+def test_policy_settling_is_the_first_trip_from_which_the_policy_never_changed():
+    from aifi_learning.experiments.learning_criterion import policy_settling
+    assert policy_settling(['A', 'B', 'A', 'A']) == ('A', 3)
+    assert policy_settling(['A', 'A']) == ('A', 1)
+    assert policy_settling(['A', 'B']) == ('B', 2)

@@ -34,6 +34,7 @@ import json
 import statistics
 from pathlib import Path
 
+from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_cognitive.planner import LevelPlanner
 from aifi_learning.experiments.border_learning import BorderLearningConfig, BorderTrainer
@@ -65,7 +66,17 @@ def _run(job):
     kind, config, out = job
     trainer = planner_trainer(kind, config, out)
     trainer.run()
-    return [r.rms for r in trainer.records]
+    return {'rms': [r.rms for r in trainer.records],
+            'policy': ['/'.join(LevelAction(a).name for a in r.policy) for r in trainer.records]}
+
+
+def policy_settling(policies):
+    """The final greedy policy and the first trip (1-based) from which it never changed."""
+    final = policies[-1]
+    settled = len(policies)
+    while settled > 1 and policies[settled - 2] == final:
+        settled -= 1
+    return final, settled
 
 
 def trip_metrics(learned, zero, random):
@@ -115,11 +126,19 @@ def measure(seeds, out, trips=300, workers=None, config=None):
         series = pool.map(_run, jobs)
     finally:
         pool.close()
-    by_seed = {}
-    for (kind, config, _), rms in zip(jobs, series):
-        by_seed.setdefault(config.seed, {})[kind] = rms
-    per_seed = {seed: trip_metrics(s['learned'], s['zero'], s['random'])
-                for seed, s in by_seed.items()}
+    by_seed, policies = {}, {}
+    for (kind, config, _), run in zip(jobs, series):
+        by_seed.setdefault(config.seed, {})[kind] = run['rms']
+        if kind == 'learned':
+            policies[config.seed] = run['policy']
+    per_seed = {}
+    for seed, s in by_seed.items():
+        last100 = sorted(s['learned'][-100:])
+        final, settled = policy_settling(policies[seed])
+        per_seed[seed] = {**trip_metrics(s['learned'], s['zero'], s['random']),
+                          'median_last100': statistics.median(last100),
+                          'worst_last100': last100[-1],
+                          'final_policy': final, 'policy_settled_at': settled}
     summary = {'command': f'aifi learning-criterion --seeds {" ".join(map(str, seeds))} '
                           f'--trips {trips}',
                'config': dataclasses.asdict(base), 'seeds': list(seeds),

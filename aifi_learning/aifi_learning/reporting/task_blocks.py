@@ -121,8 +121,14 @@ def block_criterion(results):
                   f'{_f(rms["zero_last50"].get("mean"), 3)} ± {_f(rms["zero_last50"].get("sd"), 3)}; '
                   f'random planner, last 50 {_f(rms["random_last50"].get("mean"), 3)} ± '
                   f'{_f(rms["random_last50"].get("sd"), 3)}. Seeds '
-                  + ', '.join(str(s) for s in data.get('seeds', [])) + '.',
-              '', _source_line('criterion.json', results)]
+                  + ', '.join(str(s) for s in data.get('seeds', [])) + '.', '']
+    per_seed = data.get('per_seed') or {}
+    lines += _table(('seed', 'median trip, last 100', 'worst trip, last 100',
+                     'final greedy policy (states 0-3)', 'unchanged from trip'),
+                    [(seed, _f(m.get('median_last100'), 2), _f(m.get('worst_last100'), 2),
+                      m.get('final_policy', '—'), m.get('policy_settled_at', '—'))
+                     for seed, m in per_seed.items()])
+    lines += ['', _source_line('criterion.json', results)]
     return lines
 
 
