@@ -35,13 +35,40 @@ class PlannerStep:
     bumped: bool
 
 
-class LevelPlanner:
+class QLearningLoop:
+    """One pass of Algorithm 6.2's loop on a table, whatever the MDP (the level one here, the
+    vertical one in :mod:`aifi_cognitive.vertical`): the caller observes ``state`` (line 4),
+    :meth:`_step` takes the previous action's reward, updates by equation 6.15 (line 5,
+    learn mode only) and chooses the next action (line 3: epsilon-greedy when learning,
+    greedy when deployed)."""
+
+    def __init__(self, learner, learn):
+        self.learner = learner
+        self.learn = learn
+        self._previous = None  # (state, action) of the last decision
+
+    def _step(self, state, reward_of):
+        """``(action index, reward, td_error)``; ``reward_of(previous_state, previous_action)``
+        gives r_{t+1} (None, None at a trip's first decision)."""
+        reward = td_error = None
+        if self._previous is not None:
+            previous_state, previous_action = self._previous
+            reward = reward_of(previous_state, previous_action)
+            if self.learn:
+                td_error = self.learner.update(previous_state, int(previous_action), reward, state)
+        index = self.learner.select(state) if self.learn else self.learner.greedy(state)
+        return index, reward, td_error
+
+    def _forget(self):
+        """No update bridges two trips (each starts from a reset tank)."""
+        self._previous = None
+
+
+class LevelPlanner(QLearningLoop):
 
     def __init__(self, learner=None, event_config=None, learn=True, seed=None):
-        self.learner = learner or QLearner(N_LEVEL_STATES, len(LevelAction), seed=seed)
+        super().__init__(learner or QLearner(N_LEVEL_STATES, len(LevelAction), seed=seed), learn)
         self.events = EventExtractor(event_config)
-        self.learn = learn
-        self._previous = None  # (state, action)
 
     def observe_ir(self, front, left, right):
         return self.events.add_ir(front, left, right)
@@ -52,19 +79,13 @@ class LevelPlanner:
     def decide(self):
         state = self.events.state()
         bumped = self.events.bumped()
-        reward = td_error = None
-        if self._previous is not None:
-            previous_state, previous_action = self._previous
-            reward = level_reward(previous_action, previous_state, state, bumped,
-                                  cornering=self.events.wall_ahead())
-            if self.learn:
-                td_error = self.learner.update(previous_state, int(previous_action), reward, state)
-        index = self.learner.select(state) if self.learn else self.learner.greedy(state)
+        index, reward, td_error = self._step(state, lambda s, a: level_reward(
+            a, s, state, bumped, cornering=self.events.wall_ahead()))
         action = LevelAction(index)
         self._previous = (state, action)
         return PlannerStep(action=action, state=state, reward=reward, td_error=td_error,
                            bumped=bumped)
 
     def end_trip(self):
-        self._previous = None
+        self._forget()
         self.events.reset()

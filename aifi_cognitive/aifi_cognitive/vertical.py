@@ -17,9 +17,9 @@ does not). It is learned with the same Q-learning (equation 6.15,
 * Rewards: :func:`~aifi_cognitive.mdp.vertical_reward`: -3 for a strike, +1 at the
   task's depth in mid-water, +1 for RISE clearing something below.
 
-Each :meth:`VerticalPlanner.decide` is one pass of Algorithm 6.2's loop, in the order
-of :class:`~aifi_cognitive.planner.LevelPlanner`: observe s_{t+1} and r_{t+1} (line 4),
-update Q(s_t, a_t) by equation 6.15 (line 5, learn mode only), choose a_{t+1}
+Each :meth:`VerticalPlanner.decide` is one pass of Algorithm 6.2's loop, the level
+planner's (:class:`~aifi_cognitive.planner.QLearningLoop`): observe s_{t+1} and r_{t+1}
+(line 4), update Q(s_t, a_t) by equation 6.15 (line 5, learn mode only), choose a_{t+1}
 epsilon-greedily or greedily (line 3).
 """
 
@@ -33,6 +33,7 @@ from aifi_cognitive.events import (
     EventConfig, N_VERTICAL_STATES, VerticalEventConfig, depth_from_pressure, vertical_events,
     vertical_state)
 from aifi_cognitive.mdp import VERTICAL_ACTIONS, VerticalAction, vertical_reward
+from aifi_cognitive.planner import QLearningLoop
 from aifi_cognitive.q_learning import QLearner
 
 _BUMP_DECELERATION = EventConfig().bump_deceleration
@@ -134,17 +135,16 @@ class VerticalStep:
     set_point: float            # keep-level's desired depth for ``action`` (m)
 
 
-class VerticalPlanner:
+class VerticalPlanner(QLearningLoop):
     """Algorithm 6.2 on the vertical MDP; see the module docstring."""
 
     def __init__(self, learner=None, event_config=None, task_config=None, learn=True, seed=None):
-        self.learner = learner or QLearner(N_VERTICAL_STATES, len(VERTICAL_ACTIONS), seed=seed)
-        if self.learner.q.shape != (N_VERTICAL_STATES, len(VERTICAL_ACTIONS)):
+        learner = learner or QLearner(N_VERTICAL_STATES, len(VERTICAL_ACTIONS), seed=seed)
+        if learner.q.shape != (N_VERTICAL_STATES, len(VERTICAL_ACTIONS)):
             raise ValueError(f'a vertical Q-table is {N_VERTICAL_STATES} x '
-                             f'{len(VERTICAL_ACTIONS)}, not {self.learner.q.shape}')
+                             f'{len(VERTICAL_ACTIONS)}, not {learner.q.shape}')
+        super().__init__(learner, learn)
         self.events = VerticalEvents(event_config, task_config)
-        self.learn = learn
-        self._previous = None
 
     @property
     def task_depth(self):
@@ -153,13 +153,7 @@ class VerticalPlanner:
     def decide(self):
         state = self.events.state()
         struck = self.events.struck()
-        reward = td_error = None
-        if self._previous is not None:
-            previous_state, previous_action = self._previous
-            reward = vertical_reward(previous_action, state, struck)
-            if self.learn:
-                td_error = self.learner.update(previous_state, int(previous_action), reward, state)
-        index = self.learner.select(state) if self.learn else self.learner.greedy(state)
+        index, reward, td_error = self._step(state, lambda s, a: vertical_reward(a, state, struck))
         action = VerticalAction(index)
         self._previous = (state, action)
         set_point = action.set_point(self.task_depth, self.events.task.set_point_step)
@@ -167,5 +161,5 @@ class VerticalPlanner:
                             set_point=set_point)
 
     def end_trip(self):
-        self._previous = None
+        self._forget()
         self.events.reset()
