@@ -55,6 +55,71 @@ def lap(args):
     return 0
 
 
+def learn_vertical(args):
+    from aifi_learning.experiments.vertical_learning import (VerticalLearningConfig,
+                                                             learn_vertical as learn)
+    from aifi_learning.plots.vertical import vertical_figure
+    from aifi_sim.tank import load_tank
+    config = VerticalLearningConfig(trips=args.trips, seed=args.seed, eval_trips=args.eval_trips)
+    out = Path(args.out)
+    summary, trips, deployed, control = learn(config, out)
+    png = vertical_figure(summary, trips, deployed, control, load_tank(config.tank_file),
+                          out / 'vertical_learning.png', out / 'vertical_learning.csv')
+    for state, action in summary['greedy'].items():
+        print(f'{state:>24}: {action}')
+    for name, scores in (('learned, greedy', summary['deployed']),
+                         ('control, HOLD always', summary['hold_control'])):
+        print(f'{name:>22}: mean strikes {scores["mean_strikes"]:.1f}, mean return '
+              f'{scores["mean_return"]:.1f} over {config.eval_trips} trips')
+    print(f'wrote {summary["q_table"]}, vertical.json, {png.name} and vertical_learning.csv in {out}')
+    return 0
+
+
+def evaluate(args):
+    import shlex
+    import sys
+    from aifi_learning.experiments.tank_matrix import evaluate as run, table, write_evaluation
+    if args.fish > 1:
+        return _evaluate_school(args)
+    runs = run(args.tanks or None, args.q_table or None, args.starts, args.seed,
+               via_ros=args.via_ros, laps=args.laps)
+    command = 'aifi ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
+        if sys.argv[1:2] == ['evaluate'] else 'aifi evaluate'
+    summary, png = write_evaluation(runs, args.out, args.tanks or None,
+                                    'ros' if args.via_ros else 'in-process', command)
+    print(table(runs), end='')
+    print(f'wrote evaluation.json, evaluation.csv, evaluation.md and {png.name} in {args.out}')
+    return 0 if summary['passed'] == summary['total'] else 1
+
+
+def learning_criterion(args):
+    from aifi_learning.experiments.learning_criterion import criterion_figure, measure
+    summary = measure(args.seeds, args.out, trips=args.trips, workers=args.workers)
+    png = criterion_figure(summary, Path(args.out) / 'criterion.png')
+    for name, part in summary['criterion'].items():
+        if 'bound' in part:
+            print(f'{name:>13}: {part["mean"]:.3f} ± {part["sd"]:.3f} (at most {part["bound"]}) '
+                  f'{"met" if part["met"] else "NOT met"}'
+                  f'{"" if part["met_every_seed"] else " (not on every seed)"}')
+    print(f'wrote criterion.json and {png.name} in {args.out}')
+    return 0 if summary['met'] else 1
+
+
+def _evaluate_school(args):
+    from aifi_learning.experiments.school import run_school, school_table, write_school
+    from aifi_learning.experiments.tank_matrix import tank_files
+    runs = []
+    for path in tank_files(args.tanks or None):
+        run = run_school(str(path), args.fish, args.duration, args.seed, args.q_table or None)
+        runs.append(run)
+        print(f'{path.stem}: {args.fish} fish, {args.duration:g} s: {run.fish_bumps} '
+              f'fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
+    summary = write_school(runs, args.out)
+    print(school_table(runs), end='')
+    print(f'wrote school.json and school.md in {args.out}')
+    return 0 if summary['fish_bumps'] == 0 else 1
+
+
 def add_commands(subparsers):
     learn = add_command(subparsers, 'learn-border',
                         'the q_learning_trainer: Q-learning of the tank border exploration, '
@@ -74,6 +139,49 @@ def add_commands(subparsers):
                        help="visits: each entry's alpha falls as 1/n after its first update "
                             '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '
                             'as written, which keeps swinging between actions')
+    crit = add_command(subparsers, 'learning-criterion',
+                       "the border task's learning criterion over several seeds: Q-learning "
+                       'against a zero table that never learns and a uniformly random planner '
+                       '(same trips and seeds); exits 1 unless met', learning_criterion,
+                       resume_from(lambda args: args.out))
+    crit.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4],
+                      help='the seeds, each one run of every planner')
+    crit.add_argument('--trips', type=int, default=300, help='trips of each run (at least 100)')
+    crit.add_argument('--workers', type=int, default=None,
+                      help='worker processes (default: one per core)')
+    crit.add_argument('--out', default='runs/criterion',
+                      help='output folder; each run checkpoints in it and resumes')
+    ev = add_command(subparsers, 'evaluate',
+                     'a deployed planner over a folder of tank files, several starts each '
+                     '(in-process or --via-ros): wall found, lap time, bumps, RMS error, '
+                     'closest approach; exits 1 unless every run laps without a bump', evaluate)
+    ev.add_argument('--tanks', default='', metavar='FOLDER',
+                    help="folder of tank files (default: the shipped matrix, "
+                         "aifi_sim/aifi_sim/tanks/matrix)")
+    ev.add_argument('--q-table', default='', help='Q-table (default: the shipped border table)')
+    ev.add_argument('--starts', type=int, default=2, choices=range(1, 5),
+                    help='starts in each tank')
+    ev.add_argument('--laps', type=float, default=2.0,
+                    help="each run's length, in laps of its tank at 0.25 m/s (plus 40 s)")
+    add_seed_option(ev, default=3, what='the simulator')
+    ev.add_argument('--via-ros', action='store_true',
+                    help='through the node graph (lockstep, one executor) instead of in-process')
+    ev.add_argument('--fish', type=int, default=1,
+                    help='fish in each tank; more than 1 runs them together through the node '
+                         'graph for --duration s and scores the fish-to-fish bumps (exit 1 if any)')
+    ev.add_argument('--duration', type=float, default=300.0,
+                    help='simulated s of each run with --fish N > 1')
+    ev.add_argument('--out', default='runs/evaluation', help='output folder')
+    vertical = add_command(subparsers, 'learn-vertical',
+                           "Q-learning of the vertical MDP on the submerged-obstacle task "
+                           "(the submerged_step tank), the level MDP deployed beside it "
+                           "(in-process; planner_node's vertical.mode learns the same "
+                           "through the graph)", learn_vertical)
+    vertical.add_argument('--trips', type=int, default=60, help='learning trips (40 s each)')
+    vertical.add_argument('--eval-trips', type=int, default=5,
+                          help='greedy trips of the learned table and of the HOLD control')
+    add_seed_option(vertical, what='the exploration and the simulator')
+    vertical.add_argument('--out', default='runs/vertical', help='output folder')
     learn.add_argument('--out', default='runs/border',
                        help='output folder; its checkpoint.json is resumed if present')
     add_tank_option(learn)
