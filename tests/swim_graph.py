@@ -50,3 +50,11 @@ class SwimGraph:
     def clear(self):
         for record in (self.odometry, self.yaws, self.done, self.active):
             record.clear()
+
+
+def long_tank(folder):
+    """A 15 m tank file in ``folder``: long enough for a 40 s run along its wall at follow-wall's
+    0.28-0.33 m/s (11-13 m) never to meet the end wall."""
+    tank_file = folder / 'long.yaml'
+    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
+    return tank_file

@@ -17,7 +17,7 @@ from aifi_learning.experiments.evaluation import border_lap
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py import ros_qos, topics
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
-from swim_graph import SwimGraph
+from swim_graph import SwimGraph, long_tank
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
@@ -73,11 +73,7 @@ def test_deployed_graph_finds_the_wall_and_laps_the_border_without_a_bump(ros_do
 def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_id, tmp_path):
     from rcl_interfaces.srv import SetParameters
     from rostest_utils import double_parameter
-    tank_file = tmp_path / 'long.yaml'
-    # Long enough for the 40 s run never to meet the end wall: on the reactive hydrodynamics
-    # follow-wall swims at about 0.28-0.33 m/s, 11-13 m in 40 s (the 8 m tank was sized for
-    # the slower resistive fish).
-    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
+    tank_file = long_tank(tmp_path)
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
                          sim_parameters={'tank_file': str(tank_file)})

@@ -17,23 +17,16 @@ from aifi_cognitive.planner_node import PlannerNode
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py.coordination import APPOINTED_DISTANCE, DESIRED_DEPTH
 from rostest_utils import double_parameter
-from swim_graph import SwimGraph
+from swim_graph import SwimGraph, long_tank
 
 pytestmark = pytest.mark.ros
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 
 
-def _long_tank(tmp_path):
-    # 15 m: the 40 s runs never meet the end wall (test_border_graph's long tank)
-    tank_file = tmp_path / 'long.yaml'
-    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
-    return str(tank_file)
-
-
 def _graph(graph, tmp_path, planner_parameters):
     fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
-                     sim_parameters={'tank_file': _long_tank(tmp_path)})
+                     sim_parameters={'tank_file': str(long_tank(tmp_path))})
     behaviour = graph.add(BehaviourNode, namespace='aifi',
                           parameters={'initial_behaviour': 'follow_wall'})
     planner = graph.add(PlannerNode, namespace='aifi', parameters={

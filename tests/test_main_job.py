@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from aifi_learning.experiments import report as main_job
+from aifi_learning.reporting.blocks import CHAPTER
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 
@@ -52,7 +53,7 @@ def test_summary_table_sets_each_result_beside_the_chapter(report):
     rows = [[cell.strip() for cell in line.strip('|').split('|')] for line in table[1:]]
     assert len(rows) == 4
     assert all(len(r) == 3 and all(r) for r in rows)
-    assert [r[1] for r in rows] == [main_job.CHAPTER[k] for k in
+    assert [r[1] for r in rows] == [CHAPTER[k] for k in
                                     ('sharp_turn', 'border', 'policy', 'lap')]
     st = summary['stages']['sharp_turn']
     assert f'{st["first_deg"]:.1f}° → {st["last_deg"]:.1f}°' in rows[0][2]

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from aifi_msgs_py.files import atomic_write
 from aifi_learning.launch.domains import own_domain
+from aifi_learning.reporting.blocks import main_job_rows
 
 # The report folder's layout: every file a finished report holds (checked by the tests).
 FIGURES = ('figure_6_3_sharp_turn', 'figure_6_5_trajectories', 'figure_6_6_rms',
@@ -35,14 +36,6 @@ RECORDING = 'lap_recording'
 RECORDING_VIEW = 'lap_recording_view.png'   # the recording's markers + camera track, drawn
 SUMMARY_MD, SUMMARY_JSON = 'summary.md', 'summary.json'
 
-# The chapter's numbers (section 6.5 and docs/design.md).
-CHAPTER = {
-    'sharp_turn': 'about 50° → about 110° in 50 episodes (m = 30, k = 3), 90 hours on the fish',
-    'border': 'RMS error "decreases and converges to a low value" over 300 trips of 50 steps '
-              '(Figure 6.6); α = 0.5, γ = 0.3, ε = 0.01',
-    'policy': 'follow-wall with the wall on the right',
-    'lap': '105 s round the real tank, an obstacle avoided by a sharp left turn',
-}
 
 
 def check_report_folder(out):
@@ -202,31 +195,8 @@ def _plain(value):
 
 def summary_table(summary):
     """The report's Markdown: a table of this run's results next to the chapter's."""
-    st, border, lap = (summary['stages'][k] for k in ('sharp_turn', 'border', 'lap'))
-    gain = st['last_deg'] / st['first_deg'] if st['first_deg'] > 0 else math.nan
-    ratio = border['ratio']
-    ratio_text = f' ({ratio:.0%})' if math.isfinite(ratio) else ''
-    lap_text = 'no full lap' if lap['lap_s'] is None else f'{lap["lap_s"]:.0f} s'
-    found = ('wall not found' if lap['wall_found_s'] is None
-             else f'wall found after {lap["wall_found_s"]:.0f} s')
-    closest = lap.get('closest_obstacle_m')
-    rows = [
-        ('Sharp turn (Algorithm 6.1): turning angle, first → last episode', CHAPTER['sharp_turn'],
-         f'{st["first_deg"]:.1f}° → {st["last_deg"]:.1f}° ({gain:.2f}×) in {st["episodes"]} '
-         f'episodes, {st["wall_s"]:.0f} s'),
-        ('Border exploration (Algorithm 6.2): mean RMS error, first → last '
-         f'{border["window"]} trips', CHAPTER['border'],
-         f'{border["first_rms"]:.2f} → {border["last_rms"]:.2f}{ratio_text} over '
-         f'{border["trips"]} trips, {border["wall_s"]:.0f} s; a planner that never learns '
-         f'{border["control_rms"]:.2f} over its {border["control_trips"]} (last '
-         f'{border["window"]} at {border["control_ratio"]:.0%} of it)'),
-        ('Learned greedy policy (open water / wall left / wall right far / near)',
-         CHAPTER['policy'], ' / '.join(border['greedy_policy'].values())),
-        ('One lap of the tank with an obstacle (Figure 6.7), through the node graph',
-         CHAPTER['lap'],
-         f'{found}, lap {lap_text}, {lap["bumps"]} bumps'
-         + (f', closest to the post {closest:.2f} m' if closest is not None else '')),
-    ]
+    lap = summary['stages']['lap']
+    rows = main_job_rows(summary)
     lines = ['# Aifi: the learning control system, one run', '',
              f'Seed {summary["seed"]}; {summary["wall_s"]:.0f} s of wall time.', '',
              '| result | the chapter | this run |', '|---|---|---|']

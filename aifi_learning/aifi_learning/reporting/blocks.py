@@ -39,6 +39,7 @@ _source_line, _missing = provenance(SOURCES)
 BORDER_CRITERION = 0.50   # last-50 mean RMS error at most this fraction of the never-learning
 #                           control's (border_learning.never_learning_control)
 
+# The chapter's numbers (section 6.5 and docs/design.md), beside the main job's.
 CHAPTER = {
     'sharp_turn': 'about 50° → about 110° in 50 episodes (m = 30, k = 3); 90 hours on the fish',
     'border': 'RMS error "decreases and converges to a low value" over 300 trips of 50 steps',
@@ -47,7 +48,9 @@ CHAPTER = {
 }
 
 
-def _main_rows(summary):
+def main_job_rows(summary):
+    """The main job's four results beside the chapter's, as (result, the chapter, this run)
+    rows: the report's summary.md and the docs' tables both show these."""
     st = summary['stages']['sharp_turn']
     border = summary['stages']['border']
     lap = summary['stages']['lap']
@@ -85,7 +88,7 @@ def _main_rows(summary):
 def block_results_table(results):
     """README: the main job's four results next to the chapter's."""
     summary = results['summary.json']
-    lines = _table(('result', 'the chapter', 'this run'), _main_rows(summary))
+    lines = _table(('result', 'the chapter', 'this run'), main_job_rows(summary))
     lines += ['', f'Whole job: {_f(summary.get("wall_s"), 0, " s")} of wall time, seed '
                   f'{summary.get("seed", "—")}. ' + _source_line('summary.json', results)]
     return lines
