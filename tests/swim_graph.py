@@ -58,3 +58,15 @@ def long_tank(folder):
     tank_file = folder / 'long.yaml'
     tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
     return tank_file
+
+
+def set_double(graph, probe, node_name, name, value):
+    """Set the double ``name`` on node ``node_name`` through its ``set_parameters`` service,
+    as ``ros2 param set`` does, spinning ``graph`` until it answers; the SetParametersResult."""
+    from rcl_interfaces.srv import SetParameters
+    from rostest_utils import double_parameter
+    client = probe.create_client(SetParameters, f'{node_name}/set_parameters')
+    assert client.wait_for_service(timeout_sec=5.0), f'{node_name} serves no parameters'
+    result = graph.spin_future(client.call_async(SetParameters.Request(
+        parameters=[double_parameter(name, value)])))
+    return result.results[0]

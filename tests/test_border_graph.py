@@ -17,7 +17,7 @@ from aifi_learning.experiments.evaluation import border_lap
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py import ros_qos, topics
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
-from swim_graph import SwimGraph, long_tank
+from swim_graph import SwimGraph, long_tank, set_double
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')
@@ -71,8 +71,6 @@ def test_deployed_graph_finds_the_wall_and_laps_the_border_without_a_bump(ros_do
 
 @pytest.mark.ros
 def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_id, tmp_path):
-    from rcl_interfaces.srv import SetParameters
-    from rostest_utils import double_parameter
     tank_file = long_tank(tmp_path)
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
@@ -81,11 +79,9 @@ def test_changing_the_appointed_distance_through_ros_moves_the_fish(ros_domain_i
                   parameters={'initial_behaviour': 'follow_wall'})
         fish.run_for(15.0)
         far = [o.y for o in fish.odometry if o.stamp > 7.0]
-        client = fish.probe.create_client(SetParameters, '/aifi/behaviour_node/set_parameters')
-        assert client.wait_for_service(timeout_sec=5.0)
-        result = graph.spin_future(client.call_async(SetParameters.Request(
-            parameters=[double_parameter('follow_wall.appointed_distance', 0.15)])))
-        assert result.results[0].successful
+        result = set_double(graph, fish.probe, '/aifi/behaviour_node',
+                            'follow_wall.appointed_distance', 0.15)
+        assert result.successful, result.reason
         fish.run_for(25.0)
         near = [o.y for o in fish.odometry if o.stamp > fish.odometry[-1].stamp - 6.0]
     assert sum(far) / len(far) - sum(near) / len(near) > 0.06

@@ -10,14 +10,12 @@ table) in one executor, simulated time, lockstep, as test_border_graph.
 from importlib import resources
 
 import pytest
-from rcl_interfaces.srv import SetParameters
 
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_cognitive.planner_node import PlannerNode
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py.coordination import APPOINTED_DISTANCE, DESIRED_DEPTH
-from rostest_utils import double_parameter
-from swim_graph import SwimGraph, long_tank
+from swim_graph import SwimGraph, long_tank, set_double
 
 pytestmark = pytest.mark.ros
 
@@ -57,11 +55,8 @@ def test_a_changed_task_distance_reaches_follow_wall_and_the_fish_closes_on_the_
         assert planner.coordinator.changes == []    # task.* 0: the behaviour layer's own
         far = [o.y for o in fish.odometry if o.stamp > 7.0]
         # as `ros2 param set /aifi/planner_node task.appointed_distance 0.15` does
-        client = fish.probe.create_client(SetParameters, '/aifi/planner_node/set_parameters')
-        assert client.wait_for_service(timeout_sec=5.0)
-        result = graph.spin_future(client.call_async(SetParameters.Request(
-            parameters=[double_parameter('task.appointed_distance', 0.15)])))
-        assert result.results[0].successful
+        result = set_double(graph, fish.probe, '/aifi/planner_node', 'task.appointed_distance', 0.15)
+        assert result.successful, result.reason
         fish.run_for(25.0)
         assert behaviour.arbiter.params['follow_wall'].appointed_distance == 0.15
         assert planner.coordinator.changes == [(APPOINTED_DISTANCE, 0.15, 'task set-up', True)]
