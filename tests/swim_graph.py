@@ -50,3 +50,23 @@ class SwimGraph:
     def clear(self):
         for record in (self.odometry, self.yaws, self.done, self.active):
             record.clear()
+
+
+def long_tank(folder):
+    """A 15 m tank file in ``folder``: long enough for a 40 s run along its wall at follow-wall's
+    0.28-0.33 m/s (11-13 m) never to meet the end wall."""
+    tank_file = folder / 'long.yaml'
+    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
+    return tank_file
+
+
+def set_double(graph, probe, node_name, name, value):
+    """Set the double ``name`` on node ``node_name`` through its ``set_parameters`` service,
+    as ``ros2 param set`` does, spinning ``graph`` until it answers; the SetParametersResult."""
+    from rcl_interfaces.srv import SetParameters
+    from rostest_utils import double_parameter
+    client = probe.create_client(SetParameters, f'{node_name}/set_parameters')
+    assert client.wait_for_service(timeout_sec=5.0), f'{node_name} serves no parameters'
+    result = graph.spin_future(client.call_async(SetParameters.Request(
+        parameters=[double_parameter(name, value)])))
+    return result.results[0]

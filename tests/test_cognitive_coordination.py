@@ -10,30 +10,21 @@ table) in one executor, simulated time, lockstep, as test_border_graph.
 from importlib import resources
 
 import pytest
-from rcl_interfaces.srv import SetParameters
 
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_cognitive.planner_node import PlannerNode
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py.coordination import APPOINTED_DISTANCE, DESIRED_DEPTH
-from rostest_utils import double_parameter
-from swim_graph import SwimGraph
+from swim_graph import SwimGraph, long_tank, set_double
 
 pytestmark = pytest.mark.ros
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 
 
-def _long_tank(tmp_path):
-    # 15 m: the 40 s runs never meet the end wall (test_border_graph's long tank)
-    tank_file = tmp_path / 'long.yaml'
-    tank_file.write_text('tank: {length: 15.0, width: 2.0, depth: 1.0}\n')
-    return str(tank_file)
-
-
 def _graph(graph, tmp_path, planner_parameters):
     fish = SwimGraph(graph, start=(0.5, 0.31, 0.0, 0.5), seed=3,
-                     sim_parameters={'tank_file': _long_tank(tmp_path)})
+                     sim_parameters={'tank_file': str(long_tank(tmp_path))})
     behaviour = graph.add(BehaviourNode, namespace='aifi',
                           parameters={'initial_behaviour': 'follow_wall'})
     planner = graph.add(PlannerNode, namespace='aifi', parameters={
@@ -64,11 +55,8 @@ def test_a_changed_task_distance_reaches_follow_wall_and_the_fish_closes_on_the_
         assert planner.coordinator.changes == []    # task.* 0: the behaviour layer's own
         far = [o.y for o in fish.odometry if o.stamp > 7.0]
         # as `ros2 param set /aifi/planner_node task.appointed_distance 0.15` does
-        client = fish.probe.create_client(SetParameters, '/aifi/planner_node/set_parameters')
-        assert client.wait_for_service(timeout_sec=5.0)
-        result = graph.spin_future(client.call_async(SetParameters.Request(
-            parameters=[double_parameter('task.appointed_distance', 0.15)])))
-        assert result.results[0].successful
+        result = set_double(graph, fish.probe, '/aifi/planner_node', 'task.appointed_distance', 0.15)
+        assert result.successful, result.reason
         fish.run_for(25.0)
         assert behaviour.arbiter.params['follow_wall'].appointed_distance == 0.15
         assert planner.coordinator.changes == [(APPOINTED_DISTANCE, 0.15, 'task set-up', True)]
