@@ -155,48 +155,29 @@ class PlannerNode(Node):
     # -- the table ----------------------------------------------------------------
 
     def _load_or_create(self, own):
-        hyper = {name: getattr(own, name) for name in _RATES}
-        if self.path is not None and self.path.exists():
-            learner, _ = load_q_table(self.path, expect_shape=(N_LEVEL_STATES, len(LevelAction)),
-                                      seed=own.seed)  # raises QTableError naming the file
-            for name, value in hyper.items():
-                setattr(learner, name, value)
-            learner.ties = own.ties
-            learner.alpha_schedule = own.alpha_schedule
-            return learner
-        if own.mode == 'deploy':
-            raise FileNotFoundError(f'planner_node: deploy mode needs a Q-table; '
-                                    f'{self.path or "(q_table is empty)"} does not exist')
-        return QLearner(N_LEVEL_STATES, len(LevelAction), seed=own.seed,
-                        initial_q=own.initial_q, ties=own.ties,
-                        alpha_schedule=own.alpha_schedule, **hyper)
+        return _table(self.path, (N_LEVEL_STATES, len(LevelAction)), own.mode, 'mode deploy',
+                      own.seed, own.alpha_schedule, own.initial_q,
+                      {name: getattr(own, name) for name in _RATES}, ties=own.ties)
 
     def _vertical_planner(self, own, vertical):
         """The vertical MDP's planner, or None when ``vertical.mode`` is off."""
         if vertical.mode == 'off':
             return None
-        hyper = dict(alpha=own.alpha, gamma=vertical.gamma, epsilon=vertical.epsilon)
-        shape = (N_VERTICAL_STATES, len(VerticalAction))
-        path = self.vertical_path
-        if path is not None and path.exists():
-            learner, _ = load_q_table(path, expect_shape=shape, seed=own.seed)
-            for name, value in hyper.items():
-                setattr(learner, name, value)
-            learner.alpha_schedule = own.alpha_schedule
-        elif vertical.mode == 'deploy':
-            raise FileNotFoundError(f'planner_node: vertical.mode deploy needs a Q-table; '
-                                    f'{path or "(vertical.q_table is empty)"} does not exist')
-        else:
-            learner = QLearner(*shape, seed=own.seed, initial_q=optimistic_initial_q(vertical.gamma),
-                               alpha_schedule=own.alpha_schedule, **hyper)
-        events = dataclasses.replace(self.settings['vertical_events'],
-                                     desired_depth=self._task_depth())
-        return VerticalPlanner(learner, events, self.settings['vertical_task'],
-                               learn=(vertical.mode == 'learn'))
+        learner = _table(self.vertical_path, (N_VERTICAL_STATES, len(VerticalAction)),
+                         vertical.mode, 'vertical.mode deploy', own.seed, own.alpha_schedule,
+                         optimistic_initial_q(vertical.gamma),
+                         dict(alpha=own.alpha, gamma=vertical.gamma, epsilon=vertical.epsilon))
+        return VerticalPlanner(learner, self._vertical_events(self.settings),
+                               self.settings['vertical_task'], learn=(vertical.mode == 'learn'))
 
-    def _task_depth(self):
-        depth = self.settings['task'].desired_depth
-        return depth if depth > 0 else coordination_names.DESIRED_DEPTH_DEFAULT
+    @staticmethod
+    def _vertical_events(settings):
+        """The vertical events' thresholds, measured from the task's depth (``task.desired_depth``,
+        or the shared default when it is 0)."""
+        depth = settings['task'].desired_depth
+        return dataclasses.replace(
+            settings['vertical_events'],
+            desired_depth=depth if depth > 0 else coordination_names.DESIRED_DEPTH_DEFAULT)
 
     def save(self):
         """Write the tables (learn mode with a file only); atomic, so never half-written.
@@ -235,17 +216,13 @@ class PlannerNode(Node):
     def _apply_settings(self, settings):
         task_changed = settings['task'] != self.settings['task']
         self.settings = settings
-        if task_changed:
-            if self.vertical is not None:
-                self.vertical.events.config = dataclasses.replace(
-                    settings['vertical_events'], desired_depth=self._task_depth())
-            self._set_up_task()
         if self.vertical is not None:
             learner = self.vertical.learner
             learner.gamma, learner.epsilon = settings['vertical'].gamma, settings['vertical'].epsilon
             self.vertical.events.task = settings['vertical_task']
-            self.vertical.events.config = dataclasses.replace(
-                settings['vertical_events'], desired_depth=self._task_depth())
+            self.vertical.events.config = self._vertical_events(settings)
+        if task_changed:
+            self._set_up_task()
         learner = self.planner.learner
         for name in _RATES:
             if getattr(learner, name) != getattr(settings[''], name):
@@ -378,6 +355,26 @@ class PlannerNode(Node):
             self.coordinator.set(coordination_names.DESIRED_DEPTH, round(step.set_point, 6),
                                  f'vertical {step.action.name} in '
                                  f'{VERTICAL_STATE_NAMES[step.state]}')
+
+
+def _table(path, shape, mode, deploy, seed, alpha_schedule, initial_q, rates, ties=None):
+    """A planner's learner: the table in ``path`` (refused by name if it is not a ``shape``
+    table), with the node's ``rates`` (alpha, gamma, epsilon), ``alpha_schedule`` and ``ties``
+    (None: the learner's own); or, learning with no file yet, a new table at ``initial_q``.
+    ``deploy`` names the setting that needs the file (in the error)."""
+    if path is not None and path.exists():
+        learner, _ = load_q_table(path, expect_shape=shape, seed=seed)  # QTableError naming it
+        for name, value in rates.items():
+            setattr(learner, name, value)
+        learner.alpha_schedule = alpha_schedule
+        if ties is not None:
+            learner.ties = ties
+        return learner
+    if mode == 'deploy':
+        raise FileNotFoundError(f'planner_node: {deploy} needs a Q-table; '
+                                f'{path or "(no table file given)"} does not exist')
+    return QLearner(*shape, seed=seed, initial_q=initial_q, alpha_schedule=alpha_schedule,
+                    **({} if ties is None else {'ties': ties}), **rates)
 
 
 def main(argv=None):
