@@ -10,9 +10,13 @@ the first lap with the wall on the right.
 """
 
 import dataclasses
+import json
 import math
 import time
+from pathlib import Path
 from typing import List, Optional
+
+from aifi_msgs_py import files
 
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.evaluation import border_lap
@@ -101,7 +105,6 @@ def school_table(runs):
     """Markdown: per tank, the fish-to-fish bumps and each fish's other bumps and lap."""
     lines = ['| tank | fish | simulated s | fish-to-fish bumps | wall bumps (per fish) | '
              'obstacle bumps (per fish) | first lap (per fish) |', '|---|---|---|---|---|---|---|']
-    from pathlib import Path
     for r in runs:
         laps = ' / '.join('—' if f.lap_s is None else f'{f.lap_s:.0f} s' for f in r.fish)
         lines.append(f'| {Path(r.tank).stem} | {len(r.fish)} | {r.duration:g} | {r.fish_bumps} | '
@@ -111,9 +114,6 @@ def school_table(runs):
 
 
 def write_school(runs, out):
-    import json
-    from pathlib import Path
-    from aifi_msgs_py import files
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {'runs': [{'tank': r.tank, 'duration': r.duration, 'fish_bumps': r.fish_bumps,
