@@ -140,10 +140,14 @@ class AvoidObstacle:
                 return pattern
         wanted = avoid_obstacle(seen, p, sides)
         if self.hold is not None:
-            heading, until = self.hold
+            heading, until, far = self.hold
             settled = heading is None or seen.yaw is None or \
                 abs(wrap(heading - seen.yaw)) <= p.hold_tolerance
             if now >= until + p.turn_timeout or (now >= until and settled):
+                self.hold = None
+            elif far is not None and seen.ranges[far] < p.side_distance and seen.closing(far):
+                # Pushed onto the new wall (a current, a slide the hold does not outlast):
+                # the selected behaviour, which steers by that wall's range, corrects it.
                 self.hold = None
             elif wanted in (P.SHARP_TURN_LEFT, P.SHARP_TURN_RIGHT):
                 self.hold = None
@@ -191,12 +195,16 @@ class AvoidObstacle:
 
     def _turning(self, seen, now, p):
         turn = self.turn
+        if seen.ranges['front'] < p.sharp_distance:
+            # The cruise turn is not clearing what is ahead (met steeply, or the fish still
+            # carried on by a turn the other way): the sharp turn, within the same manoeuvre.
+            return P.SHARP_TURN_LEFT if turn.side > 0 else P.SHARP_TURN_RIGHT
         pattern, side, wall, start_heading, start, followed = (
             turn.pattern, turn.side, turn.wall, turn.start_heading, turn.start, turn.followed)
         if start_heading is None or seen.yaw is None:   # no compass: by time alone
             if now - start < p.turn_timeout:
                 return pattern
-            self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
+            self.turn, self.hold, self.course = None, (None, now + p.settle_time, None), None
             return None
         turned = side * wrap(seen.yaw - start_heading)
         # At an inside corner (the next wall expected ahead) a flat wall stays in the front
@@ -226,10 +234,10 @@ class AvoidObstacle:
         self.turn = None
         if narrow:
             # Past a post or a fish: on at the heading turned to; the wall is where it was.
-            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time)
+            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time, None)
             self.course = followed
         elif wall is not None:
-            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
+            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time, far)
             self.course = wall
         else:
             # From open water: no slide to wait for; follow-wall takes over at once.
@@ -302,6 +310,7 @@ class FollowWall:
         self.last = None             # time of the last decision
         self.straight_since = None   # since when the tail has been straight
         self.oblique = False         # the wall was met at an angle: its direction unknown
+        self.trim = 0.0              # the swing bound's centre, from the wall's direction (rad)
 
     def following(self, seen, now, p):
         """The direction of the wall being followed, if the fish has been following it
@@ -322,9 +331,9 @@ class FollowWall:
         previous, self.last = self.last, now
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
             self.wall, self.known, self.straight_since = None, False, now
-            self.oblique = False
+            self.oblique, self.trim = False, 0.0
         if wall is not None:
-            self.wall, self.known, self.since = wall, True, now
+            self.wall, self.known, self.since, self.trim = wall, True, now, 0.0
         if oblique:
             self.oblique, self.since, self.learnt = True, now, 0.0
         heading = seen.mean_yaw(p.beat_window)
@@ -356,10 +365,17 @@ class FollowWall:
         else:
             swung = 0.0
         pattern = P.CRUISE_STRAIGHT
-        if u > p.gain * p.tolerance and swung > -p.max_swing:
-            pattern = P.CRUISE_VEER_RIGHT
-        elif u < -p.gain * p.tolerance and swung < p.max_swing:
-            pattern = P.CRUISE_VEER_LEFT
+        swung -= self.trim
+        if u > p.gain * p.tolerance:
+            if swung > -p.max_swing:
+                pattern = P.CRUISE_VEER_RIGHT
+            else:
+                self._trim(-1.0, now - previous, p)
+        elif u < -p.gain * p.tolerance:
+            if swung < p.max_swing:
+                pattern = P.CRUISE_VEER_LEFT
+            else:
+                self._trim(1.0, now - previous, p)
         if pattern is not P.CRUISE_STRAIGHT:
             self.straight_since = now
         elif now - self.straight_since >= p.settle_time:
@@ -373,6 +389,14 @@ class FollowWall:
             self.learnt += now - previous
             self.known = self.known or self.learnt >= p.course_window
         return pattern
+
+    def _trim(self, side, dt, p):
+        """The bound stopped a correction toward ``side`` (+1 away from the wall): move its
+        centre that way at ``trim_rate``, up to ``max_trim``. Integral action with conditional
+        integration: it grows only while the bound, not the dead band, holds the fish off its
+        distance, so ordinary following (the error inside the band, or corrected in time)
+        leaves it alone and it cannot wind up."""
+        self.trim = max(-p.max_trim, min(p.max_trim, self.trim + side * p.trim_rate * dt))
 
 
 def follow_wall(seen, p):

@@ -36,6 +36,14 @@ class FollowWallParams:
         0.15, 0.0, 1.5, 'largest swing of the heading (compass) from its recent course that a '
         'correction may make (rad): a veer crabs the fish sideways, so the right IR says it is '
         'still drifting while it already points at the wall or away from it')
+    trim_rate: float = setting(
+        0.4, 0.0, 2.0, 'how fast the swing bound\'s centre is trimmed while the bound stops a '
+        'correction the distance error asks for (rad/s): a steady current, or a wrong estimate '
+        'of the wall\'s direction, needs a steady heading offset the bound would forbid')
+    max_trim: float = setting(
+        0.8, 0.0, 1.5, 'largest trim of the swing bound\'s centre (rad): the crab angle of a '
+        'current across the wall at the cruise speed, asin(0.05 / 0.245) = 0.21 rad for 5 cm/s, '
+        'with room for a wrong wall estimate')
     beat_window: float = setting(
         1.25, 0.1, 5.0, 'compass readings averaged for the heading (s): one tail beat, which '
         'swings the head a few degrees')

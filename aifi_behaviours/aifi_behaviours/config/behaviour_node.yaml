@@ -50,6 +50,8 @@
       gain: 2.4
       # largest swing of the heading (compass) from its recent course that a correction may make (rad): a veer crabs the fish sideways, so the right IR says it is still drifting while it already points at the wall or away from it [0, 1.5]
       max_swing: 0.15
+      # largest trim of the swing bound's centre (rad): the crab angle of a current across the wall at the cruise speed, asin(0.05 / 0.245) = 0.21 rad for 5 cm/s, with room for a wrong wall estimate [0, 1.5]
+      max_trim: 0.8
       # seconds without the wall on the right after which follow-wall stops turning toward it and swims straight on to find one (a full cruise turn takes ~10 s) [0.5, 60]
       search_after: 6.0
       # seconds of straight swimming after a veer before the heading is taken for the course: the crab dies out and the head weathervanes back meanwhile [0, 10]
@@ -58,6 +60,8 @@
       speed: 0.245
       # dead band around the appointed distance (m) [0, 0.15]
       tolerance: 0.025
+      # how fast the swing bound's centre is trimmed while the bound stops a correction the distance error asks for (rad/s): a steady current, or a wrong estimate of the wall's direction, needs a steady heading offset the bound would forbid [0, 2]
+      trim_rate: 0.4
       # weight of the gyro yaw rate (s/rad): turning away from the wall counts as drifting away, so the swing is caught before the tail swings in [0, 2]
       yaw_damping: 0.02
     # behaviour run before the cognitive layer chooses one
