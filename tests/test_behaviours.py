@@ -105,6 +105,40 @@ def test_a_wall_ahead_while_the_heading_is_held_starts_a_new_turn_at_once():
     assert _turn(reflex, p, [(0.5, 0.3, hold - 0.3)]) == [P.CRUISE_TURN_LEFT]   # a wall ahead
     assert reflex.hold is None and reflex.turn is not None
 
+def test_the_hold_after_a_corner_gives_way_when_the_fish_is_pushed_onto_the_new_wall():
+    """A current across the new wall pushes the fish onto it while the heading is held
+    (the hold steers by the compass only: 5 cm/s over its 1.5-5 s is 8-25 cm). The new wall's
+    side IR closing within side_distance ends the hold, and the selected behaviour, which
+    steers by that range, has the tail; the same range steady or opening does not."""
+    p = default_params()['avoid_obstacle']
+    wall = p.corner_angle
+    hold = wall + p.hold_past
+
+    def held_then(rights):
+        reflex = behaviours.AvoidObstacle()
+        _turn(reflex, p, [(0.0, 0.3, 0.0), (0.1, 0.3, 0.3), (0.2, 0.35, p.narrow_angle + 0.1),
+                          (0.3, 0.4, wall + p.turn_past + 0.01)])
+        assert reflex.hold is not None and reflex.turn is None
+        s = Perception()
+        for i, right in enumerate(rights):
+            t = 0.4 + 0.05 * i
+            s.add_ir('front', t, 0.4)
+            s.add_ir('left', t, 0.4)
+            s.add_ir('right', t, right)
+            s.add_imu(t, hold - 0.3)
+        # (following the wall on the right, as the arbiter runs it: no veer off that side)
+        return reflex, reflex(s, 0.4 + 0.05 * (len(rights) - 1), p, course=wall, sides=('left',))
+
+    closing = [p.side_distance + 0.02 - 0.01 * i for i in range(5)]
+    reflex, pattern = held_then(closing)
+    assert pattern is None and not reflex.busy          # the selected behaviour's turn
+    assert reflex.course == pytest.approx(wall)          # ... told the new wall's direction
+    reflex, pattern = held_then([closing[-1]] * 5)       # as close, but not closing
+    assert pattern is P.CRUISE_VEER_LEFT and reflex.busy
+    reflex, pattern = held_then(closing[::-1])           # opening
+    assert pattern is P.CRUISE_VEER_LEFT and reflex.busy
+
+
 def test_from_open_water_a_wall_is_turned_from_until_out_of_view_and_not_closing():
     p = default_params()['avoid_obstacle']
     reflex = behaviours.AvoidObstacle()
@@ -228,6 +262,42 @@ def test_follow_wall_steers_on_distance_and_its_rate():
     assert behaviours.follow_wall(seen(), p) is P.CRUISE_STRAIGHT
 
 
+def test_follow_wall_trims_the_swing_bound_while_it_refuses_a_correction():
+    """Too close to the wall with the heading already max_swing away from it, the bound
+    refuses the veer away; while it does, its centre moves away from the wall at trim_rate
+    (rad/s) until the veer is allowed; never past max_trim; and not at all at trim_rate 0."""
+    p = default_params()['follow_wall']
+    d = p.appointed_distance
+    yaw = p.max_swing + 0.1          # 0.1 rad past the bound
+    needed = 0.1 / p.trim_rate       # seconds of refusal before the veer is allowed
+
+    def run(params, seconds):
+        follow = behaviours.FollowWall()
+        out = [follow(seen(right=d, t=0.0), 0.0, params, wall=0.0)]
+        t = 0.0
+        while t < seconds:
+            t = round(t + 0.1, 6)
+            out.append(follow(seen(right=d - 0.1, t=t, yaw=yaw), t, params))
+        return follow, out
+
+    follow, out = run(p, needed + 0.3)
+    refused = [pattern for pattern in out[1:] if pattern is P.CRUISE_STRAIGHT]
+    assert out[1] is P.CRUISE_STRAIGHT and out[-1] is P.CRUISE_VEER_LEFT
+    assert len(refused) == pytest.approx(needed / 0.1, abs=1.5)
+    assert 0.0 < follow.trim <= p.max_trim
+    capped = dataclasses.replace(p, max_trim=0.05)      # less than the 0.1 rad needed
+    follow, out = run(capped, 3 * needed)
+    assert set(out[1:]) == {P.CRUISE_STRAIGHT} and follow.trim == pytest.approx(0.05)
+    follow, out = run(dataclasses.replace(p, trim_rate=0.0), 3 * needed)
+    assert set(out[1:]) == {P.CRUISE_STRAIGHT} and follow.trim == 0.0
+    # A correction allowed at once is never trimmed for.
+    follow, out = behaviours.FollowWall(), []
+    follow(seen(right=d, t=0.0), 0.0, p, wall=0.0)
+    for i in range(1, 20):
+        out.append(follow(seen(right=d - 0.1, t=0.1 * i, yaw=0.0), 0.1 * i, p))
+    assert set(out) == {P.CRUISE_VEER_LEFT} and follow.trim == 0.0
+
+
 def test_find_wall_keep_level_seek_goal_and_wander():
     fw = default_params()['follow_wall']
     assert behaviours.find_wall(seen(), fw) is P.CRUISE_STRAIGHT
@@ -320,6 +390,34 @@ def test_follow_wall_holds_the_appointed_distance_along_a_straight_wall(appointe
     assert abs(mean - appointed) < 0.04, mean
     assert max(abs(d - appointed) for d in held) < 0.10
     assert fish.trace.truth[-1].x > 2.0 and fish.sim.bumps() == 0
+
+
+def test_follow_wall_holds_its_distance_in_a_current_onto_the_wall_with_a_wrong_wall_estimate():
+    """A 5 cm/s current across a long wall, onto it, and the wall's direction handed over
+    0.25 rad wrong (as after a corner turned by an estimate the current had bent): the swing
+    bound alone (trim_rate 0) holds the fish's heading too near the wrong direction and it
+    is pushed in toward the wall (measured: 0.17-0.18 m on average, seeds 2-4, against the
+    appointed 0.30); with the trim it holds the appointed distance."""
+    tank = tank_from_dict({'tank': {'length': 15.0, 'width': 2.0, 'depth': 1.0},
+                           'current': [0.0, -0.05]})
+
+    def mean_distance(trim_rate):
+        params = default_params()
+        params['follow_wall'] = dataclasses.replace(params['follow_wall'], trim_rate=trim_rate)
+        appointed = params['follow_wall'].appointed_distance
+        fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=appointed + SHOULDER, yaw=0.0),
+                             seed=2, behaviour_params=params)
+        fish.select('follow_wall')
+        fish.arbiter.avoid.course = -0.25   # the wall's direction the reflex hands over
+        fish.run(20.0)
+        held = _right_distance_along_wall(fish, since=3.0)
+        assert fish.sim.bumps() == 0
+        return sum(held) / len(held), appointed
+
+    trimmed, appointed = mean_distance(default_params()['follow_wall'].trim_rate)
+    untrimmed, _ = mean_distance(0.0)
+    assert abs(trimmed - appointed) < 0.04, trimmed
+    assert untrimmed < appointed - 0.08, untrimmed
 
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():

@@ -105,7 +105,11 @@ class AvoidObstacle:
        away from the new wall meanwhile would swing the tail or the sliding
        head into it. A wall coming into view ahead meanwhile ends the hold
        and is turned from at once (the fish goes where it points: veering on
-       to the held heading would swim it into that wall). After a wall
+       to the held heading would swim it into that wall). So does the new
+       wall's side IR closing within ``side_distance``: a current, or a
+       slide the hold does not outlast, is pushing the fish onto it, and the
+       selected behaviour, which steers by that range, corrects it where a
+       held compass heading cannot. After a wall
        met from open water there is no slide to wait for: the selected
        behaviour has the tail at once.
 
@@ -123,7 +127,7 @@ class AvoidObstacle:
 
     def __init__(self):
         self.turn = None     # the turn under way (:class:`_Turn`)
-        self.hold = None     # (heading to hold, until)
+        self.hold = None     # (heading to hold, until, side IR of the new wall or None)
         self.course = None   # direction of the wall to follow after the last turn (rad)
         self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
 
@@ -195,10 +199,6 @@ class AvoidObstacle:
 
     def _turning(self, seen, now, p):
         turn = self.turn
-        if seen.ranges['front'] < p.sharp_distance:
-            # The cruise turn is not clearing what is ahead (met steeply, or the fish still
-            # carried on by a turn the other way): the sharp turn, within the same manoeuvre.
-            return P.SHARP_TURN_LEFT if turn.side > 0 else P.SHARP_TURN_RIGHT
         pattern, side, wall, start_heading, start, followed = (
             turn.pattern, turn.side, turn.wall, turn.start_heading, turn.start, turn.followed)
         if start_heading is None or seen.yaw is None:   # no compass: by time alone
@@ -295,6 +295,15 @@ class FollowWall:
     says the fish is still drifting while its heading already points at the
     wall or away from it, and the swing would wind up.
 
+    A steady current across the wall, or an estimate of the wall's direction
+    carried wrong through a corner, needs a steady heading offset that
+    ``max_swing`` forbids: the fish is held pinned to the wall (or off it)
+    with the correction it asks for refused. So the bound's centre is trimmed
+    (integral action): while the bound refuses a correction, its centre moves
+    that way at ``trim_rate`` rad/s, up to ``max_trim``; a new wall starts
+    untrimmed. It only integrates while refused (conditional integration),
+    so following that corrects in time leaves it at 0.
+
     When the right IR loses the wall (the end of a wall, a post passed) it
     turns right, tight: the wall is that way. If the wall has not come back
     within ``search_after`` seconds (more than half a circle) it is not
@@ -332,6 +341,7 @@ class FollowWall:
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
             self.wall, self.known, self.straight_since = None, False, now
             self.oblique, self.trim = False, 0.0
+            previous = now
         if wall is not None:
             self.wall, self.known, self.since, self.trim = wall, True, now, 0.0
         if oblique:
