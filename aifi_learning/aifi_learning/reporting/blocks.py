@@ -80,7 +80,7 @@ def main_job_rows(summary):
          CHAPTER['lap'],
          ('wall not found' if found is None else f'wall found after {_f(found, 0, " s")}')
          + (', no full lap' if lap_s is None else f', lap {_f(lap_s, 0, " s")}')
-         + f', {lap.get("bumps", "—")} bumps'
+         + f', {lap.get("bumps", "—")} bump{"" if lap.get("bumps") == 1 else "s"}'
          + ('' if closest is None else f', closest to the post {_f(closest, 2, " m")}')),
     ]
 
