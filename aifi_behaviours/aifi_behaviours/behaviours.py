@@ -105,7 +105,11 @@ class AvoidObstacle:
        away from the new wall meanwhile would swing the tail or the sliding
        head into it. A wall coming into view ahead meanwhile ends the hold
        and is turned from at once (the fish goes where it points: veering on
-       to the held heading would swim it into that wall). After a wall
+       to the held heading would swim it into that wall). So does the new
+       wall's side IR closing within ``side_distance``: a current, or a
+       slide the hold does not outlast, is pushing the fish onto it, and the
+       selected behaviour, which steers by that range, corrects it where a
+       held compass heading cannot. After a wall
        met from open water there is no slide to wait for: the selected
        behaviour has the tail at once.
 
@@ -123,7 +127,7 @@ class AvoidObstacle:
 
     def __init__(self):
         self.turn = None     # the turn under way (:class:`_Turn`)
-        self.hold = None     # (heading to hold, until)
+        self.hold = None     # (heading to hold, until, side IR of the new wall or None)
         self.course = None   # direction of the wall to follow after the last turn (rad)
         self.oblique = False   # ... unknown: the last turn was from a wall met at an angle
 
@@ -140,10 +144,14 @@ class AvoidObstacle:
                 return pattern
         wanted = avoid_obstacle(seen, p, sides)
         if self.hold is not None:
-            heading, until = self.hold
+            heading, until, far = self.hold
             settled = heading is None or seen.yaw is None or \
                 abs(wrap(heading - seen.yaw)) <= p.hold_tolerance
             if now >= until + p.turn_timeout or (now >= until and settled):
+                self.hold = None
+            elif far is not None and seen.ranges[far] < p.side_distance and seen.closing(far):
+                # Pushed onto the new wall (a current, a slide the hold does not outlast):
+                # the selected behaviour, which steers by that wall's range, corrects it.
                 self.hold = None
             elif wanted in (P.SHARP_TURN_LEFT, P.SHARP_TURN_RIGHT):
                 self.hold = None
@@ -196,7 +204,7 @@ class AvoidObstacle:
         if start_heading is None or seen.yaw is None:   # no compass: by time alone
             if now - start < p.turn_timeout:
                 return pattern
-            self.turn, self.hold, self.course = None, (None, now + p.settle_time), None
+            self.turn, self.hold, self.course = None, (None, now + p.settle_time, None), None
             return None
         turned = side * wrap(seen.yaw - start_heading)
         # At an inside corner (the next wall expected ahead) a flat wall stays in the front
@@ -226,10 +234,10 @@ class AvoidObstacle:
         self.turn = None
         if narrow:
             # Past a post or a fish: on at the heading turned to; the wall is where it was.
-            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time)
+            self.hold = (wrap(start_heading + side * p.narrow_angle), now + p.settle_time, None)
             self.course = followed
         elif wall is not None:
-            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time)
+            self.hold = (wrap(wall + side * p.hold_past), now + p.settle_time, far)
             self.course = wall
         else:
             # From open water: no slide to wait for; follow-wall takes over at once.
@@ -287,6 +295,15 @@ class FollowWall:
     says the fish is still drifting while its heading already points at the
     wall or away from it, and the swing would wind up.
 
+    A steady current across the wall, or an estimate of the wall's direction
+    carried wrong through a corner, needs a steady heading offset that
+    ``max_swing`` forbids: the fish is held pinned to the wall (or off it)
+    with the correction it asks for refused. So the bound's centre is trimmed
+    (integral action): while the bound refuses a correction, its centre moves
+    that way at ``trim_rate`` rad/s, up to ``max_trim``; a new wall starts
+    untrimmed. It only integrates while refused (conditional integration),
+    so following that corrects in time leaves it at 0.
+
     When the right IR loses the wall (the end of a wall, a post passed) it
     turns right, tight: the wall is that way. If the wall has not come back
     within ``search_after`` seconds (more than half a circle) it is not
@@ -302,6 +319,7 @@ class FollowWall:
         self.last = None             # time of the last decision
         self.straight_since = None   # since when the tail has been straight
         self.oblique = False         # the wall was met at an angle: its direction unknown
+        self.trim = 0.0              # the swing bound's centre, from the wall's direction (rad)
 
     def following(self, seen, now, p):
         """The direction of the wall being followed, if the fish has been following it
@@ -322,9 +340,10 @@ class FollowWall:
         previous, self.last = self.last, now
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
             self.wall, self.known, self.straight_since = None, False, now
-            self.oblique = False
+            self.oblique, self.trim = False, 0.0
+            previous = now
         if wall is not None:
-            self.wall, self.known, self.since = wall, True, now
+            self.wall, self.known, self.since, self.trim = wall, True, now, 0.0
         if oblique:
             self.oblique, self.since, self.learnt = True, now, 0.0
         heading = seen.mean_yaw(p.beat_window)
@@ -356,10 +375,17 @@ class FollowWall:
         else:
             swung = 0.0
         pattern = P.CRUISE_STRAIGHT
-        if u > p.gain * p.tolerance and swung > -p.max_swing:
-            pattern = P.CRUISE_VEER_RIGHT
-        elif u < -p.gain * p.tolerance and swung < p.max_swing:
-            pattern = P.CRUISE_VEER_LEFT
+        swung -= self.trim
+        if u > p.gain * p.tolerance:
+            if swung > -p.max_swing:
+                pattern = P.CRUISE_VEER_RIGHT
+            else:
+                self._trim(-1.0, now - previous, p)
+        elif u < -p.gain * p.tolerance:
+            if swung < p.max_swing:
+                pattern = P.CRUISE_VEER_LEFT
+            else:
+                self._trim(1.0, now - previous, p)
         if pattern is not P.CRUISE_STRAIGHT:
             self.straight_since = now
         elif now - self.straight_since >= p.settle_time:
@@ -373,6 +399,14 @@ class FollowWall:
             self.learnt += now - previous
             self.known = self.known or self.learnt >= p.course_window
         return pattern
+
+    def _trim(self, side, dt, p):
+        """The bound stopped a correction toward ``side`` (+1 away from the wall): move its
+        centre that way at ``trim_rate``, up to ``max_trim``. Integral action with conditional
+        integration: it grows only while the bound, not the dead band, holds the fish off its
+        distance, so ordinary following (the error inside the band, or corrected in time)
+        leaves it alone and it cannot wind up."""
+        self.trim = max(-p.max_trim, min(p.max_trim, self.trim + side * p.trim_rate * dt))
 
 
 def follow_wall(seen, p):
