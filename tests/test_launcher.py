@@ -252,9 +252,17 @@ def test_two_fish_in_one_tank_do_not_hear_each_other_and_see_each_other(launch, 
     assert probe.spin_until(lambda: command.get_subscription_count() >= 1, 10.0)
     for record in active.values():
         record.clear()
-    command.publish(String(data='stop'))
-    assert probe.spin_until(lambda: any(a.startswith('stop') for a in active['/aifi0']), 10.0), \
-        active
+    last_sent = [-1.0]
+
+    def stopped():
+        # Sent again every 50 ms until heard: behaviour_node commands /aifi0's tail on every
+        # change of its decision, and one that lands in the same control tick as a single
+        # 'stop' replaces it before the tick runs (so the tail never runs it).
+        if time.monotonic() - last_sent[0] >= 0.05:
+            command.publish(String(data='stop'))
+            last_sent[0] = time.monotonic()
+        return any(a.startswith('stop') for a in active['/aifi0'])
+    assert probe.spin_until(stopped, 10.0), active
     heard = len(active['/aifi1'])
     assert probe.spin_until(lambda: len(active['/aifi1']) >= heard + 2, 10.0)
     assert active['/aifi1'] and not any(a.startswith('stop') for a in active['/aifi1']), active
