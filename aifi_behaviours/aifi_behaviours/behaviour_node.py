@@ -12,8 +12,9 @@ when they change (and once a second, so a restarted swim-pattern node catches
 up) and the behaviour in control on ``behaviour/active``; then it answers the
 tick on ``lockstep/answer`` (the lockstep protocol, docs/lockstep.md):
 a decision at tick n sees every reading stamped up to n and none later, a
-``behaviour/command`` the planner sent at tick n counts from the first decision
-after n, and the patterns it sends at tick n run from the simulator's tick n + 1.
+``behaviour/command`` the planner sent at tick n counts from this node's decision
+at n (the decision waits for the planner's answer of n), and the patterns it sends
+at tick n run from the simulator's tick n, as in-process.
 
 If the IR sensors fall silent for longer than ``arbiter.sensor_timeout``
 simulated seconds it commands ``stop`` and ``level``, says so, and resumes

@@ -101,15 +101,15 @@ class ControlTicks:
         if msg.frame_id.rsplit('/', 1)[-1] not in self.upstream:
             return
         self._upstream_due[msg.frame_id] = _ns(msg.stamp)
-        if self._pending is not None and self._upstream_ready():
+        if self._pending is not None and self._upstream_ready(self._pending):
             pending, self._pending = self._pending, None
             self._at(pending)
 
-    def _upstream_ready(self):
-        """Every upstream tick up to the latest /clock time handled (before the held one)
-        has been answered."""
-        handled = round(self.now * 1e9) + _SLACK_NS
-        return all(due > handled for due in self._upstream_due.values())
+    def _upstream_ready(self, now):
+        """Every upstream due at or before the tick ``now`` has answered it, so every
+        command it decided up to ``now`` is in."""
+        held = round(now * 1e9) + _SLACK_NS
+        return all(due > held for due in self._upstream_due.values())
 
     def deliver(self, apply):
         """Run ``apply(now)`` for a command just received from upstream, at the tick it
@@ -184,10 +184,11 @@ class ControlTicks:
             self._publish_answer()
             return
         if now - self.last_tick >= self.period * (1.0 - _TOLERANCE):
-            if self.upstream and not self._upstream_ready():
+            if self.upstream and not self._upstream_ready(now):
                 self._pending = now     # taken when the upstream's answer comes
                 return
             self.now = self.last_tick = now
+            self._apply_queued()        # the upstream's commands of this tick act in it
             self._on_tick(now)
             self._publish_answer()
         else:

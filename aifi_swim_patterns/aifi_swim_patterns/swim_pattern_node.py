@@ -30,10 +30,11 @@ message; under the EventsExecutor it could be dispatched twice and skip the
 next tick, which sim_node then waited ``lockstep_timeout`` for.) With a
 ``behaviour_node`` answering the lockstep in its namespace (``lockstep/answer``,
 docs/lockstep.md), its commands are placed by its answers rather
-than by when they happen to arrive: a pattern it decided at tick m is applied
-at m (after the node answered m) and runs from tick m + 1, and the node answers
-tick t only once behaviour_node has answered every tick before t, so the same
-seed gives the same run composed or as processes.
+than by when they happen to arrive: the node answers tick t only once
+behaviour_node has answered every tick up to t, and a pattern it decided at
+tick m is applied at m before the node's own tick m, so it runs from tick m, as
+in the in-process stack, and the same seed gives the same run composed or as
+processes.
 
 If simulated time jumps back (a simulator restarted: its ``/clock`` starts
 again from 0) the node says so and starts afresh from stop, with its
@@ -129,8 +130,6 @@ class SwimPatternNode(Node):
 
     def _tick(self, now):
         out = self.generator.update(now)
-        self._tail_msg.data = list(out.joints)
-        self.tail_pub.publish(self._tail_msg)
         repeat = self._last_repeat is None or now - self._last_repeat >= REPUBLISH_PERIOD
         if repeat:
             self._last_repeat = now
@@ -144,6 +143,10 @@ class SwimPatternNode(Node):
         if out.done is not None:
             self.done_pub.publish(String(data=out.done.value))
             self.get_logger().info(f'{out.done.value} done')
+        # Last: the tail command answers the tick (docs/lockstep.md), and the simulator may
+        # step as soon as it has it, so the pump and CoG commands of the tick go before it.
+        self._tail_msg.data = list(out.joints)
+        self.tail_pub.publish(self._tail_msg)
 
 
 def main(argv=None):
