@@ -71,11 +71,13 @@ class QosSpec:
 
 
 SENSOR_QOS = QosSpec(depth=10)
-# The overhead camera is for evaluation and recording, often by another process: 10 s of
-# frames, so that one running behind on a loaded machine catches up instead of losing
-# frames (a RELIABLE KEEP_LAST writer drops unacknowledged samples once its history is full:
-# a recorder process lost 30-140 of 500 frames in suite runs with a depth of 10).
-CAMERA_QOS = QosSpec(depth=250)
+# The overhead camera is for evaluation and recording, often by another process: 40 s of
+# frames (the recorder's own queue, aifi_learning.recording.recorder_node.QUEUE_DEPTH),
+# so that one running behind on a loaded machine catches up instead of losing frames (a
+# RELIABLE KEEP_LAST writer drops unacknowledged samples once its history is full: a
+# recorder process lost 30-140 of 500 frames in suite runs with a depth of 10, and 15-106
+# with 250).
+CAMERA_QOS = QosSpec(depth=1000)
 COMMAND_QOS = QosSpec(depth=10)
 STATUS_QOS = QosSpec(depth=10)
 CLOCK_QOS = QosSpec(depth=10)
