@@ -20,9 +20,10 @@ pytestmark = pytest.mark.ros
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 
 
-def _record(events, kind, apply):
+def _record(events, kind, apply, when=lambda args: args[-1]):
+    """``apply``, recording (``kind``, the simulated time ``when(args)`` gives) each call."""
     def recorded(*args):
-        events.append((kind, round(args[-1], 6)))
+        events.append((kind, round(when(args), 6)))
         return apply(*args)
     return recorded
 
@@ -45,38 +46,29 @@ def test_each_layer_takes_the_layer_above_on_the_tick_it_decided(ros_domain_id):
         behaviour = graph.add(BehaviourNode, namespace='aifi')
         planner = graph.add(PlannerNode, namespace='aifi', parameters={
             'mode': 'deploy', 'q_table': str(SHIPPED_TABLE)})
-        upper, lower = [], []   # (kind, simulated time) in the order they ran
-        planner.ticks._on_tick = _record(upper, 'plan', planner.ticks._on_tick)
-        behaviour.ticks._on_tick = _record(upper, 'decide', behaviour.ticks._on_tick)
-        behaviour._select = _record_select(behaviour, upper)
-        lower_decide = behaviour.ticks._on_tick
-        behaviour.ticks._on_tick = _record(lower, 'decide', lower_decide)
+        events = []   # (kind, simulated time) in the order they ran
+        planner.ticks._on_tick = _record(events, 'plan', planner.ticks._on_tick)
+        behaviour.ticks._on_tick = _record(events, 'decide', behaviour.ticks._on_tick)
+        # (behaviour_node's _select(name) is not given the time: its tick's, as it runs)
+        behaviour._select = _record(events, 'select', behaviour._select,
+                                    when=lambda args: behaviour.ticks.now)
         swim = fish.swim
-        swim._command = _record(lower, 'command', swim._command)
-        swim.ticks._on_tick = _record(lower, 'tick', swim.ticks._on_tick)
+        swim._command = _record(events, 'command', swim._command)
+        swim.ticks._on_tick = _record(events, 'tick', swim.ticks._on_tick)
         fish.run_for(12.0)
 
-    plans = {t for kind, t in upper if kind == 'plan'}
-    selects = [t for kind, t in upper if kind == 'select']
+    plans = {t for kind, t in events if kind == 'plan'}
+    selects = [t for kind, t in events if kind == 'select']
     assert len(plans) >= 10 and len(selects) >= 10, (len(plans), len(selects))
     # planner_node -> behaviour_node: each choice taken at the planner's tick, before the
     # behaviour decision of that tick.
     assert set(selects) <= plans, sorted(set(selects) - plans)
-    assert _taken_before_its_tick(upper, 'select', 'decide') == []
+    assert _taken_before_its_tick(events, 'select', 'decide') == []
     # behaviour_node -> swim_pattern_node: each pattern applied at the behaviour's tick,
     # before the tail targets of that tick.
-    decisions = {t for kind, t in lower if kind == 'decide'}
-    commands = [t for kind, t in lower if kind == 'command']
+    decisions = {t for kind, t in events if kind == 'decide'}
+    commands = [t for kind, t in events if kind == 'command']
     assert len(commands) >= 10
     assert set(commands) <= decisions, sorted(set(commands) - decisions)
-    assert _taken_before_its_tick(lower, 'command', 'tick') == []
+    assert _taken_before_its_tick(events, 'command', 'tick') == []
 
-
-def _record_select(node, events):
-    """behaviour_node's ``_select(name)``, recording the node's tick time it runs at."""
-    select = node._select
-
-    def recorded(name):
-        events.append(('select', round(node.ticks.now, 6)))
-        return select(name)
-    return recorded
