@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from aifi_behaviours.params import FollowWallParams
-from aifi_learning.experiments import follow_wall_tuning as bt
-from aifi_learning.experiments.checkpoints import CheckpointError
+from aifi_learning.experiments.training import follow_wall_tuning as bt
+from aifi_learning.experiments.training.checkpoints import CheckpointError
 from aifi_learning.cli import main
 from aifi_learning.algorithms.policy_gradient import PolicyGradientLearner
 

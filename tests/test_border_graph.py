@@ -13,7 +13,7 @@ from std_msgs.msg import String, UInt8
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_cognitive.planner_node import PlannerNode
 from aifi_cognitive.q_learning import load_q_table
-from aifi_learning.experiments.evaluation import border_lap
+from aifi_learning.experiments.scoring.evaluation import border_lap
 from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_msgs_py import ros_qos, topics
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank

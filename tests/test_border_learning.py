@@ -8,10 +8,11 @@ import math
 import pytest
 
 import main_job_run
-from aifi_learning.experiments.border_learning import (BorderLearningConfig, BorderTrainer,
-                                                       never_learning_control,
-                                                       rms_ratio)
-from aifi_learning.experiments.checkpoints import CheckpointError
+from aifi_learning.experiments.training.border_learning import (BorderLearningConfig,
+                                                                BorderTrainer,
+                                                                never_learning_control,
+                                                                rms_ratio)
+from aifi_learning.experiments.training.checkpoints import CheckpointError
 from aifi_learning.cli import main as aifi
 from aifi_learning.harness.border_trips import inside_tank
 from aifi_learning.harness.in_process_fish import InProcessFish

@@ -10,13 +10,13 @@ import pytest
 
 from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.q_learning import QLearner, load_q_table
-from aifi_learning.experiments.border_learning import BorderLearningConfig, BorderTrainer
-from aifi_learning.experiments.checkpoints import CheckpointError
-from aifi_learning.experiments.border_learning import trip_seed
+from aifi_learning.experiments.training.border_learning import BorderLearningConfig, BorderTrainer
+from aifi_learning.experiments.training.checkpoints import CheckpointError
+from aifi_learning.experiments.training.border_learning import trip_seed
 from aifi_learning.ros_clients.border_trainer import RosBorderTrainer, run_trips_via_ros
 from aifi_learning.harness.border_trips import run_trip, trip_starts
 from aifi_learning.cli import main as aifi
-from aifi_learning.experiments.evaluation import desired_path_offset, trip_rms_parts
+from aifi_learning.experiments.scoring.evaluation import desired_path_offset, trip_rms_parts
 from aifi_msgs_py.enums import LevelAction
 from aifi_sim.tank import load_tank
 

@@ -2,7 +2,7 @@
 
 On the simulator core with the default hydrodynamics and swim patterns, the IMU's
 forward specific force fed to the cognitive layer's EventExtractor at its default
-``bump_deceleration`` (aifi_learning.experiments.bump_threshold; `aifi physics`
+``bump_deceleration`` (aifi_learning.experiments.physics.bump_threshold; `aifi physics`
 writes the same measurement to physics.json): no free swim counts a bump, a head-on
 bump at cruise speed does. Fixed seeds; the swims do not depend on them (noise only).
 """
@@ -14,7 +14,7 @@ import pytest
 
 from aifi_cognitive.events import EventConfig, EventExtractor
 from aifi_learning.commands.physics import _finite
-from aifi_learning.experiments import bump_threshold as bt
+from aifi_learning.experiments.physics import bump_threshold as bt
 
 PROTOCOL = bt.BumpProtocol(seeds=(1, 2, 3))
 

@@ -13,8 +13,8 @@ the current sensors' noise, a few parts in 10^4 of the payoff, so one run a tria
 
 import pytest
 
-from aifi_learning.experiments.swim_learning import learn_swim_pattern, wave_physics
-from aifi_learning.experiments.swim_objectives import OBJECTIVES
+from aifi_learning.experiments.training.swim_learning import learn_swim_pattern, wave_physics
+from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
 
 ST_BAND = (0.2, 0.4)
 HAND_TUNED = OBJECTIVES['efficiency'].theta0()

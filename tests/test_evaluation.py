@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from aifi_learning.experiments.evaluation import border_lap, desired_path_error, trip_rms_error
+from aifi_learning.experiments.scoring.evaluation import (border_lap, desired_path_error,
+                                                         trip_rms_error)
 from aifi_msgs_py.readings import GroundTruth
 from aifi_sim.tank import Tank
 

@@ -227,14 +227,15 @@ def test_a_sigkilled_learning_resumes_from_its_checkpoint_bit_for_bit(tmp_path, 
 # -- 4. a checkpoint or Q-table truncated or filled with garbage -----------------------------
 
 def _good_sharp_turn_checkpoint(folder):
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     learn_swim_pattern(1, 2, 1, seed=0, workers=1, log=lambda *_: None,
                        checkpoint=folder / 'checkpoint.json')
     return folder / 'checkpoint.json'
 
 
 def _good_border_checkpoint(folder):
-    from aifi_learning.experiments.border_learning import BorderLearningConfig, BorderTrainer
+    from aifi_learning.experiments.training.border_learning import (BorderLearningConfig,
+                                                                    BorderTrainer)
     BorderTrainer(BorderLearningConfig(trips=1, steps=3, seed=0), folder,
                   log=lambda *_: None).run()
     return folder / 'checkpoint.json'
@@ -244,12 +245,12 @@ FOLLOW_WALL = dict(trials=2, repeats=1, workers=1, seed=0)
 
 
 def _follow_wall_tuning():
-    from aifi_learning.experiments import follow_wall_tuning as bt
+    from aifi_learning.experiments.training import follow_wall_tuning as bt
     return bt.FollowWallTuning(duration=4.0, held_out=2)
 
 
 def _good_follow_wall_checkpoint(folder):
-    from aifi_learning.experiments import follow_wall_tuning as bt
+    from aifi_learning.experiments.training import follow_wall_tuning as bt
     bt.tune_follow_wall(episodes=1, tuning=_follow_wall_tuning(), log=lambda *_: None,
                         checkpoint=folder / 'checkpoint.json', **FOLLOW_WALL)
     return folder / 'checkpoint.json'
@@ -263,16 +264,17 @@ def _good_q_table(folder):
 
 
 def _resume_sharp_turn(path, _):
-    from aifi_learning.experiments.checkpoints import CheckpointError
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     with pytest.raises(CheckpointError) as info:
         learn_swim_pattern(2, 2, 1, seed=0, workers=1, log=lambda *_: None, checkpoint=path)
     return str(info.value)
 
 
 def _resume_border(path, _):
-    from aifi_learning.experiments.border_learning import BorderLearningConfig, BorderTrainer
-    from aifi_learning.experiments.checkpoints import CheckpointError
+    from aifi_learning.experiments.training.border_learning import (BorderLearningConfig,
+                                                                    BorderTrainer)
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
     with pytest.raises(CheckpointError) as info:
         BorderTrainer(BorderLearningConfig(trips=2, steps=3, seed=0), path.parent,
                       log=lambda *_: None)
@@ -280,8 +282,8 @@ def _resume_border(path, _):
 
 
 def _resume_follow_wall(path, _):
-    from aifi_learning.experiments import follow_wall_tuning as bt
-    from aifi_learning.experiments.checkpoints import CheckpointError
+    from aifi_learning.experiments.training import follow_wall_tuning as bt
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
     with pytest.raises(CheckpointError) as info:
         bt.tune_follow_wall(episodes=2, tuning=_follow_wall_tuning(), log=lambda *_: None,
                             checkpoint=path, **FOLLOW_WALL)
@@ -447,7 +449,8 @@ def _write_q_table(path, version):
 
 def _write_checkpoint(path, version):
     from aifi_learning.algorithms.policy_gradient import PolicyGradientLearner
-    from aifi_learning.experiments.swim_learning import save_checkpoint as write_checkpoint
+    from aifi_learning.experiments.training.swim_learning import (
+        save_checkpoint as write_checkpoint)
     learner = PolicyGradientLearner(lambda t: 0.0, [0.5] * 8, [0.0] * 8, [1.0] * 8, trials=2,
                                     repeats=1, max_episodes=1, seed=version)
     write_checkpoint(path, learner, next_seed=version)

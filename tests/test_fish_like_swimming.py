@@ -1,8 +1,9 @@
 """The simulated fish swims like a fish (issue 13's "Must show"), reactive model, fixed seeds.
 
 In-process on the simulator core (no ROS), in open water, with the measures of
-:mod:`aifi_learning.experiments.physics_check` and :mod:`aifi_learning.experiments.physics_turn`
-(the ones ``aifi physics`` writes docs/physics.md from). The published ranges are
+:mod:`aifi_learning.experiments.physics.physics_check` and
+:mod:`aifi_learning.experiments.physics.physics_turn` (the ones ``aifi physics`` writes
+docs/physics.md from). The published ranges are
 :data:`aifi_learning.commands.physics.PUBLISHED`'s: Strouhal number 0.2-0.4 (Taylor, Nudds &
 Thomas 2003; the issue allows up to 0.45), stride 0.5-0.9 L a beat, tail-tip amplitude about
 one fifth of the length (Bainbridge 1958; the issue's 0.15-0.25 L). The whole module runs
@@ -12,8 +13,8 @@ in a few seconds: the simulator is far faster than real time.
 import pytest
 
 from aifi_learning.commands.physics import PUBLISHED
-from aifi_learning.experiments import physics_check as pc
-from aifi_learning.experiments import physics_turn as pt
+from aifi_learning.experiments.physics import physics_check as pc
+from aifi_learning.experiments.physics import physics_turn as pt
 from aifi_swim_patterns.generator import default_params
 from aifi_swim_patterns.params import CruiseParams, SharpTurnParams
 

@@ -57,7 +57,7 @@ def test_importing_the_envs_module_loads_no_upper_layer():
 # -- SharpTurn-v0 ---------------------------------------------------------------------
 
 def test_sharp_turn_reward_is_the_policy_gradient_objectives_payoff():
-    from aifi_learning.experiments.swim_objectives import OBJECTIVES, run_job
+    from aifi_learning.experiments.training.swim_objectives import OBJECTIVES, run_job
     objective = OBJECTIVES['sharp_turn']
     theta0 = objective.theta0()
     raw = SharpTurnEnv(normalize=False)
@@ -222,7 +222,7 @@ def test_border_arguments_are_checked():
 
 def test_cma_smoke_run_end_to_end(tmp_path):
     from aifi_learning.gym.cma import main, run_cma
-    from aifi_learning.experiments.swim_objectives import OBJECTIVES
+    from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
     result = run_cma(generations=3, popsize=6, seed=0, check_runs=1, log=lambda line: None)
     assert result['evaluations'] == 18 and len(result['history']) == 3
     assert math.isfinite(result['best_angle']) and math.isfinite(result['initial_angle'])

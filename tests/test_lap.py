@@ -6,7 +6,7 @@ import json
 import pytest
 
 from aifi_learning.cli import main as aifi
-from aifi_learning.experiments.lap import run_lap
+from aifi_learning.experiments.scoring.lap import run_lap
 
 
 def test_an_in_process_lap_finds_the_wall_and_goes_round_counter_clockwise():

@@ -61,7 +61,7 @@ def _project_graph():
 
 def test_the_modules_were_found():
     assert len(MODULES) > 60
-    assert 'aifi_learning.experiments.swim_learning' in MODULES
+    assert 'aifi_learning.experiments.training.swim_learning' in MODULES
 
 
 @pytest.mark.parametrize('layer', LAYERS)

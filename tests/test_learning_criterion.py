@@ -3,8 +3,8 @@ and on short runs of its three planners."""
 
 import pytest
 
-from aifi_learning.experiments.border_learning import BorderLearningConfig
-from aifi_learning.experiments.learning_criterion import (
+from aifi_learning.experiments.training.border_learning import BorderLearningConfig
+from aifi_learning.experiments.training.learning_criterion import (
     measure, planner_trainer, trip_metrics, verdict)
 
 
@@ -52,7 +52,7 @@ def test_the_controls_never_learn_and_the_random_one_chooses_uniformly():
 
 
 def test_policy_settling_is_the_first_trip_from_which_the_policy_never_changed():
-    from aifi_learning.experiments.learning_criterion import policy_settling
+    from aifi_learning.experiments.training.learning_criterion import policy_settling
     assert policy_settling(['A', 'B', 'A', 'A']) == ('A', 3)
     assert policy_settling(['A', 'A']) == ('A', 1)
     assert policy_settling(['A', 'B']) == ('B', 2)

@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from aifi_learning.experiments.lap import SHIPPED_TABLE
+from aifi_learning.experiments.scoring.lap import SHIPPED_TABLE
 from rostest_utils import LineReader, ros_subprocess_env
 
 pytestmark = pytest.mark.slow

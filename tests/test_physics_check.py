@@ -1,4 +1,5 @@
-"""``aifi physics`` and its measures (aifi_learning.experiments.physics_check / physics_turn).
+"""``aifi physics`` and its measures (aifi_learning.experiments.physics.physics_check,
+physics_turn).
 
 The measures are checked on synthetic tracks whose answer is known; the simulator runs
 are a few simulated seconds at one frequency; the command runs through its function with
@@ -13,8 +14,8 @@ import math
 import pytest
 
 from aifi_learning.commands import physics as physics_command
-from aifi_learning.experiments import physics_check as pc
-from aifi_learning.experiments import physics_turn as pt
+from aifi_learning.experiments.physics import physics_check as pc
+from aifi_learning.experiments.physics import physics_turn as pt
 
 L = 0.5
 

@@ -9,9 +9,9 @@ from aifi_learning.launch.composed_graph import ComposedGraph
 from aifi_learning.algorithms.policy_gradient import PolicyGradientLearner
 from aifi_learning.ros_clients.swim_trial_client import (SwimTrialClient, TrialError,
                                                          SwimTrialClient as TurnTrialClient)
-from aifi_learning.experiments.swim_objectives import OBJECTIVES
+from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
 BOUNDS, theta_of = OBJECTIVES['sharp_turn'].bounds, OBJECTIVES['sharp_turn'].theta_of
-from aifi_learning.experiments.swim_objectives import OBJECTIVES
+from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
 from aifi_learning.harness.swim_trials import run_pattern_trial
 from aifi_sim.sim_node import SimNode
 from aifi_swim_patterns.generator import default_params

@@ -11,8 +11,8 @@ import pytest
 
 import main_job_run
 from aifi_learning.algorithms.policy_gradient import PGHistory
-from aifi_learning.experiments.swim_learning import learn_sharp_turn
-from aifi_learning.experiments.swim_objectives import OBJECTIVES
+from aifi_learning.experiments.training.swim_learning import learn_sharp_turn
+from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
 
 BOUNDS = OBJECTIVES['sharp_turn'].bounds
 
@@ -66,7 +66,7 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_the_same_result(tmp
 
 
 def test_a_corrupt_checkpoint_is_named_and_left_alone(tmp_path):
-    from aifi_learning.experiments.checkpoints import CheckpointError
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
     checkpoint = tmp_path / 'pg.json'
     checkpoint.write_text('{"format": "aifi-sharp-turn-checkpoint", "learner": {"theta": [1, ')
     before = checkpoint.read_bytes()

@@ -76,7 +76,7 @@ def test_every_sensor_topic_is_published_at_its_rate_with_the_right_type(graph):
     path = next(m for m in markers if m.ns == 'desired_path')
     xs, ys = [p.x for p in path.points], [p.y for p in path.points]
     # the dashed line of Figure 6.5: the 3 x 2 m border inset by the evaluation's offset
-    from aifi_learning.experiments.evaluation import desired_path_offset
+    from aifi_learning.experiments.scoring.evaluation import desired_path_offset
     inset = desired_path_offset()
     assert min(xs) == pytest.approx(inset) and max(xs) == pytest.approx(3.0 - inset)
     assert min(ys) == pytest.approx(inset) and max(ys) == pytest.approx(2.0 - inset)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from aifi_learning.experiments.swim_objectives import OBJECTIVES, get_objective
+from aifi_learning.experiments.training.swim_objectives import OBJECTIVES, get_objective
 from aifi_learning.harness.swim_trials import RunSamples
 
 
@@ -54,7 +54,7 @@ def test_the_cruise_window_measures_the_steady_speed_even_of_a_slow_wave(scale, 
     the slowest a learning plausibly tries). The reactive model's fish takes metres to get
     up to speed, so the old 6-10 s window fell short of these by far more than the
     tolerance (87 % of the hand-tuned wave's on the rotating-frame physics)."""
-    from aifi_learning.experiments.swim_objectives import LANE_START, _tank
+    from aifi_learning.experiments.training.swim_objectives import LANE_START, _tank
     from aifi_learning.harness.swim_trials import run_pattern_trial
     from aifi_sim.world import FishSetup
     from aifi_swim_patterns import payoff
@@ -92,8 +92,8 @@ def test_each_objective_learns_its_own_group_from_the_hand_tuned_values():
 
 
 def test_two_episodes_of_cruise_speed_learning_in_process_stay_inside_the_ranges(tmp_path):
-    from aifi_learning.experiments.checkpoints import CheckpointError
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     objective = OBJECTIVES['cruise_speed']
     checkpoint = tmp_path / 'cruise.json'
     _, history, _ = learn_swim_pattern(episodes=2, trials=6, repeats=1, seed=2, workers=1,
@@ -133,8 +133,8 @@ def test_a_cruise_learnings_record_has_its_waves_strouhal_stride_and_amplitude(t
     wave as ``aifi physics`` measures them (St, stride, tail-tip amplitude), and the run's
     settle and window; from a start given as ``theta0``."""
     import json
-    from aifi_learning.experiments.swim_learning import (learn_swim_pattern, wave_physics,
-                                                          write_swim_outputs)
+    from aifi_learning.experiments.training.swim_learning import (learn_swim_pattern, wave_physics,
+                                                                  write_swim_outputs)
     start = [1.5, 0.25, 1.6, 8.0]
     _, history, wall = learn_swim_pattern(episodes=1, trials=2, repeats=1, seed=0, workers=1,
                                           objective='efficiency', theta0=start,
@@ -164,7 +164,7 @@ def test_a_cruise_learnings_record_has_its_waves_strouhal_stride_and_amplitude(t
 
 def test_a_start_outside_the_ranges_is_refused_by_name(capsys):
     from aifi_learning.cli import main
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     with pytest.raises(ValueError, match=r'cruise\.c2 = 7 is outside its range \[0, 6\]'):
         learn_swim_pattern(episodes=1, objective='efficiency', theta0=[1.0, 0.1, 7.0, 8.0],
                            workers=1, log=lambda *a: None)

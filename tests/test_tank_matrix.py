@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from aifi_learning.experiments.tank_matrix import run_duration, starts_for, tank_files
+from aifi_learning.experiments.scoring.tank_matrix import run_duration, starts_for, tank_files
 from aifi_sim.tank import MATRIX_DIR, load_tank
 
 

@@ -114,7 +114,7 @@ def pairs(namespaces, tmp_path, **options):
 def thetas(count, seed=0):
     """``count`` sharp-turn settings around the hand-tuned one, inside the ranges."""
     import numpy as np
-    from aifi_learning.experiments.swim_objectives import OBJECTIVES
+    from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
     BOUNDS, theta_of = OBJECTIVES['sharp_turn'].bounds, OBJECTIVES['sharp_turn'].theta_of
     from aifi_swim_patterns.generator import default_params
     rng = np.random.default_rng(seed)

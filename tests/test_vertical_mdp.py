@@ -78,9 +78,9 @@ def test_the_planners_step_is_equation_6_15_and_its_set_point_the_action():
 
 
 def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
-    from aifi_learning.experiments.vertical_learning import (VERTICAL_TABLE,
-                                                             VerticalLearningConfig,
-                                                             learn_vertical)
+    from aifi_learning.experiments.training.vertical_learning import (VERTICAL_TABLE,
+                                                                      VerticalLearningConfig,
+                                                                      learn_vertical)
     summary, trips, deployed, control = learn_vertical(
         VerticalLearningConfig(trips=40, eval_trips=3), tmp_path)
     # keep-level alone (HOLD) strikes the ledge on each pass; the learned table passes it
@@ -201,6 +201,6 @@ def test_planner_node_hears_the_depth_sensors_only_with_the_vertical_mdp_on(ros_
 @pytest.mark.parametrize('bad', [{'trips': 0}, {'eval_trips': 0}, {'steps': -1}, {'seed': -1},
                                  {'gamma': 1.5}, {'epsilon': float('nan')}])
 def test_the_vertical_learning_settings_refuse_bad_values_naming_them(bad):
-    from aifi_learning.experiments.vertical_learning import VerticalLearningConfig
+    from aifi_learning.experiments.training.vertical_learning import VerticalLearningConfig
     with pytest.raises(ValueError, match=next(iter(bad))):
         VerticalLearningConfig(**bad)

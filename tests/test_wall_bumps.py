@@ -5,7 +5,7 @@ import math
 import pytest
 
 from aifi_learning.commands.follow_wall import _override
-from aifi_learning.experiments import wall_bumps
+from aifi_learning.experiments.scoring import wall_bumps
 from aifi_sim.tank import tank_from_dict
 from aifi_sim.world import FishSetup, Simulator
 

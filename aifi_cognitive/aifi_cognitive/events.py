@@ -165,8 +165,8 @@ class EventConfig:
         0.03, 0.0, 0.2, 'left or right IR at or below this is a bump (m)')
     # Between the tail beat's surge and a head-on bump, both measured on the simulator
     # by `aifi physics` (physics.json's bump section; docs/physics.md;
-    # aifi_learning.experiments.bump_threshold): the geometric mean of free swimming's
-    # most negative forward specific force (every pattern, from rest, cruising and
+    # aifi_learning.experiments.physics.bump_threshold): the geometric mean of free
+    # swimming's most negative forward specific force (every pattern, from rest, cruising and
     # switching) and of the weakest head-on bump at swimming speed, rounded to 0.5.
     # Too low, the tail beat passes for an impact and teaches the planner that every
     # behaviour bumps; slow nudges and oblique scrapes fall under it, and the IR bump

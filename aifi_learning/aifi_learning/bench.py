@@ -39,10 +39,11 @@ where it is cheap enough to repeat); a table, then a JSON object on the last lin
   two nodes (std_msgs/Float64 ping-pong, RELIABLE depth 10, EventsExecutor): half
   a round trip, in one process and between two processes.
 * ``q_300_trips_s`` — wall seconds of the 300-trip Q-learning run in-process
-  (:func:`aifi_learning.experiments.border_learning.learn_border`, ``BorderLearningConfig()``).
+  (:func:`aifi_learning.experiments.training.border_learning.learn_border`,
+  ``BorderLearningConfig()``).
 * ``pg_protocol_s`` — wall seconds of the chapter's sharp-turn protocol (50
   episodes, m = 30, k = 3) in-process on every core
-  (:func:`aifi_learning.experiments.swim_learning.learn_swim_pattern`).
+  (:func:`aifi_learning.experiments.training.swim_learning.learn_swim_pattern`).
 * ``pg_protocol_ros_s`` (only with ``--full``: about 5 minutes) — the same through
   the graph, ``aifi learn-sharp-turn --via-ros`` (sim_node + swim_pattern_node
   composed, tuned by the policy_gradient_tuner client).
@@ -304,13 +305,14 @@ def measure_hop_us(processes, round_trips=2000):
 # -- learning runs ------------------------------------------------------------------------------
 
 def measure_pg_protocol_s(workers=None):
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     _, _, wall = learn_swim_pattern(50, 30, 3, 0, workers=workers, log=lambda *_: None)
     return wall
 
 
 def measure_q_300_trips_s():
-    from aifi_learning.experiments.border_learning import BorderLearningConfig, learn_border
+    from aifi_learning.experiments.training.border_learning import (BorderLearningConfig,
+                                                                    learn_border)
     start = time.perf_counter()
     learn_border(BorderLearningConfig(), out=None, log=lambda *_: None)
     return time.perf_counter() - start

@@ -10,8 +10,9 @@ from aifi_learning.commands import add_command, add_seed_option, add_tank_option
 def learn_border(args):
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
-    from aifi_learning.experiments.border_learning import (BorderLearningConfig, BorderTrainer,
-                                                           rms_ratio, write_border_figures)
+    from aifi_learning.experiments.training.border_learning import (BorderLearningConfig,
+                                                                    BorderTrainer, rms_ratio,
+                                                                    write_border_figures)
     trainer_class = BorderTrainer
     from aifi_sim.tank import resolve_tank_file
     optional = {'initial_q': args.initial_q} if args.initial_q is not None else {}
@@ -40,7 +41,7 @@ def learn_border(args):
 
 
 def lap(args):
-    from aifi_learning.experiments.lap import OBSTACLE_TANK, run_lap, write_lap
+    from aifi_learning.experiments.scoring.lap import OBSTACLE_TANK, run_lap, write_lap
     from aifi_sim.tank import load_tank, resolve_tank_file
     tank_file = str(resolve_tank_file(args.tank)) if args.tank else None
     result = run_lap(args.q_table or None, tank_file, tuple(args.start), args.duration,
@@ -56,8 +57,8 @@ def lap(args):
 
 
 def learn_vertical(args):
-    from aifi_learning.experiments.vertical_learning import (VerticalLearningConfig,
-                                                             learn_vertical as learn)
+    from aifi_learning.experiments.training.vertical_learning import (VerticalLearningConfig,
+                                                                      learn_vertical as learn)
     from aifi_learning.plots.vertical import vertical_figure
     from aifi_sim.tank import load_tank
     config = VerticalLearningConfig(trips=args.trips, seed=args.seed, eval_trips=args.eval_trips)
@@ -78,7 +79,8 @@ def learn_vertical(args):
 def evaluate(args):
     import shlex
     import sys
-    from aifi_learning.experiments.tank_matrix import evaluate as run, table, write_evaluation
+    from aifi_learning.experiments.scoring.tank_matrix import (evaluate as run, table,
+                                                               write_evaluation)
     if args.fish > 1:
         return _evaluate_school(args)
     runs = run(args.tanks or None, args.q_table or None, args.starts, args.seed,
@@ -93,7 +95,7 @@ def evaluate(args):
 
 
 def learning_criterion(args):
-    from aifi_learning.experiments.learning_criterion import criterion_figure, measure
+    from aifi_learning.experiments.training.learning_criterion import criterion_figure, measure
     summary = measure(args.seeds, args.out, trips=args.trips, workers=args.workers)
     png = criterion_figure(summary, Path(args.out) / 'criterion.png')
     for name, part in summary['criterion'].items():
@@ -106,8 +108,8 @@ def learning_criterion(args):
 
 
 def _evaluate_school(args):
-    from aifi_learning.experiments.school import run_school, school_table, write_school
-    from aifi_learning.experiments.tank_matrix import tank_files
+    from aifi_learning.experiments.scoring.school import run_school, school_table, write_school
+    from aifi_learning.experiments.scoring.tank_matrix import tank_files
     runs = []
     for path in tank_files(args.tanks or None):
         run = run_school(str(path), args.fish, args.duration, args.seed, args.q_table or None)

@@ -9,9 +9,9 @@ from aifi_learning.commands import add_command, add_seed_option, resume_from
 
 def tune_follow_wall(args):
     """Algorithm 6.1 on the follow-wall gains; CSV + PNG + JSON."""
-    from aifi_learning.experiments.follow_wall_tuning import (NAMES, check_counts,
-                                                              tune_follow_wall as tune,
-                                                              write_outputs)
+    from aifi_learning.experiments.training.follow_wall_tuning import (NAMES, check_counts,
+                                                                       tune_follow_wall as tune,
+                                                                       write_outputs)
     check_counts(args.episodes, args.trials, args.repeats, args.workers, args.seed)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f'--out {args.out} is a file, not a folder')
@@ -34,7 +34,8 @@ def tune_follow_wall(args):
 def wall_bumps(args):
     """Follow-wall on fixed starts and one inside corner; tables, and JSON with --json."""
     import json
-    from aifi_learning.experiments.wall_bumps import corner_entries, render, wall_bumps as run
+    from aifi_learning.experiments.scoring.wall_bumps import (corner_entries, render,
+                                                              wall_bumps as run)
     from aifi_msgs_py.files import atomic_write
     if args.seconds <= 0 or not math.isfinite(args.seconds):
         raise ValueError(f'--seconds must be a positive number, not {args.seconds}')

@@ -1,14 +1,15 @@
 """``aifi physics``: the simulated fish's swimming physics beside the published ranges.
 
-Runs the measurements of :mod:`aifi_learning.experiments.physics_check` (cruise sweeps
-against frequency and amplitude, the glide) and :mod:`aifi_learning.experiments.
-physics_turn` (the sharp turn) for one or both hydrodynamic models, in-process, and
-writes under ``--out``: ``frequency_sweep.csv``, ``amplitude_sweep.csv``, ``glide.csv``,
-``glide_drag.csv``, ``sharp_turn.csv``, ``physics.json`` (the protocol, the published
-ranges with their sources, every table and summary) and four figures. Unless
-``--no-bump``, it also measures the accelerometer's bump threshold on the default model
-(:mod:`aifi_learning.experiments.bump_threshold`: free swimming's most negative forward
-specific force, the bumps', the threshold in force), physics.json's ``bump`` section.
+Runs the measurements of :mod:`aifi_learning.experiments.physics.physics_check` (cruise
+sweeps against frequency and amplitude, the glide) and
+:mod:`aifi_learning.experiments.physics.physics_turn` (the sharp turn) for one or both
+hydrodynamic models, in-process, and writes under ``--out``: ``frequency_sweep.csv``,
+``amplitude_sweep.csv``, ``glide.csv``, ``glide_drag.csv``, ``sharp_turn.csv``,
+``physics.json`` (the protocol, the published ranges with their sources, every table and
+summary) and four figures. Unless ``--no-bump``, it also measures the accelerometer's
+bump threshold on the default model (:mod:`aifi_learning.experiments.physics.bump_threshold`:
+free swimming's most negative forward specific force, the bumps', the threshold in
+force), physics.json's ``bump`` section.
 """
 
 import dataclasses
@@ -66,7 +67,7 @@ SWEEP_COLUMNS = ('hydrodynamics', 'frequency', 'scale', 'c1', 'c2', 'speed', 'sp
 
 def _protocol(args):
     from aifi_msgs_py.settings import validate
-    from aifi_learning.experiments.physics_check import PhysicsProtocol
+    from aifi_learning.experiments.physics.physics_check import PhysicsProtocol
     return validate(PhysicsProtocol(
         frequencies=tuple(args.frequencies), target_amplitude=args.target_amplitude,
         amplitude_scale=args.amplitude_scale, amplitudes=tuple(args.amplitudes),
@@ -77,7 +78,7 @@ def _protocol(args):
 
 def _learned(path):
     """The pattern parameters with the learned sharp turn, or None (no summary)."""
-    from aifi_learning.experiments.physics_turn import learned_sharp_turn
+    from aifi_learning.experiments.physics.physics_turn import learned_sharp_turn
     if path == '':
         return None
     file = Path(path) if path is not None else LEARNED_SUMMARY
@@ -91,8 +92,8 @@ def _learned(path):
 
 def measure(model, protocol, learned=None, out=print):
     """Every measurement of one model: a dict of tables, traces and summaries."""
-    from aifi_learning.experiments import physics_check as pc
-    from aifi_learning.experiments.physics_turn import sharp_turn
+    from aifi_learning.experiments.physics import physics_check as pc
+    from aifi_learning.experiments.physics.physics_turn import sharp_turn
     hand_tuned = pc.hand_tuned_cruise(model, protocol, out=out)
     sweep = pc.frequency_sweep(model, protocol, out=out)
     at = min(sweep, key=lambda r: abs(r.frequency - protocol.sweep_frequency))
@@ -164,7 +165,7 @@ def measure_bump(seed, out=print):
     """The bump threshold's measurement on the default hydrodynamics, seeds ``seed`` to
     ``seed + 2``: physics.json's ``bump`` section (a dict)."""
     from aifi_sim.config import FishConfig
-    from aifi_learning.experiments import bump_threshold
+    from aifi_learning.experiments.physics import bump_threshold
     protocol = bump_threshold.BumpProtocol(seeds=(seed, seed + 1, seed + 2))
     print(f'aifi physics: bump threshold, {FishConfig().hydrodynamics} model '
           f'(seeds {seed}-{seed + 2})', flush=True)

@@ -62,11 +62,11 @@ def _swim_via_ros(args, checkpoint, objective):
 
 def learn_swim(args):
     """``aifi learn-swim --objective X`` (and ``learn-sharp-turn``, its sharp_turn alias)."""
-    from aifi_learning.experiments.swim_learning import (check_theta, format_wave,
-                                                          learn_swim_pattern,
-                                                          learned_wave_physics,
-                                                          write_swim_outputs)
-    from aifi_learning.experiments.swim_objectives import get_objective
+    from aifi_learning.experiments.training.swim_learning import (check_theta, format_wave,
+                                                                  learn_swim_pattern,
+                                                                  learned_wave_physics,
+                                                                  write_swim_outputs)
+    from aifi_learning.experiments.training.swim_objectives import get_objective
     objective = get_objective(args.objective)
     name = objective.name
     out = _out_folder(args)
@@ -134,7 +134,7 @@ def _add_swim_learning_options(parser):
 
 
 def explore_sharp_turn(args):
-    from aifi_learning.experiments.sharp_turn_search import random_search_sharp_turn
+    from aifi_learning.experiments.training.sharp_turn_search import random_search_sharp_turn
     default, best, params = random_search_sharp_turn(args.samples, args.seed)
     print(f'hand-tuned {default:.1f} deg; best of {args.samples} random settings '
           f'{best:.1f} deg ({best / default:.2f} x): {params}')
@@ -170,7 +170,7 @@ def demo(args):
 
 
 def add_commands(subparsers):
-    from aifi_learning.experiments.swim_objectives import OBJECTIVES
+    from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
     resumable = resume_from(_out_folder)
     sharp = add_command(subparsers, 'learn-sharp-turn',
                         "Algorithm 6.1 on the sharp turn, the chapter's protocol "

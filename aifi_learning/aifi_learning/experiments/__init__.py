@@ -1,1 +1,1 @@
-"""The chapter's experiments and their evaluation: what is learned (objectives), learning runs with their checkpoints, laps, the main job's report."""
+"""The chapter's experiments, by role: ``training`` (the learning runs), ``scoring`` (deployed controllers scored from the overhead camera), ``physics`` (the simulated fish against fish data); the main job's report and the worker pool."""

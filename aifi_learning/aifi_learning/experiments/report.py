@@ -64,12 +64,13 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
     """Run the three stages into ``out``; returns the summary (also written there)."""
     from aifi_cognitive.events import LEVEL_STATE_NAMES
     from aifi_msgs_py.enums import LevelAction
-    from aifi_learning.experiments.border_learning import (
+    from aifi_learning.experiments.training.border_learning import (
         CONTROL_TRIPS, BorderLearningConfig, BorderTrainer, never_learning_control, rms_ratio,
         write_border_figures)
-    from aifi_learning.experiments.lap import OBSTACLE_TANK, run_lap, write_lap
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern, write_swim_outputs
-    from aifi_learning.experiments.swim_objectives import get_objective
+    from aifi_learning.experiments.scoring.lap import OBSTACLE_TANK, run_lap, write_lap
+    from aifi_learning.experiments.training.swim_learning import (learn_swim_pattern,
+                                                                  write_swim_outputs)
+    from aifi_learning.experiments.training.swim_objectives import get_objective
     from aifi_sim.tank import load_tank
 
     for name, value, low in (('pg_episodes', pg_episodes, 1), ('trials', trials, 1),

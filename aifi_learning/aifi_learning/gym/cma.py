@@ -6,7 +6,7 @@ environment, each candidate theta one episode (one sharp turn from rest,
 a fresh sensor-noise seed each, as every trial of Algorithm 6.1 gets), and
 maximises the payoff of section 6.5.1, the final turning angle from the
 compass. The physics, the ranges and the payoff are exactly those of
-:mod:`aifi_learning.experiments.swim_learning` (Algorithm 6.1), so the two can be put side
+:mod:`aifi_learning.experiments.training.swim_learning` (Algorithm 6.1), so the two can be put side
 by side.
 
 The search runs in the environment's normalised action space [-1, 1]^8

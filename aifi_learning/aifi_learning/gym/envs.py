@@ -15,9 +15,9 @@ and rewards:
 
 :class:`SharpTurnEnv` (``aifi/SharpTurn-v0``)
     one sharp turn per episode; the reward is
-    :meth:`aifi_learning.experiments.swim_objectives.SwimObjective.run_in_process` of the
+    :meth:`aifi_learning.experiments.training.swim_objectives.SwimObjective.run_in_process` of the
     ``sharp_turn`` objective, the very function the policy-gradient learner
-    (:mod:`aifi_learning.experiments.swim_learning`) calls for every trial.
+    (:mod:`aifi_learning.experiments.training.swim_learning`) calls for every trial.
 :class:`BorderExplorationEnv` (``aifi/BorderExploration-v0``)
     one trip of the tank border task per episode, one step per planner
     decision; the fish and its controller are
@@ -120,7 +120,8 @@ class SharpTurnEnv(gym.Env):
     episode's ``np_random``, so ``reset(seed=s)`` then the same action give
     the same reward; ``reset(options={'run_seed': n})`` sets it directly
     (the policy-gradient learner gives its run j the seed
-    ``seed * 1_000_003 + j``, :class:`aifi_learning.experiments.swim_learning.PooledRuns`).
+    ``seed * 1_000_003 + j``,
+    :class:`aifi_learning.experiments.training.swim_learning.PooledRuns`).
 
     ## Episode End
 
@@ -137,7 +138,7 @@ class SharpTurnEnv(gym.Env):
     metadata: ClassVar[dict] = {'render_modes': []}
 
     def __init__(self, normalize=True, render_mode=None):
-        from aifi_learning.experiments.swim_objectives import OBJECTIVES
+        from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
         if render_mode is not None:
             raise ValueError(f'render_mode = {render_mode!r}: this environment does not render')
         self.render_mode = None

@@ -1,9 +1,9 @@
 """The q_learning_trainer through ROS: ``aifi learn-border --via-ros``.
 
-The same learning as :mod:`aifi_learning.experiments.border_learning` (its reference
+The same learning as :mod:`aifi_learning.experiments.training.border_learning` (its reference
 semantics: trips of ``steps`` decisions, ``starts`` 'continue' or 'random',
 the per-trip RMS of Figure 6.6 from the overhead camera, the same
-:class:`~aifi_learning.experiments.border_learning.TripRecord` list, ``trips.csv``,
+:class:`~aifi_learning.experiments.training.border_learning.TripRecord` list, ``trips.csv``,
 ``q_table.json`` and figures), but the planner is ``planner_node`` in learn
 mode inside the full node graph (sim_node in lockstep, swim_pattern_node,
 behaviour_node, planner_node), composed in this process by
@@ -80,10 +80,10 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.world import FishSetup
 from aifi_cognitive.q_learning import load_q_table
-from aifi_learning.experiments.border_learning import (TripsState, read_trip_checkpoint,
-                                                       trip_checkpoint, trip_seed,
-                                                       write_trips_csv)
-from aifi_learning.experiments.checkpoints import refused
+from aifi_learning.experiments.training.border_learning import (TripsState, read_trip_checkpoint,
+                                                                trip_checkpoint, trip_seed,
+                                                                write_trips_csv)
+from aifi_learning.experiments.training.checkpoints import refused
 from aifi_learning.harness.border_trips import TripResult
 
 CHECKPOINT_FORMAT = 'aifi-border-learning-ros-checkpoint'
@@ -274,9 +274,9 @@ def run_trips_via_ros(starts, seeds, steps=50, decision_period=1.0, mode='deploy
 # -- the trainer ------------------------------------------------------------------------------
 
 class RosBorderTrainer(TripsState):
-    """:class:`~aifi_learning.experiments.border_learning.BorderTrainer`'s interface (``records``,
-    ``tank``, ``learner`` after :meth:`run`, ``q_table_path``, ``last_track``, ``run``)
-    over the composed node graph. See the module docstring."""
+    """:class:`~aifi_learning.experiments.training.border_learning.BorderTrainer`'s interface
+    (``records``, ``tank``, ``learner`` after :meth:`run`, ``q_table_path``, ``last_track``,
+    ``run``) over the composed node graph. See the module docstring."""
 
     def __init__(self, config=None, out=None, log=print, domain_id=None,
                  timeout=DEFAULT_TIMEOUT):

@@ -20,7 +20,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_learning.experiments.swim_objectives import DEFAULT_OBJECTIVE, get_objective
+from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.harness.swim_trials import RunSamples
 
 IMU_QUEUE = 2000           # compass samples the subscription holds (40 s of simulated time)

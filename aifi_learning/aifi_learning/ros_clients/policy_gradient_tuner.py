@@ -1,6 +1,6 @@
 """policy_gradient_tuner: Algorithm 6.1 as a ROS client of the swim-pattern layer.
 
-What it learns is an objective of :mod:`aifi_learning.experiments.swim_objectives`
+What it learns is an objective of :mod:`aifi_learning.experiments.training.swim_objectives`
 (``objective``: ``sharp_turn``, the chapter's experiment and the default;
 ``cruise_speed``; ``efficiency``); each trial run goes through the standard
 interfaces only, as a person with ``ros2 param`` and ``ros2 service`` would do
@@ -9,10 +9,10 @@ what happens when a fish goes away mid-run).
 
 The ``policy_gradient_tuner`` executable (:func:`main`, ``--objective``) and
 ``aifi learn-swim --via-ros --objective ...`` checkpoint after every episode
-with :mod:`aifi_learning.experiments.swim_learning`'s checkpoint, and resume it.
+with :mod:`aifi_learning.experiments.training.swim_learning`'s checkpoint, and resume it.
 """
 
-from aifi_learning.experiments.swim_objectives import DEFAULT_OBJECTIVE
+from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE
 from aifi_learning.ros_clients.swim_trial_client import (DEFAULT_GIVE_UP, DEFAULT_TIMEOUT,
                                                          SwimTrialClient, TrialError)
 
@@ -20,10 +20,11 @@ from aifi_learning.ros_clients.swim_trial_client import (DEFAULT_GIVE_UP, DEFAUL
 def tune_via_ros(client, episodes=50, trials=30, repeats=3, seed=0, log=print, checkpoint=None,
                  on_episode=None):
     """Algorithm 6.1 over ``client`` (a :class:`SwimTrialClient`) on its objective: the
-    in-process learning (:func:`~aifi_learning.experiments.swim_learning.learn_swim_pattern`) with the
+    in-process learning
+    (:func:`~aifi_learning.experiments.training.swim_learning.learn_swim_pattern`) with the
     client as its evaluator, so the same checkpoint is written after every episode and
     resumed. Returns (learner, history, wall seconds)."""
-    from aifi_learning.experiments.swim_learning import learn_swim_pattern
+    from aifi_learning.experiments.training.swim_learning import learn_swim_pattern
     client.next_seed = seed * 1_000_003
     return learn_swim_pattern(episodes, trials, repeats, seed, log=log, checkpoint=checkpoint,
                               on_episode=on_episode, evaluator=client,
@@ -51,9 +52,9 @@ def main(argv=None):
     from aifi_msgs_py.env import confine_dds
     from aifi_msgs_py.files import atomic_write
     from aifi_msgs_py.ros_runtime import make_executor
-    from aifi_learning.experiments.checkpoints import CheckpointError
-    from aifi_learning.experiments.swim_learning import load_checkpoint
-    from aifi_learning.experiments.swim_objectives import OBJECTIVES
+    from aifi_learning.experiments.training.checkpoints import CheckpointError
+    from aifi_learning.experiments.training.swim_learning import load_checkpoint
+    from aifi_learning.experiments.training.swim_objectives import OBJECTIVES
 
     argv = list(sys.argv if argv is None else argv)
     ours = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]

@@ -1,6 +1,6 @@
 """The trial protocol of the policy-gradient tuner: one run of a swim pattern through ROS.
 
-What it learns is an objective of :mod:`aifi_learning.experiments.swim_objectives`
+What it learns is an objective of :mod:`aifi_learning.experiments.training.swim_objectives`
 (``objective``: ``sharp_turn``, the chapter's experiment and the default;
 ``cruise_speed``; ``efficiency``). For every trial run it does what a person
 with ``ros2 param`` and ``ros2 service`` would do, through the standard
@@ -39,7 +39,7 @@ drives can run in this process, in others, or on other machines of the
 same ROS domain. With several pairs (``namespaces``), the runs of a batch
 are spread over them and run concurrently, each on the first free pair;
 run j of the whole learning gets seed ``seed * 1_000_003 + j`` whichever
-pair runs it (as :class:`aifi_learning.experiments.swim_learning.SwimRuns`
+pair runs it (as :class:`aifi_learning.experiments.training.swim_learning.SwimRuns`
 gives it in-process), so the results do not depend on the pairs.
 
 Faults. A run that cannot finish because its pair is gone or stuck (a
@@ -65,7 +65,7 @@ from rcl_interfaces.srv import GetParameters, SetParametersAtomically
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from aifi_learning.experiments.swim_objectives import DEFAULT_OBJECTIVE, get_objective
+from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.ros_clients.fish_pair import (_STREAM_WHAT, FishPair, _double, _parameter,
                                                  normalise_namespace)
 
@@ -110,7 +110,8 @@ class SwimTrialClient:
 
     ``log`` has ``info(str)`` and ``warning(str)`` (default: the node's logger).
     ``next_seed`` is the seed of the next run; ``episode`` the number of episodes
-    done (both kept by :func:`aifi_learning.experiments.swim_learning.learn_swim_pattern`).
+    done (both kept by
+    :func:`aifi_learning.experiments.training.swim_learning.learn_swim_pattern`).
     """
 
     def __init__(self, node, executor, namespace='/aifi', timeout=DEFAULT_TIMEOUT, seed=0,

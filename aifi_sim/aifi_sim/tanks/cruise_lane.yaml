@@ -1,5 +1,5 @@
 # A long lane of still water for measuring the steady cruise speed
-# (aifi_learning.experiments.swim_objectives: cruise_speed, efficiency). The fish starts
+# (aifi_learning.experiments.training.swim_objectives: cruise_speed, efficiency). The fish starts
 # at x = 0.6 m, y = 5 m heading along the lane and swims 30 s (25 s to settle, 5 s
 # measured). The fastest cruise inside the parameter ranges (about 1.4 m/s, 3 Hz on the
 # reactive model) covers under 46 m in that time; the waves the learnings visit drift

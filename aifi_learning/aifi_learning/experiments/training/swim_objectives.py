@@ -6,7 +6,7 @@ linear speed is measured by an overhead camera; the angular speed and the
 power consumption are measured by an embedded compass and an electric
 current sensor respectively". Each :class:`SwimObjective` is one such
 learning problem, and the one place both learning paths (in-process,
-:mod:`aifi_learning.experiments.swim_learning`; through ROS,
+:mod:`aifi_learning.experiments.training.swim_learning`; through ROS,
 :mod:`aifi_learning.ros_clients.policy_gradient_tuner`) take it from:
 
 ``sharp_turn`` (default; the chapter's experiment 6.5.1)

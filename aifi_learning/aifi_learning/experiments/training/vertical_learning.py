@@ -94,7 +94,7 @@ class VerticalTrip:
 
 
 def level_planner(table=''):
-    from aifi_learning.experiments.lap import SHIPPED_TABLE
+    from aifi_learning.experiments.scoring.lap import SHIPPED_TABLE
     learner, _ = load_q_table(table or SHIPPED_TABLE)
     return LevelPlanner(learner, learn=False)
 

@@ -12,7 +12,7 @@ graph (``via_ros``: sim_node in lockstep, swim_pattern_node,
 behaviour_node, planner_node in one executor), and scores it from the
 camera track: when the wall was found (first in-range wall on the right,
 state 3 of Table 6.1, as the planner saw it), the first full lap after
-that (:func:`~aifi_learning.experiments.evaluation.border_lap`), bumps, the closest
+that (:func:`~aifi_learning.experiments.scoring.evaluation.border_lap`), bumps, the closest
 pass to each obstacle, and the RMS error to the desired path.
 """
 
@@ -24,7 +24,8 @@ from typing import List, Optional
 
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
 from aifi_sim.world import FishSetup
-from aifi_learning.experiments.evaluation import border_lap, desired_path_offset, trip_rms_parts
+from aifi_learning.experiments.scoring.evaluation import (border_lap, desired_path_offset,
+                                                         trip_rms_parts)
 
 SHIPPED_TABLE = resources.files('aifi_cognitive') / 'data' / 'border_q_table.json'
 OBSTACLE_TANK = DEFAULT_TANK_FILE.with_name('border_obstacle.yaml')

@@ -35,7 +35,7 @@ environment; the learner sees only its final payoff):
   track (25 Hz) against the desired path -- the border inset by the
   appointed distance plus half the head width (the right IR sits on the
   shoulder), swum counter-clockwise -- from
-  :func:`~aifi_learning.experiments.evaluation.desired_path_error`. A bump (head or
+  :func:`~aifi_learning.experiments.scoring.evaluation.desired_path_error`. A bump (head or
   rigid tail link touching a wall, :meth:`Simulator.bumps`) costs
   ``bump_penalty`` (default 0.1, about a third of the hand-tuned fish's
   whole error): the chapter punishes bumping in its own task (r = -3,
@@ -89,7 +89,8 @@ from aifi_behaviours.params import FollowWallParams
 from aifi_msgs_py.files import atomic_write
 from aifi_msgs_py.settings import ranged_fields
 from aifi_learning.algorithms.policy_gradient import PolicyGradientLearner
-from aifi_learning.experiments.checkpoints import read_checkpoint, reading, write_checkpoint
+from aifi_learning.experiments.training.checkpoints import (read_checkpoint, reading,
+                                                            write_checkpoint)
 from aifi_learning.experiments.worker_pool import WorkerPool
 
 # Not tuned: the set-point; the safety bounds on how steeply the fish may close on or leave
@@ -151,7 +152,7 @@ def params_of(theta, base=None):
 
 def start_of(seed, tuning, appointed):
     """The run's start pose on the wall task (from its seed)."""
-    from aifi_learning.experiments.evaluation import desired_path_offset
+    from aifi_learning.experiments.scoring.evaluation import desired_path_offset
     from aifi_sim.world import FishSetup
     rng = random.Random(seed)
     return FishSetup(x=rng.uniform(*tuning.start_x),
@@ -167,7 +168,8 @@ def follow_wall_run(job):
     Top level, so spawn pools can pickle it.
     """
     from aifi_behaviours.arbiter import default_params
-    from aifi_learning.experiments.evaluation import desired_path_error, desired_path_offset
+    from aifi_learning.experiments.scoring.evaluation import (desired_path_error,
+                                                             desired_path_offset)
     from aifi_learning.harness.in_process_fish import InProcessFish
     from aifi_sim.tank import load_tank
     theta, seed, tuning = job

@@ -19,8 +19,8 @@ from typing import List, Optional
 from aifi_msgs_py import files
 
 from aifi_sim.tank import load_tank
-from aifi_learning.experiments.evaluation import border_lap
-from aifi_learning.experiments.lap import SHIPPED_TABLE
+from aifi_learning.experiments.scoring.evaluation import border_lap
+from aifi_learning.experiments.scoring.lap import SHIPPED_TABLE
 
 
 @dataclasses.dataclass

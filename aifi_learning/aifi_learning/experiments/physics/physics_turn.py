@@ -7,7 +7,7 @@ every physics step (200 Hz), to set beside fish fast-starts: Domenici & Blake 19
 (J. Exp. Biol. 200:1165) review them; the stage-1 turning rate (the angle of the first
 bend over its duration) and the peak turning rate are the measures of that literature
 (e.g. Domenici, Standen & Levine 2004, J. Exp. Biol. 207:2339). The protocol settings are
-:class:`aifi_learning.experiments.physics_check.PhysicsProtocol`'s.
+:class:`aifi_learning.experiments.physics.physics_check.PhysicsProtocol`'s.
 """
 
 import math
@@ -16,7 +16,7 @@ from aifi_sim.config import FishConfig
 from aifi_sim.world import Simulator
 from aifi_swim_patterns.generator import SwimPatternGenerator, default_params
 from aifi_swim_patterns.params import SharpTurnParams
-from aifi_learning.experiments.physics_check import CONTROL_RATE
+from aifi_learning.experiments.physics.physics_check import CONTROL_RATE
 from aifi_learning.harness.swim_trials import run_pattern_trial
 
 

@@ -3,12 +3,12 @@
 The chapter's claim (section 6.5.2, Figure 6.6) is that "the RMS error decreases and
 converges to a low value as the number of learning trips increases". Measured against
 controls the learner cannot influence, with every run the same configuration
-(:class:`~aifi_learning.experiments.border_learning.BorderLearningConfig`: trips, steps,
+(:class:`~aifi_learning.experiments.training.border_learning.BorderLearningConfig`: trips, steps,
 starts, tank) and seed, for each seed of ``seeds``:
 
 * **learned**: ``aifi learn-border`` (Algorithm 6.2 learning);
 * **zero table**: a planner that never learns, the zero table deployed greedily
-  (:func:`~aifi_learning.experiments.border_learning.never_learning_control`: it
+  (:func:`~aifi_learning.experiments.training.border_learning.never_learning_control`: it
   wanders);
 * **random**: a uniformly random planner (every decision an action drawn uniformly,
   epsilon-greedy with epsilon = 1, whatever its table holds).
@@ -37,7 +37,7 @@ from pathlib import Path
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_cognitive.planner import LevelPlanner
-from aifi_learning.experiments.border_learning import BorderLearningConfig, BorderTrainer
+from aifi_learning.experiments.training.border_learning import BorderLearningConfig, BorderTrainer
 from aifi_learning.experiments.worker_pool import WorkerPool
 
 PLANNERS = ('learned', 'zero', 'random')

@@ -5,7 +5,7 @@ planner's Q-table online over ``trips`` trips of ``steps`` decisions
 (Algorithm 6.2 in the planner's learn mode,
 :class:`~aifi_cognitive.planner.LevelPlanner`) and records, per trip, the
 RMS error between the trajectory and the desired path from the overhead
-camera (Figure 6.6; :func:`aifi_learning.experiments.evaluation.trip_rms_error`).
+camera (Figure 6.6; :func:`aifi_learning.experiments.scoring.evaluation.trip_rms_error`).
 
 The task, in the manner of a Gymnasium environment's documentation:
 
@@ -89,8 +89,8 @@ from aifi_msgs_py.files import atomic_write
 from aifi_sim.tank import load_tank
 from aifi_sim.world import FishSetup
 from aifi_learning.harness.border_trips import inside_tank, random_start, run_trip
-from aifi_learning.experiments.checkpoints import read_checkpoint, reading
-from aifi_learning.experiments.evaluation import desired_path_offset, trip_rms_parts
+from aifi_learning.experiments.training.checkpoints import read_checkpoint, reading
+from aifi_learning.experiments.scoring.evaluation import desired_path_offset, trip_rms_parts
 
 STARTS = ('continue', 'random')
 CHECKPOINT_FORMAT = 'aifi-border-learning-checkpoint'
@@ -380,7 +380,7 @@ def write_border_figures(trainer, out):
     """Figures 6.5 (trajectories during learning) and 6.6 (RMS error per trip), PNG + CSV,
     under ``out``; returns the paths written."""
     from aifi_learning.plots import figures
-    from aifi_learning.experiments.evaluation import desired_path_offset
+    from aifi_learning.experiments.scoring.evaluation import desired_path_offset
     out = Path(out)
     written = [out / 'figure_6_5_trajectories.png', out / 'figure_6_5_trajectories.csv',
                out / 'figure_6_6_rms.png', out / 'figure_6_6_rms.csv']

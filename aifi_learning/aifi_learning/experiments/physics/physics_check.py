@@ -13,7 +13,7 @@ of :class:`aifi_sim.config.FishConfig` (``'resistive'`` or ``'reactive'``):
 2. **Glide** (:func:`glide`): the tail commanded straight from steady swimming; the drag
    coefficient on the wetted area ``C_D = 2 M (-dU/dt) / (rho S U^2)`` (:func:`glide_drag`)
    beside coasting fish and the laminar flat plate ``1.328 / sqrt(Re)`` (Blasius).
-3. **Sharp turn**: :mod:`aifi_learning.experiments.physics_turn`.
+3. **Sharp turn**: :mod:`aifi_learning.experiments.physics.physics_turn`.
 
 The published ranges and their sources: :data:`aifi_learning.commands.physics.PUBLISHED`.
 Every measure is a plain function of recorded samples, checkable on a synthetic track.

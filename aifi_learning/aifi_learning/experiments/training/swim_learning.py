@@ -1,6 +1,7 @@
 """Policy-gradient learning of a swim pattern's parameters (Algorithm 6.1), in-process.
 
-The learning problem is a :class:`~aifi_learning.experiments.swim_objectives.SwimObjective`:
+The learning problem is a
+:class:`~aifi_learning.experiments.training.swim_objectives.SwimObjective`:
 ``sharp_turn`` (default) is the chapter's experiment 6.5.1, ``cruise_speed``
 and ``efficiency`` learn the cruise wave. Theta is the objective's
 parameter group, Theta_0 the hand-tuned values (``config/swim_patterns.yaml``),
@@ -25,9 +26,10 @@ from pathlib import Path
 from aifi_msgs_py.files import atomic_write
 
 from aifi_learning.algorithms.policy_gradient import PolicyGradientLearner
-from aifi_learning.experiments.checkpoints import (CheckpointError, read_checkpoint, reading,
-                                                   write_checkpoint)
-from aifi_learning.experiments.swim_objectives import DEFAULT_OBJECTIVE, get_objective, run_job
+from aifi_learning.experiments.training.checkpoints import (CheckpointError, read_checkpoint,
+                                                            reading, write_checkpoint)
+from aifi_learning.experiments.training.swim_objectives import (DEFAULT_OBJECTIVE, get_objective,
+                                                                run_job)
 from aifi_learning.experiments.worker_pool import WorkerPool
 
 
@@ -102,12 +104,12 @@ def learn_swim_pattern(episodes=50, trials=30, repeats=3, seed=0, workers=None, 
                        checkpoint=None, on_episode=None, evaluator=None,
                        objective=DEFAULT_OBJECTIVE, theta0=None, **hyper):
     """Algorithm 6.1 on ``objective`` (a name of
-    :data:`~aifi_learning.experiments.swim_objectives.OBJECTIVES`). With ``checkpoint`` (a path), the
-    state is written atomically after every episode and an existing checkpoint is resumed:
-    a run stopped at any point and started again ends with the same result as one never
-    stopped. ``tau`` (6.9) defaults to the objective's. ``theta0``: the start (the
-    objective's ``names``, inside its bounds; ``ValueError`` otherwise), by default the
-    hand-tuned values.
+    :data:`~aifi_learning.experiments.training.swim_objectives.OBJECTIVES`). With
+    ``checkpoint`` (a path), the state is written atomically after every episode and an
+    existing checkpoint is resumed: a run stopped at any point and started again ends with
+    the same result as one never stopped. ``tau`` (6.9) defaults to the objective's.
+    ``theta0``: the start (the objective's ``names``, inside its bounds; ``ValueError``
+    otherwise), by default the hand-tuned values.
 
     ``evaluator`` runs the batches instead of a :class:`SwimRuns` of ``workers``
     processes (the ROS client :class:`~aifi_learning.ros_clients.policy_gradient_tuner.SwimTrialClient`
@@ -161,7 +163,7 @@ learn_sharp_turn = functools.partial(learn_swim_pattern, objective='sharp_turn')
 def wave_physics(theta, objective='efficiency', hydrodynamics=None, protocol=None):
     """How fish-like a cruise wave ``theta`` (the objective's ``names``) swims: steady speed,
     tail-tip amplitude, Strouhal number and stride, measured as ``aifi physics`` measures
-    them (:mod:`aifi_learning.experiments.physics_check`: open water, the samples of
+    them (:mod:`aifi_learning.experiments.physics.physics_check`: open water, the samples of
     ``control_tick``, ``window_speed``, ``tip_amplitude``, ``strouhal``, ``stride``; steady
     when the mean speeds of the last two windows differ by less than
     ``protocol.steady_tolerance``, at most ``protocol.max_time`` s). The tail targets are the
@@ -169,7 +171,7 @@ def wave_physics(theta, objective='efficiency', hydrodynamics=None, protocol=Non
     physics check's sweeps command the wave itself; the two differ only where the
     generator's rate limit binds). ``hydrodynamics``: the simulator's default if None.
     A dict (SI units; ``amplitude_l``, ``speed_bl`` in body lengths)."""
-    from aifi_learning.experiments import physics_check as pc
+    from aifi_learning.experiments.physics import physics_check as pc
     from aifi_sim.config import FishConfig
     from aifi_swim_patterns.generator import SwimPatternGenerator
     objective = get_objective(objective)

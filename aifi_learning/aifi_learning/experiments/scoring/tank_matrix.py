@@ -2,7 +2,7 @@
 
 For every tank file of the folder (by default the shipped matrix,
 ``aifi_sim/aifi_sim/tanks/matrix``: none of its tanks was learned or tuned on) and every
-start of :func:`starts_for`, one run of :func:`~aifi_learning.experiments.lap.run_lap`
+start of :func:`starts_for`, one run of :func:`~aifi_learning.experiments.scoring.lap.run_lap`
 (the planner deployed, greedy; in-process or through the node graph), long enough for
 about two laps of that tank. Each run is scored from the overhead camera: when the
 wall was found, the first full lap with the wall on the right, the bumps by what was
@@ -22,7 +22,7 @@ from typing import List, Optional
 
 from aifi_msgs_py import files
 from aifi_sim.tank import MATRIX_DIR, load_tank
-from aifi_learning.experiments.lap import run_lap
+from aifi_learning.experiments.scoring.lap import run_lap
 
 CRUISE_SPEED = 0.25   # m/s, about follow-wall's (docs/results.md), for the run's length
 
