@@ -244,6 +244,14 @@ def test_bumps_are_counted_by_what_was_struck():
     assert sim.bump_kinds('flank')['fish'] >= 1 and sim.bump_kinds('flank')['obstacle'] == 0
     for name in ('post', 'rammer', 'flank'):
         assert sum(sim.bump_kinds(name).values()) == sim.bumps(name)
+    # who struck whom, with what: the rammer's head, into the flank fish's rigid links
+    rammed = sim.fish_contacts('rammer')
+    assert rammed and all(c.other == 'flank' for c in rammed)
+    assert rammed[0].part == 0 and rammed[0].other_part in (0, 1, 2)
+    felt = sim.fish_contacts('flank')
+    assert [(c.time, c.other) for c in felt] == [(c.time, 'rammer') for c in rammed
+                                                  if c.other_part != 3]
+    assert sim.fish_contacts('post') == []
 
 
 def test_moving_obstacle_follows_its_waypoints_and_current_drifts_the_fish():

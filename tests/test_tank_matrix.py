@@ -85,11 +85,29 @@ def test_evaluate_with_several_fish_runs_them_together_through_the_graph(tmp_pat
     folder = tmp_path / 'tanks'
     folder.mkdir()
     shutil.copy(MATRIX_DIR / 'large.yaml', folder)
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '20',
+                     '--via-ros')
+    _check_school(tmp_path, done, 'ros')
+
+
+def test_evaluate_with_several_fish_runs_them_together_in_process(tmp_path):
+    folder = tmp_path / 'tanks'
+    folder.mkdir()
+    shutil.copy(MATRIX_DIR / 'large.yaml', folder)
     done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '20')
+    _check_school(tmp_path, done, 'in-process')
+
+
+def _check_school(tmp_path, done, via):
     assert done.returncode in (0, 1), done.stdout + done.stderr
     summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
+    assert summary['via'] == via
     (run,) = summary['runs']
     assert [f['name'] for f in run['fish']] == ['aifi0', 'aifi1'] and run['duration'] == 20.0
-    assert run['fish_bumps'] == sum(f['bump_kinds']['fish'] for f in run['fish']) // 2
+    # each bump once: at least half the two fish's own counts (both feel a rigid contact),
+    # at most all of them (a fin touch is no bump for the fin's owner)
+    felt = sum(f['bump_kinds']['fish'] for f in run['fish'])
+    assert (felt + 1) // 2 <= run['fish_bumps'] <= felt
+    assert sum(run['contact_kinds'].values()) == run['fish_bumps']
     assert done.returncode == (1 if summary['fish_bumps'] else 0)
     assert '| large | 2 | 20 |' in done.stdout

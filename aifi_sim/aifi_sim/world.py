@@ -76,6 +76,16 @@ class FishSetup:
     depth: float = 0.5
 
 
+@dataclasses.dataclass(frozen=True)
+class FishContact:
+    """A bump between two fish, as one of them felt it."""
+
+    time: float        # simulated s
+    other: str         # the other fish's name
+    part: int          # this fish's shape that touched: 0 the head, 1 and 2 the rigid tail links
+    other_part: int    # the other fish's shape: 0 the head, 1 and 2 the rigid links, 3 its fin
+
+
 class _Entry:
     """A fish with its sensors, schedule, outbox and bump record."""
 
@@ -91,6 +101,7 @@ class _Entry:
         self.fin_touches = 0
         self.last_bump_time = None
         self.bump_record = []   # (time, index of the shape that struck: 0 head, 1.. tail links)
+        self.fish_contacts = []   # FishContact of every bump with another fish
 
 
 class Simulator:
@@ -261,6 +272,11 @@ class Simulator:
                 entry.bump_kinds[_STRUCK.get(other.collision_type, 'obstacle')] += 1
                 entry.last_bump_time = self.time
                 entry.bump_record.append((self.time, entry.fish.shapes.index(shape)))
+                struck = self._shape_owner.get(other)
+                if struck is not None:
+                    entry.fish_contacts.append(FishContact(
+                        self.time, struck.fish.name, entry.fish.shapes.index(shape),
+                        struck.fish.shapes.index(other)))
 
     # -- commands ---------------------------------------------------------------
 
@@ -450,6 +466,11 @@ class Simulator:
     def bump_record(self, name='aifi'):
         """Every bump so far as (time, shape): 0 the head, 1 and 2 the rigid tail links."""
         return list(self.entry(name).bump_record)
+
+    def fish_contacts(self, name='aifi'):
+        """Every bump of ``name`` with another fish, as :class:`FishContact` (each contact is
+        in both fish's lists, each from its own side)."""
+        return list(self.entry(name).fish_contacts)
 
     def fin_touches(self, name='aifi'):
         """Contacts of the soft caudal fin (counted apart from bumps)."""

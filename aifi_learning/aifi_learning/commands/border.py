@@ -112,11 +112,12 @@ def _evaluate_school(args):
     from aifi_learning.experiments.scoring.tank_matrix import tank_files
     runs = []
     for path in tank_files(args.tanks or None):
-        run = run_school(str(path), args.fish, args.duration, args.seed, args.q_table or None)
+        run = run_school(str(path), args.fish, args.duration, args.seed, args.q_table or None,
+                         via_ros=args.via_ros)
         runs.append(run)
         print(f'{path.stem}: {args.fish} fish, {args.duration:g} s: {run.fish_bumps} '
               f'fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
-    summary = write_school(runs, args.out)
+    summary = write_school(runs, args.out, 'ros' if args.via_ros else 'in-process')
     print(school_table(runs), end='')
     print(f'wrote school.json and school.md in {args.out}')
     return 0 if summary['fish_bumps'] == 0 else 1
@@ -169,8 +170,9 @@ def add_commands(subparsers):
     ev.add_argument('--via-ros', action='store_true',
                     help='through the node graph (lockstep, one executor) instead of in-process')
     ev.add_argument('--fish', type=int, default=1,
-                    help='fish in each tank; more than 1 runs them together through the node '
-                         'graph for --duration s and scores the fish-to-fish bumps (exit 1 if any)')
+                    help='fish in each tank; more than 1 runs them together (in-process, or '
+                         'through the node graph with --via-ros) for --duration s and scores the '
+                         'fish-to-fish bumps, by how the fish met (exit 1 if any)')
     ev.add_argument('--duration', type=float, default=300.0,
                     help='simulated s of each run with --fish N > 1')
     ev.add_argument('--out', default='runs/evaluation', help='output folder')

@@ -121,7 +121,7 @@ class SharpTurnEnv(gym.Env):
     the same reward; ``reset(options={'run_seed': n})`` sets it directly
     (the policy-gradient learner gives its run j the seed
     ``seed * 1_000_003 + j``,
-    :class:`aifi_learning.experiments.training.swim_learning.PooledRuns`).
+    :class:`aifi_learning.experiments.training.swim_learning.SwimRuns`).
 
     ## Episode End
 

@@ -31,9 +31,11 @@ class InProcessFish:
     """One fish with its full controller; ``run(seconds)`` advances everything."""
 
     def __init__(self, tank=None, start=None, seed=0, swim_params=None, behaviour_params=None,
-                 sim=None):
+                 sim=None, name=None):
+        """``sim``: a simulator to share (several fish in one tank, :class:`InProcessSchool`);
+        ``name``: which of its fish this one is (default: its first)."""
         self.sim = sim or Simulator(tank=tank, fish=[start or FishSetup()], seed=seed)
-        self.name = self.sim.setups[0].name
+        self.name = name or self.sim.setups[0].name
         self.generator = SwimPatternGenerator(swim_params or swim_defaults(),
                                               control_period=1.0 / CONTROL_RATE)
         self.arbiter = Arbiter(behaviour_params, seed=seed)
@@ -53,22 +55,31 @@ class InProcessFish:
         """Advance ``seconds`` of simulated time; ``on_tick(self)`` after every control tick."""
         end = self.sim.time + seconds - 1e-9
         while self.sim.time < end:
-            now = self.sim.time
-            if self.tick % self.ticks_per_decision == 0:
-                decision = self.arbiter.decide(now)
-                self.generator.command(decision.tail.value, now)
-                self.generator.command(decision.vertical.value, now)
-                self.last_decision = decision
-                self.trace.active.append((now, decision.active.value, decision.tail.value))
-            out = self.generator.update(now)
-            self.sim.set_tail_targets(self.name, out.joints)
-            self.sim.set_buoyancy(self.name, out.pump)
-            self.sim.set_cog(self.name, out.cog)
+            self.control()
             self.sim.step(self.steps)
-            self.tick += 1
-            self._perceive()
+            self.perceive()
             if on_tick is not None:
                 on_tick(self)
+
+    def control(self):
+        """The first half of a control tick: the arbiter (at its rate) and the swim patterns
+        command the simulated servos, pump and weight for the physics step to come."""
+        now = self.sim.time
+        if self.tick % self.ticks_per_decision == 0:
+            decision = self.arbiter.decide(now)
+            self.generator.command(decision.tail.value, now)
+            self.generator.command(decision.vertical.value, now)
+            self.last_decision = decision
+            self.trace.active.append((now, decision.active.value, decision.tail.value))
+        out = self.generator.update(now)
+        self.sim.set_tail_targets(self.name, out.joints)
+        self.sim.set_buoyancy(self.name, out.pump)
+        self.sim.set_cog(self.name, out.cog)
+
+    def perceive(self):
+        """The second half, after the physics step: the tick counted, the readings taken."""
+        self.tick += 1
+        self._perceive()
 
     def _perceive(self):
         seen = self.arbiter.perception

@@ -14,8 +14,9 @@ SOURCES = {
         'aifi evaluate --via-ros --out runs/evaluation',
         '`aifi evaluate --via-ros --out runs/evaluation`: `runs/evaluation/evaluation.json`'),
     'school.json': (
-        'aifi evaluate --fish 3 --duration 300 --out runs/school',
-        '`aifi evaluate --fish 3 --duration 300 --out runs/school`: `runs/school/school.json`'),
+        'aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school',
+        '`aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school`: '
+        '`runs/school/school.json`'),
     'criterion.json': (
         'aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion',
         '`aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion`: '
@@ -78,15 +79,20 @@ def block_school(results):
     if data is None:
         return [_missing('school.json')]
     from pathlib import Path
+    from aifi_learning.experiments.scoring.school import CONTACT_KINDS
     rows = []
     for r in data.get('runs', []):
         fish = r.get('fish') or []
+        kinds = r.get('contact_kinds')
         rows.append((Path(r.get('tank', '')).stem, len(fish), _f(r.get('duration'), 0, ' s'),
                      r.get('fish_bumps'),
+                     '—' if kinds is None else ' / '.join(str(kinds.get(k, 0))
+                                                         for k in CONTACT_KINDS),
                      ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
                      ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
                      ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
-    lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps', 'wall bumps, per fish',
+    lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps',
+                    ' / '.join(CONTACT_KINDS), 'wall bumps, per fish',
                     'obstacle bumps, per fish', 'first lap, per fish'), rows)
     return lines + ['', _source_line('school.json', results)]
 

@@ -1,14 +1,20 @@
-"""Several simulated Aifis in one tank through the node graph (``aifi evaluate --fish N``).
+"""Several simulated Aifis in one tank (``aifi evaluate --fish N [--via-ros]``).
 
 The chapter's task asks the fish to "avoid the corner and other fishes" (section 6.5.2).
-Here ``fish`` Aifis, each with its own swim_pattern_node, behaviour_node and planner_node
-(deployed on the same table) under its own namespace, share one sim_node and tank, in
-lockstep, in one executor (:class:`~aifi_learning.launch.composed_graph.ComposedGraph`).
-Each sees the others only through its IRs, as moving obstacles. Scored per fish from the
-simulator's bump record: bumps by what was struck (walls, obstacles, other fish) and
-the first lap with the wall on the right.
+Here ``fish`` Aifis, all deployed on the same table, share one tank. Through the graph
+(``via_ros``) each has its own swim_pattern_node, behaviour_node and planner_node under
+its own namespace, and they share one sim_node, in lockstep, in one executor
+(:class:`~aifi_learning.launch.composed_graph.ComposedGraph`); in-process they are the
+same cores on one simulator
+(:class:`~aifi_learning.harness.in_process_school.InProcessSchool`). Each sees the others
+only through its IRs, as moving obstacles. Scored per fish from the simulator's bump
+record: bumps by what was struck (walls, obstacles, other fish) and the first lap with
+the wall on the right; and each fish-to-fish bump by how the two met
+(:func:`contact_kind`), from the overhead camera at the moment of the bump.
 """
 
+import bisect
+import collections
 import dataclasses
 import json
 import math
@@ -17,6 +23,7 @@ from pathlib import Path
 from typing import List, Optional
 
 from aifi_msgs_py import files
+from aifi_msgs_py.angles import wrap
 
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.scoring.evaluation import border_lap
@@ -30,6 +37,7 @@ class SchoolFish:
     bump_kinds: dict
     lap_s: Optional[float]
     track: list = dataclasses.field(repr=False, default=None)
+    contacts: list = dataclasses.field(repr=False, default_factory=list)  # FishContact
 
 
 @dataclasses.dataclass
@@ -39,10 +47,57 @@ class SchoolRun:
     fish: List[SchoolFish]
     wall_s: float
 
+    def contacts(self):
+        """Every fish-to-fish bump once, as (time, name, other, part, other_part) with
+        ``name < other``. A contact of two rigid shapes is in both fish's records; one
+        that touched a fish's soft fin only in the other's (a fin touch is no bump)."""
+        return sorted({(c.time, f.name, c.other, c.part, c.other_part) if f.name < c.other
+                       else (c.time, c.other, f.name, c.other_part, c.part)
+                       for f in self.fish for c in f.contacts})
+
     @property
     def fish_bumps(self):
-        """Fish-to-fish bumps, each counted once (both fish of a bump record it)."""
-        return sum(f.bump_kinds['fish'] for f in self.fish) // 2
+        """Fish-to-fish bumps, each counted once."""
+        return len(self.contacts())
+
+    def contact_kinds(self):
+        """The fish-to-fish bumps by :func:`contact_kind`."""
+        tracks = {f.name: f.track for f in self.fish}
+        kinds = collections.Counter({kind: 0 for kind in CONTACT_KINDS})
+        for t, name, other, part, other_part in self.contacts():
+            kinds[contact_kind(_pose_at(tracks[name], t), _pose_at(tracks[other], t),
+                               part, other_part)] += 1
+        return dict(kinds)
+
+
+CONTACT_KINDS = ('from behind', 'head-on', 'side')
+SAME_WAY = math.radians(60)    # headings closer than this: the two swim the same way
+OPPOSITE = math.radians(120)   # headings further apart than this: they meet head-on
+
+
+def contact_kind(pose, other_pose, part, other_part):
+    """How two fish met: ``'from behind'`` (swimming the same way, within ``SAME_WAY``, one
+    fish's head on the other's tail: it caught up), ``'head-on'`` (headings more than
+    ``OPPOSITE`` apart) or ``'side'`` (crossing, or side by side). ``pose``, ``other_pose``:
+    the two fish's camera poses at the bump (anything with ``yaw``; None if unknown, then
+    ``'side'``); ``part``, ``other_part``: the shapes that touched, 0 the head."""
+    if pose is None or other_pose is None:
+        return 'side'
+    apart = abs(wrap(other_pose.yaw - pose.yaw))
+    if apart > OPPOSITE:
+        return 'head-on'
+    if apart < SAME_WAY and (part == 0) != (other_part == 0):
+        return 'from behind'
+    return 'side'
+
+
+def _pose_at(track, t):
+    """The camera sample of ``track`` (sorted by stamp) nearest ``t``; None if empty."""
+    if not track:
+        return None
+    i = bisect.bisect_left([o.stamp for o in track], t)
+    near = [o for o in track[max(0, i - 1):i + 1]]
+    return min(near, key=lambda o: abs(o.stamp - t))
 
 
 def school_starts(tank, count):
@@ -57,8 +112,33 @@ def school_starts(tank, count):
     return starts
 
 
-def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_id=None):
-    """``count`` fish for ``duration`` simulated s; returns a :class:`SchoolRun`."""
+def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_id=None,
+               via_ros=False):
+    """``count`` fish for ``duration`` simulated s, through the graph if ``via_ros``;
+    returns a :class:`SchoolRun`."""
+    if count < 2:
+        raise ValueError(f'fish = {count}: a school needs at least 2')
+    tank = load_tank(tank_file)
+    starts = school_starts(tank, count)
+    started = time.perf_counter()
+    if via_ros:
+        simulator, tracks = _school_via_ros(tank_file, starts, duration, seed, q_table,
+                                            domain_id)
+    else:
+        from aifi_learning.harness.in_process_school import InProcessSchool
+        school = InProcessSchool(tank, starts, q_table or SHIPPED_TABLE, seed=int(seed))
+        school.run(duration)
+        simulator, tracks = school.sim, school.tracks()
+    fish = [SchoolFish(name=name, start=start, bump_kinds=simulator.bump_kinds(name),
+                       lap_s=border_lap(tracks[name], tank), track=tracks[name],
+                       contacts=simulator.fish_contacts(name))
+            for name, start in zip(tracks, starts)]
+    return SchoolRun(tank=str(tank_file), duration=duration, fish=fish,
+                     wall_s=time.perf_counter() - started)
+
+
+def _school_via_ros(tank_file, starts, duration, seed, q_table, domain_id):
+    """The school through the node graph: the simulator and each fish's camera track."""
     from nav_msgs.msg import Odometry
 
     from aifi_behaviours.behaviour_node import BehaviourNode
@@ -69,13 +149,8 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
     from aifi_learning.launch.composed_graph import ComposedGraph
     from aifi_learning.launch.domains import own_domain
 
-    if count < 2:
-        raise ValueError(f'fish = {count}: a school needs at least 2')
-    tank = load_tank(tank_file)
-    starts = school_starts(tank, count)
-    names = [f'aifi{i}' for i in range(count)]
+    names = [f'aifi{i}' for i in range(len(starts))]
     tracks = {name: [] for name in names}
-    started = time.perf_counter()
     with own_domain(domain_id) as domain, ComposedGraph(domain_id=domain) as graph:
         sim = graph.add(SimNode, namespace='/', parameters={
             'lockstep': True, 'seed': int(seed), 'tank_file': str(tank_file),
@@ -93,34 +168,33 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
                 lambda m, name=name: tracks[name].append(convert.ground_truth_from_odom(m)),
                 ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
         graph.spin_until_sim_time(duration, timeout_sec=max(600.0, 10 * duration))
-        simulator = sim.sim
-        fish = [SchoolFish(name=name, start=start, bump_kinds=simulator.bump_kinds(name),
-                           lap_s=border_lap(tracks[name], tank), track=tracks[name])
-                for name, start in zip(names, starts)]
-    return SchoolRun(tank=str(tank_file), duration=duration, fish=fish,
-                     wall_s=time.perf_counter() - started)
+    return sim.sim, tracks
 
 
 def school_table(runs):
     """Markdown: per tank, the fish-to-fish bumps and each fish's other bumps and lap."""
-    lines = ['| tank | fish | simulated s | fish-to-fish bumps | wall bumps (per fish) | '
-             'obstacle bumps (per fish) | first lap (per fish) |', '|---|---|---|---|---|---|---|']
+    lines = ['| tank | fish | simulated s | fish-to-fish bumps | from behind / head-on / side | '
+             'wall bumps (per fish) | obstacle bumps (per fish) | first lap (per fish) |',
+             '|---|---|---|---|---|---|---|---|']
     for r in runs:
         laps = ' / '.join('—' if f.lap_s is None else f'{f.lap_s:.0f} s' for f in r.fish)
+        kinds = r.contact_kinds()
         lines.append(f'| {Path(r.tank).stem} | {len(r.fish)} | {r.duration:g} | {r.fish_bumps} | '
+                     + ' / '.join(str(kinds[k]) for k in CONTACT_KINDS) + ' | '
                      + ' / '.join(str(f.bump_kinds['wall']) for f in r.fish) + ' | '
                      + ' / '.join(str(f.bump_kinds['obstacle']) for f in r.fish) + f' | {laps} |')
     return '\n'.join(lines) + '\n'
 
 
-def write_school(runs, out):
+def write_school(runs, out, via='in-process'):
+    """school.json and school.md in ``out``; ``via``: 'ros' or 'in-process'."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {'runs': [{'tank': r.tank, 'duration': r.duration, 'fish_bumps': r.fish_bumps,
-                         'wall_s': r.wall_s,
+                         'contact_kinds': r.contact_kinds(), 'wall_s': r.wall_s,
                          'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
-               'fish_bumps': sum(r.fish_bumps for r in runs)}
+               'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via}
     files.atomic_write(out / 'school.json', json.dumps(summary, indent=1) + '\n')
     files.atomic_write(out / 'school.md', school_table(runs))
     return summary
