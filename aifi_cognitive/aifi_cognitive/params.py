@@ -15,10 +15,12 @@ import dataclasses
 from aifi_msgs_py import coordination
 from aifi_msgs_py.settings import option, setting
 from aifi_cognitive.events import EventConfig, VerticalEventConfig
+from aifi_cognitive.mdp import optimistic_initial_q
 from aifi_cognitive.q_learning import ALPHA_SCHEDULES, TIE_RULES
 from aifi_cognitive.vertical import VerticalTaskConfig
 
 MODES = ('learn', 'deploy')
+CHAPTER_GAMMA = 0.3   # Figure 6.5
 VERTICAL_MODES = ('off',) + MODES
 
 
@@ -36,14 +38,16 @@ class PlannerNodeParams:
         1.0, 0.1, 10.0, 'simulated seconds between decisions', read_only=True)
     alpha: float = setting(
         0.5, 0.0, 1.0, 'learning rate of equation 6.15, in (0, 1]: 0 would never learn')
-    gamma: float = setting(0.3, 0.0, 1.0, 'discount of equation 6.15')
+    gamma: float = setting(CHAPTER_GAMMA, 0.0, 1.0, 'discount of equation 6.15')
     epsilon: float = setting(0.01, 0.0, 1.0, 'exploration rate of epsilon-greedy')
     save_every: int = setting(
         50, 0, 1_000_000, 'decisions between saves (learn); 0: only at trip ends and shutdown')
     seed: int = option(0, 'seed of epsilon-greedy', read_only=True)
     initial_q: float = option(
-        0.0, 'value of every entry of a table learned from scratch (Algorithm 6.2 line 1)',
-        read_only=True)
+        optimistic_initial_q(CHAPTER_GAMMA), 'value of every entry of a table learned from '
+        'scratch (Algorithm 6.2 line 1); default 1 / (1 - gamma) at the default gamma, the '
+        'largest discounted return (optimistic, as aifi learn-border starts): 0, a table '
+        'that knows nothing, locks in whichever action earned first', read_only=True)
     ties: str = option(
         'first', f"how the greedy choice breaks ties when learning: {', '.join(TIE_RULES)}",
         read_only=True, choices=TIE_RULES)

@@ -21,7 +21,8 @@ naming the file; a corrupt file is never overwritten. Learning
 hyperparameters default to the chapter's alpha = 0.5, gamma = 0.3,
 epsilon = 0.01 (Figure 6.5); ``initial_q``, ``ties`` and ``alpha_schedule``
 are those of :class:`~aifi_cognitive.q_learning.QLearner` (``initial_q`` only
-fills a table learned from scratch; ``alpha_schedule`` defaults to
+fills a table learned from scratch, by default optimistically as ``aifi learn-border``
+starts, :func:`~aifi_cognitive.mdp.optimistic_initial_q`; ``alpha_schedule`` defaults to
 ``visits``, alpha falling as 1/n after each entry's first update, as
 ``aifi learn-border`` learns). The node never reads the overhead camera.
 
@@ -31,7 +32,7 @@ declared once by ``behaviour_node``. The node follows it from
 ``coordination_source`` (``behaviour_node`` in its own namespace by default)
 through ``/parameter_events``, after asking it once with ``get_parameters`` at
 start-up (:class:`~aifi_msgs_py.ros_remote_params.RemoteParameters`), and uses the
-shared default (:mod:`aifi_msgs_py.coordination`, 0.25 m) until it has heard.
+shared default (:data:`aifi_msgs_py.coordination.APPOINTED_DISTANCE_DEFAULT`) until it has heard.
 
 Coordination from the cognitive layer. The node also *sets* coordination parameters on
 the coordination source, through its ``set_parameters`` service
