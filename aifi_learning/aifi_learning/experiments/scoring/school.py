@@ -62,10 +62,10 @@ class SchoolRun:
 
     def contact_kinds(self):
         """The fish-to-fish bumps by :func:`contact_kind`."""
-        tracks = {f.name: f.track for f in self.fish}
+        tracks = {f.name: (f.track or [], [o.stamp for o in f.track or []]) for f in self.fish}
         kinds = collections.Counter({kind: 0 for kind in CONTACT_KINDS})
         for t, name, other, part, other_part in self.contacts():
-            kinds[contact_kind(_pose_at(tracks[name], t), _pose_at(tracks[other], t),
+            kinds[contact_kind(_pose_at(*tracks[name], t), _pose_at(*tracks[other], t),
                                part, other_part)] += 1
         return dict(kinds)
 
@@ -91,13 +91,13 @@ def contact_kind(pose, other_pose, part, other_part):
     return 'side'
 
 
-def _pose_at(track, t):
-    """The camera sample of ``track`` (sorted by stamp) nearest ``t``; None if empty."""
+def _pose_at(track, stamps, t):
+    """The camera sample of ``track`` (``stamps`` its stamps, sorted) nearest ``t``; None if
+    the track is empty."""
     if not track:
         return None
-    i = bisect.bisect_left([o.stamp for o in track], t)
-    near = [o for o in track[max(0, i - 1):i + 1]]
-    return min(near, key=lambda o: abs(o.stamp - t))
+    i = bisect.bisect_left(stamps, t)
+    return min(track[max(0, i - 1):i + 1], key=lambda o: abs(o.stamp - t))
 
 
 def school_starts(tank, count):
