@@ -76,8 +76,10 @@ SENSOR_QOS = QosSpec(depth=10)
 # so that one running behind on a loaded machine catches up instead of losing frames (a
 # RELIABLE KEEP_LAST writer drops unacknowledged samples once its history is full: a
 # recorder process lost 30-140 of 500 frames in suite runs with a depth of 10, and 15-106
-# with 250).
-CAMERA_QOS = QosSpec(depth=1000)
+# with 250). TRANSIENT_LOCAL: a reader whose match the writer completes only after the
+# graph has started (discovery under load) is sent the frames it missed, from that history,
+# instead of losing them (183 of 500 once with depth 1000 alone).
+CAMERA_QOS = QosSpec(depth=1000, transient_local=True)
 COMMAND_QOS = QosSpec(depth=10)
 STATUS_QOS = QosSpec(depth=10)
 CLOCK_QOS = QosSpec(depth=10)
