@@ -246,3 +246,20 @@ def test_two_fish_in_one_tank_each_under_its_namespace(graph):
     assert {o.child_frame_id for o in odoms['bifi']} == {'bifi/base_link'}
     assert left[-1].range < 0.25  # aifi's left IR sees the other fish
     assert sim.sim.entry('aifi').fish.joint_targets != sim.sim.entry('bifi').fish.joint_targets
+
+
+def test_a_camera_reader_matched_late_is_sent_the_frames_it_missed(graph):
+    # A recorder or an evaluation probe in another process may be matched by the writer
+    # only after simulated time has started (discovery on a loaded machine); the camera's
+    # history is kept for it (TRANSIENT_LOCAL), so it loses no frame.
+    sim = graph.add(SimNode, namespace='aifi', parameters={'lockstep': True,
+                                                           'lockstep_timeout': 0.02})
+    assert graph.spin_until(lambda: sim.sim.time >= 1.0, 20.0)
+    probe = graph.node('late_probe')
+    stamps = []
+    probe.create_subscription(
+        Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
+        lambda m: stamps.append(convert.time_to_stamp(m.header.stamp)),
+        ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
+    assert graph.spin_until(lambda: len([s for s in stamps if s <= 1.0]) >= 24, 10.0), stamps[:5]
+    assert min(stamps) <= 0.05   # from the first frame on

@@ -339,8 +339,10 @@ class SimNode(Node):
             publishers = port.publishers
             for kind, reading in self.sim.drain(port.name):
                 # Every reading is drawn (the noise streams do not depend on who listens),
-                # but one nobody subscribes to is neither converted nor published.
-                if publishers[kind].get_subscription_count():
+                # but one nobody subscribes to is neither converted nor published; except
+                # the camera's, whose history (TRANSIENT_LOCAL) is for a reader the writer
+                # matches late.
+                if kind == 'ground_truth' or publishers[kind].get_subscription_count():
                     publishers[kind].publish(self._to_msg(port, kind, reading))
         tick = self.sim.tick // self.steps_per_tick
         if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
