@@ -70,6 +70,10 @@ _SENSOR_TOPIC = {
     'joint_states': (topics.JOINT_STATES, JointState), 'battery': (topics.BATTERY, BatteryState),
     'ground_truth': (topics.GROUND_TRUTH_ODOM, Odometry),
 }
+# Readings published even with no reader matched: a TRANSIENT_LOCAL topic's history is for
+# a reader the writer matches late (the overhead camera's, for a recorder in another process).
+_KEPT = frozenset(kind for kind, (topic, _) in _SENSOR_TOPIC.items()
+                  if topics.TOPIC_QOS[topic].transient_local)
 # Parameters that take effect at once; every other one at the next reset.
 _TIMING = {'control_rate', 'real_time_factor', 'lockstep', 'lockstep_timeout', 'marker_rate',
            'paused', 'lockstep_expect'}
@@ -339,10 +343,9 @@ class SimNode(Node):
             publishers = port.publishers
             for kind, reading in self.sim.drain(port.name):
                 # Every reading is drawn (the noise streams do not depend on who listens),
-                # but one nobody subscribes to is neither converted nor published; except
-                # the camera's, whose history (TRANSIENT_LOCAL) is for a reader the writer
-                # matches late.
-                if kind == 'ground_truth' or publishers[kind].get_subscription_count():
+                # but one nobody subscribes to is neither converted nor published, unless
+                # its topic keeps a history for late readers (_KEPT).
+                if kind in _KEPT or publishers[kind].get_subscription_count():
                     publishers[kind].publish(self._to_msg(port, kind, reading))
         tick = self.sim.tick // self.steps_per_tick
         if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
