@@ -17,6 +17,7 @@ setup(
     # (namespace) folder at the repository root when that is the cwd.
     package_dir={'': '.'},
     data_files=data_files,
+    package_data={package_name: ['fastdds_profiles.xml']},
     install_requires=['setuptools'],
     zip_safe=True,
     author='Aifi developers',

@@ -80,15 +80,12 @@ def test_same_seed_gives_bit_identical_trajectories_composed_and_as_processes(
         assert len(common) >= frames / 4, f'{name}: {len(common)} frames in common'
         difference = _first_difference(reference, runs[name])
         assert difference is None, f'processes 1 and {name} differ first at {difference}'
-    # Every frame: the recorder is up before the first tick (within one frame, for the frame
-    # of tick 0). A known open bug: a recorder process sometimes loses frames in the middle
-    # of a run on a loaded machine (271 and 317 of 500 in two CI runs, with the whole start
-    # and end recorded; CHANGELOG, session 10). Shown as an expected failure, after the
-    # trajectories were found identical on the frames there are, until it is mended.
-    # (Once the frames lost were the last 5 s: the recorder behind when it was stopped.)
-    short = {name: f'{len(track)} frames, to {max(track) * 1e-9:.2f} s'
-             for name, track in runs.items()
-             if len(track) < frames - 1 or max(track) < (SIM_S - 0.1) * 1e9}
-    if short:
-        pytest.xfail(f'known recorder frame loss of {frames:g} camera frames over {SIM_S:g} s: '
-                     f'{short}')
+    # Every frame, from the first tick to the last: the recorder is up before the first tick
+    # (within one frame, for the frame of tick 0); a frame the transport dropped on the way
+    # is sent again within the run (the writers' 100 ms heartbeat, aifi_msgs_py.env), and
+    # the last ones reach the recorder before it is told to stop (the writer waits for its
+    # readers' acknowledgements, the launcher stops the recorder last, and the recorder
+    # writes what is still queued for it).
+    for name, track in runs.items():
+        assert len(track) >= frames - 1, f'{name}: {len(track)} of {frames:g} camera frames'
+        assert max(track) >= (SIM_S - 0.1) * 1e9, f'{name}: ends at {max(track) * 1e-9:.2f} s'

@@ -339,8 +339,9 @@ def test_stop_escalates_to_sigterm_and_sigkill_and_a_self_ended_process_is_repor
 
 
 def test_stop_tells_the_simulator_first_and_a_recorder_last(tmp_path):
-    """The recorder gets its SIGINT once the other nodes are gone: it may run behind the
-    graph, and what it has not yet taken from its subscriptions would be lost."""
+    """The recorder gets its SIGINT once the other nodes are gone, also when the simulator
+    takes longer than ``first_grace`` to go (it waits for its readers' acknowledgements):
+    a recorder told before that would close its bag without the samples still coming."""
     from aifi_learning.launch.config import NodeSpec
     from aifi_learning.launch.supervisor import Supervisor
     supervisor = Supervisor(tmp_path, say=lambda *_: None)
@@ -348,16 +349,20 @@ def test_stop_tells_the_simulator_first_and_a_recorder_last(tmp_path):
     script = ('import signal, sys, time\n'
               'def stop(*_):\n'
               f'    open({str(stamp)!r}, "a").write(sys.argv[1] + "\\n")\n'
-              '    time.sleep(0.2)\n'
+              '    time.sleep(float(sys.argv[2]))\n'
+              f'    open({str(stamp)!r}, "a").write(sys.argv[1] + "-gone\\n")\n'
               '    sys.exit(0)\n'
               'signal.signal(signal.SIGINT, stop)\n'
               'print("ready", flush=True)\n'
               'time.sleep(60)\n')
-    for name in ('bag_recorder', 'sim_node', 'planner_node'):
-        supervisor.start(NodeSpec(name, '/t'), [sys.executable, '-c', script, name])
+    for name, takes in (('bag_recorder', 0.2), ('sim_node', 1.6), ('planner_node', 0.2)):
+        supervisor.start(NodeSpec(name, '/t'), [sys.executable, '-c', script, name, str(takes)])
     time.sleep(1.0)
-    supervisor.stop(sigint_grace=3.0, sigterm_grace=0.5, last=('bag_recorder',))
-    assert stamp.read_text().split() == ['sim_node', 'planner_node', 'bag_recorder']
+    supervisor.stop(sigint_grace=4.0, sigterm_grace=0.5, first_grace=1.0,
+                    last=('bag_recorder',))
+    assert stamp.read_text().split() == ['sim_node', 'planner_node', 'planner_node-gone',
+                                         'sim_node-gone', 'bag_recorder', 'bag_recorder-gone']
+
 
 def test_every_node_gets_the_params_file_then_the_launchers_settings():
     from aifi_learning.launch.config import LaunchConfig, graph_specs, node_command

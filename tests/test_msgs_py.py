@@ -1,11 +1,13 @@
 """aifi_msgs_py: names, enums and the dataclass <-> message converters."""
 
 import math
+import os
+from pathlib import Path
 
 import pytest
 
 from aifi_msgs_py import angles, convert, enums, readings, topics
-from aifi_msgs_py.env import confine_dds
+from aifi_msgs_py.env import FASTDDS_PROFILES, FASTDDS_PROFILES_VARIABLE, confine_dds
 
 
 def test_confine_dds_defaults_to_localhost_and_a_user_setting_wins():
@@ -14,6 +16,51 @@ def test_confine_dds_defaults_to_localhost_and_a_user_setting_wins():
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
     env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
     assert confine_dds(env) == 'SUBNET'
+
+
+def test_confine_dds_points_fast_dds_at_the_projects_profiles_and_a_users_file_wins():
+    env = {}
+    confine_dds(env)
+    assert env[FASTDDS_PROFILES_VARIABLE] == str(FASTDDS_PROFILES)
+    assert FASTDDS_PROFILES.is_file()
+    env = {FASTDDS_PROFILES_VARIABLE: '/lab/own.xml'}
+    confine_dds(env)
+    assert env[FASTDDS_PROFILES_VARIABLE] == '/lab/own.xml'
+
+
+def test_fast_dds_takes_the_projects_profiles_file_without_complaint():
+    """A profiles file Fast DDS cannot parse is ignored with errors on stderr (an element
+    misnamed: 'Invalid element found into writerTimesType'), leaving the 3 s heartbeat."""
+    import subprocess
+    import sys
+    from rostest_utils import ros_subprocess_env
+    script = ('from aifi_msgs_py.env import confine_dds\n'
+              'confine_dds()\n'
+              'import rclpy\n'
+              'from rclpy.context import Context\n'
+              'from std_msgs.msg import String\n'
+              'ctx = Context(); rclpy.init(context=ctx)\n'
+              'node = rclpy.create_node("profile_probe", context=ctx)\n'
+              'node.create_publisher(String, "probe", 10)\n'
+              'node.destroy_node(); rclpy.shutdown(context=ctx)\n'
+              'print("done")\n')
+    env = {k: v for k, v in ros_subprocess_env().items() if k != FASTDDS_PROFILES_VARIABLE}
+    result = subprocess.run([sys.executable, '-c', script], env=env, capture_output=True,
+                            text=True, timeout=60)
+    output = result.stdout + result.stderr   # Fast DDS logs its errors on stdout
+    assert result.returncode == 0 and result.stdout.strip().endswith('done'), output
+    assert 'Error' not in output, output
+    # the counterfactual: the checker sees a file Fast DDS refuses
+    bad = FASTDDS_PROFILES.read_text().replace('heartbeatPeriod', 'heartbeat_period')
+    bad_file = Path(env.get('TMPDIR', '/tmp')) / f'aifi-bad-profiles-{os.getpid()}.xml'
+    bad_file.write_text(bad)
+    try:
+        env[FASTDDS_PROFILES_VARIABLE] = str(bad_file)
+        result = subprocess.run([sys.executable, '-c', script], env=env, capture_output=True,
+                                text=True, timeout=60)
+    finally:
+        bad_file.unlink()
+    assert 'Error parsing' in result.stdout + result.stderr
 
 
 def test_topic_names_are_relative_except_clock_and_every_topic_has_a_qos():

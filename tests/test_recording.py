@@ -23,7 +23,8 @@ from aifi_learning.recording.bag_writer import (
     RecordingError,
     read_bag_summary,
 )
-from aifi_learning.recording.recorder_node import BagRecorderNode
+from aifi_learning.recording.recorder_node import QUEUE_DEPTH, BagRecorderNode
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
@@ -166,10 +167,10 @@ def recorded(tmp_path_factory, ros_domain_id):
                                 some.recorded_topics == {'/aifi/imu', '/clock'}, 10.0)
         sim.set_parameters([Parameter('paused', value=False)])
         graph.spin_until_sim_time(SECONDS, timeout_sec=60.0)
-        counts = {'all': everything.counts, 'some': some.counts}
         assert not paths['all'].exists()  # still being written, under the temporary name
-    # leaving the graph destroyed the recorders: the bags are closed and in place
-    return paths, counts
+    # leaving the graph destroyed the recorders: the bags are closed and in place, with
+    # what was still queued for them when they stopped
+    return paths, {'all': everything.counts, 'some': some.counts}
 
 
 def test_the_bag_is_mcap_with_every_topic_and_its_type(recorded):
@@ -247,6 +248,26 @@ def test_a_topic_that_appears_later_is_recorded(tmp_path, ros_domain_id):
         assert graph.spin_until(lambda: recorder.counts.get('/late_news') == 5, 10.0)
     _, messages, _ = read_back(out)
     assert [m.data for _, m in messages['/late_news']] == [f'news {i}' for i in range(5)]
+
+
+def test_messages_still_queued_when_the_recorder_stops_are_written(tmp_path, ros_domain_id):
+    """A recorder behind the graph is told to stop with messages delivered to it but not yet
+    taken (the end of a fast lockstep run): they are in the bag, none lost."""
+    out = tmp_path / 'behind'
+    sent = 300   # under the recorder's queue depth, so the middleware keeps every one
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        publisher = graph.node('talker').create_publisher(String, '/news', QUEUE_DEPTH)
+        recorder = graph.add(BagRecorderNode, parameters={'output': str(out)})
+        assert '/news' in recorder.recorded_topics
+        assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+        for i in range(sent):
+            publisher.publish(String(data=f'news {i}'))
+        # Delivered to the recorder's queue, never spun: nothing taken yet.
+        assert publisher.wait_for_all_acked(Duration(seconds=10.0))
+        assert recorder.counts['/news'] == 0
+        assert recorder.close() == out
+    _, messages, _ = read_back(out)
+    assert [m.data for _, m in messages['/news']] == [f'news {i}' for i in range(sent)]
 
 
 def test_the_node_refuses_an_existing_bag_and_leaves_it_untouched(tmp_path, ros_domain_id):

@@ -64,6 +64,7 @@ import tempfile
 import threading
 import time
 
+from aifi_msgs_py.env import confine_dds
 from aifi_sim.config import FishConfig
 from aifi_sim.tail_beat import TailBeat
 from aifi_sim.world import Simulator
@@ -96,7 +97,7 @@ _PIDS = re.compile(r"pids (\{.*\})")
 
 def _ros_env(domain_id):
     env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    confine_dds(env)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env

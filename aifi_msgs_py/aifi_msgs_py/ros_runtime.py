@@ -21,6 +21,7 @@ import re
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 import rclpy
@@ -29,8 +30,10 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from aifi_msgs_py.env import confine_dds
+from aifi_msgs_py.topics import DELIVERY_WAIT_S
 
 EXECUTORS = ('events', 'single')
+_EVERY_NODES_TOPICS = ('/rosout', '/parameter_events')
 
 
 def make_executor(kind='events', context=None):
@@ -223,6 +226,38 @@ def start_error(exc, argv):
     return f'{text} (from {source})' if source else text
 
 
+def wait_until_delivered(nodes, timeout_s=DELIVERY_WAIT_S):
+    """Wait, at most ``timeout_s`` wall seconds in all, until every reliable reader has
+    acknowledged what ``nodes`` published; return the topics still unacknowledged then.
+
+    What a process does before it destroys its nodes. A reader in another process on a
+    loaded machine (a recorder behind a lockstep run) may miss samples on the way; the
+    writer repairs the gaps from its history at its next heartbeat, a second or two later.
+    A writer destroyed first takes the samples with it: the reader never has them
+    (a bag's camera track with seconds missing, in the middle or at the end of a run).
+    Each topic still unacknowledged at the deadline is named in a warning.
+    """
+    from rclpy.duration import Duration
+    from rclpy.qos import ReliabilityPolicy
+    deadline = time.monotonic() + timeout_s
+    late = []
+    for node in nodes:
+        if not node.context.ok():
+            continue
+        for publisher in node.publishers:
+            if publisher.qos_profile.reliability != ReliabilityPolicy.RELIABLE or \
+                    publisher.topic_name in _EVERY_NODES_TOPICS:
+                continue   # best effort: nothing is acknowledged; logs: not a node's output
+            left = max(deadline - time.monotonic(), 0.0)
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(publisher.topic_name)
+    if late:
+        nodes[0].get_logger().warning(
+            f'not every reader had what was published on {late} {timeout_s:g} s after the '
+            'stop: the rest is lost to them')
+    return late
+
+
 def _stop_on_signals(stop, signals=(signal.SIGINT, signal.SIGTERM)):
     """Make ``signals`` set ``stop`` (instead of rclpy's handler, which shuts the context
     down at once, under a callback that may be publishing: with rclpy 7.1.6's
@@ -285,6 +320,8 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if nodes:
+            wait_until_delivered(nodes)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -70,6 +70,11 @@ class QosSpec:
     transient_local: bool = False
 
 
+# Wall seconds a stopping process waits for its RELIABLE readers to acknowledge what it
+# published (aifi_msgs_py.ros_runtime.wait_until_delivered): a gap a reader missed is
+# repaired only at the writer's next heartbeat, and dies with the writer.
+DELIVERY_WAIT_S = 3.0
+
 SENSOR_QOS = QosSpec(depth=10)
 # The overhead camera is for evaluation and recording, often by another process: 40 s of
 # frames (the recorder's own queue, aifi_learning.recording.recorder_node.QUEUE_DEPTH),

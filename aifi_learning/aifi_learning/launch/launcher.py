@@ -28,11 +28,14 @@ and ``/clock`` (for ``--duration``, in simulated seconds, and the real-time
 factor it reports).
 
 Shutdown: Ctrl-C (SIGINT, or SIGTERM, to the launcher), or the end of
-``--duration``, sends SIGINT to every node process, then SIGTERM after
-:data:`~aifi_learning.launch.supervisor.SIGINT_GRACE` s and SIGKILL after
-:data:`~aifi_learning.launch.supervisor.SIGTERM_GRACE` s more, so that
-every node is gone within 5 s; exit status 0 (sim_node is paused and stopped first,
-so the controllers are idle when they get SIGINT). Should the launcher itself
+``--duration``, sends SIGINT to every node process (sim_node first, a recorder once
+the others are gone), then SIGTERM to a node still running
+:data:`~aifi_learning.launch.supervisor.SIGINT_GRACE` s after its SIGINT and SIGKILL
+:data:`~aifi_learning.launch.supervisor.SIGTERM_GRACE` s later; exit status 0 (sim_node
+is paused and stopped first, so the controllers are idle when they get SIGINT). Each
+node waits up to :data:`~aifi_msgs_py.topics.DELIVERY_WAIT_S` s, before it exits, for
+its readers to acknowledge what it published, so that a recorder has the run's last
+ticks. Should the launcher itself
 be killed, Linux sends every node SIGTERM (``PR_SET_PDEATHSIG``): none is left
 behind. Each node runs in a session of its own, so a terminal's Ctrl-C reaches
 the launcher only, which forwards it. A node that exits on its own
@@ -79,6 +82,8 @@ import signal
 import sys
 import time
 from pathlib import Path
+
+from aifi_msgs_py.env import confine_dds
 
 from aifi_learning.launch.config import (DEFAULT_STARTUP_TIMEOUT, PLANNER_MODES, PROG, RECORDER,
                                          RECORDER_MODULE, config_from_args, graph_specs)
@@ -158,7 +163,6 @@ def _run_loop(watcher, config, stop, check, say):
 def run_processes(config, stop, say=_say, echo=_echo):
     """The graph as one process per node. Returns the exit status."""
     import rclpy
-    from aifi_msgs_py.env import confine_dds
     from aifi_msgs_py.ros_runtime import make_executor
     from rclpy.context import Context
 
@@ -337,7 +341,7 @@ def run(args):
     except ValueError as exc:   # LaunchError, TankFileError
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 2
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')   # children inherit
+    confine_dds()   # children inherit
     Path(config.log_dir).mkdir(parents=True, exist_ok=True)
     _say(f'{len(config.namespaces)} fish {config.namespaces} in '
          f'{config.tank or "the built-in tank"}, {"composed" if config.composed else "processes"}'

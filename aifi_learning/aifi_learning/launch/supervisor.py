@@ -16,9 +16,14 @@ import threading
 import time
 from pathlib import Path
 
+from aifi_msgs_py.env import confine_dds
+from aifi_msgs_py.topics import DELIVERY_WAIT_S
+
 from aifi_learning.launch.config import node_command
 
-SIGINT_GRACE = 3.0      # wall s after SIGINT before SIGTERM
+# wall s after SIGINT before SIGTERM: a node's wait for its readers' acknowledgements
+# (aifi_msgs_py.topics.DELIVERY_WAIT_S) and its shutdown after it
+SIGINT_GRACE = DELIVERY_WAIT_S + 2.0
 SIGTERM_GRACE = 1.0     # wall s after SIGTERM before SIGKILL
 TAIL_LINES = 20         # last lines of each node's output kept in memory
 
@@ -127,7 +132,7 @@ class Supervisor:
         self.log_dir = Path(log_dir)
         self.params_file = params_file
         self.env = dict(os.environ if env is None else env)
-        self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        confine_dds(self.env)
         self.env.setdefault('PYTHONUNBUFFERED', '1')
         self.env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
         self.env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
@@ -158,16 +163,18 @@ class Supervisor:
     def stop(self, sigint_grace=SIGINT_GRACE, sigterm_grace=SIGTERM_GRACE, first=('sim_node',),
              first_grace=1.0, last=()):
         """SIGINT every node still running, ``first`` (the simulator) ahead of the others and
-        ``last`` (a recorder) after them; SIGTERM to those left ``sigint_grace`` s after the
-        first SIGINT, SIGKILL ``sigterm_grace`` s later. Returns the wall seconds until all
-        were gone.
+        ``last`` (a recorder) once they are gone; SIGTERM to a node still running
+        ``sigint_grace`` s after its SIGINT, SIGKILL ``sigterm_grace`` s later. Returns the
+        wall seconds until all were gone.
 
         The simulator goes first (the others get SIGINT once it is gone, or after
         ``first_grace`` s): with ``/clock`` stopped the controllers are idle when they
         are told to stop, instead of in the middle of a tick. A recorder goes last, once
-        the others are gone (or ``first_grace`` s after them): on a loaded machine it runs
-        behind the graph, and what it has not yet taken from its subscriptions when it is
-        told to stop is lost (a lockstep run's last second of camera frames was).
+        every other node has exited (or ``sigint_grace`` s after they were told): on a
+        loaded machine it runs behind the graph, and a writer waits, before it exits, until
+        its readers have acknowledged what it published
+        (:data:`~aifi_msgs_py.topics.DELIVERY_WAIT_S`); a recorder told to stop
+        before that would close its bag without the repaired samples.
         """
         started = time.monotonic()
         for process in self.processes:
@@ -176,18 +183,25 @@ class Supervisor:
         def wait(processes, until):
             while time.monotonic() < until and any(p.poll() is None for p in processes):
                 time.sleep(0.02)
+
+        def interrupt(processes):
+            for process in processes:
+                if process.poll() is None:
+                    process.send(signal.SIGINT)
+            return time.monotonic()
         leading = [p for p in self.processes if p.spec.name in first and p.poll() is None]
-        for process in leading:
-            process.send(signal.SIGINT)
-        wait(leading, started + min(first_grace, sigint_grace))
         trailing = [p for p in self.processes if p.spec.name in last and p not in leading]
         middle = [p for p in self.processes if p not in leading and p not in trailing]
-        for process in middle:
-            process.send(signal.SIGINT)
-        wait(middle, time.monotonic() + min(first_grace, sigint_grace))
-        for process in trailing:
-            process.send(signal.SIGINT)
-        wait(self.processes, started + sigint_grace)
+        told = {}
+        told['leading'] = interrupt(leading)
+        wait(leading, told['leading'] + min(first_grace, sigint_grace))
+        told['middle'] = interrupt(middle)
+        wait(leading + middle, told['leading'] + sigint_grace)
+        told['trailing'] = interrupt(trailing)
+        deadline = {id(p): told[group] + sigint_grace
+                    for group, ps in (('leading', leading), ('middle', middle),
+                                      ('trailing', trailing)) for p in ps}
+        wait(self.processes, max(deadline.values(), default=started))
         for sig, grace in ((signal.SIGTERM, sigterm_grace), (signal.SIGKILL, 5.0)):
             running = [p for p in self.processes if p.poll() is None]
             if not running:

@@ -52,6 +52,13 @@ first ``/clock`` (a recorder joining a running graph) are held and written
 at the first simulated time it hears, not at 0; should no ``/clock`` ever
 come, at 0 when the bag is closed, with a warning.
 
+Stopping. Told to stop (``close``, ``destroy_node``, SIGINT or SIGTERM), the
+recorder first takes and writes every message still queued for it (a recorder
+behind the graph has up to :data:`QUEUE_DEPTH` per topic), then closes the bag.
+Messages the middleware reports lost before they reached it (the ``message_lost``
+event: a gap its writer could no longer fill) cannot be in the bag; they are
+counted per topic (``lost``) and named in a warning, at once and on closing.
+
 Exit status (the process): 0 with the bag finished, 1 when it was lost (a
 write or the finish failed: the disk full) or the node could not start.
 
@@ -93,6 +100,7 @@ import sys
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as RosClock
@@ -190,6 +198,7 @@ class BagRecorderNode(Node):
         self.failure = None   # the OSError that lost the bag (disk full, ...), if one did
         self._recording = {}  # topic -> Subscription
         self._skipped = set()  # topics warned about once and left out
+        self.lost = {}         # topic -> messages the middleware reports lost on the way
         self._held = []        # (topic, msgtype, data) taken before the first /clock
         self._time_known = not self.get_parameter('use_sim_time').value
         self._first_clock_ns = 0
@@ -261,7 +270,17 @@ class BagRecorderNode(Node):
             self.writer.add_topic(topic, msgtype, [qos_from_profile(p) for p in offered])
             self._recording[topic] = self.create_subscription(
                 msg_class, topic, self._receiver(topic, msgtype), subscription_qos(offered),
-                raw=True)
+                raw=True, event_callbacks=SubscriptionEventCallbacks(
+                    message_lost=lambda info, topic=topic: self._on_lost(topic, info)))
+
+    def _on_lost(self, topic, info):
+        # The middleware's count of samples that never reached this reader (a gap a
+        # writer could no longer fill): they cannot be in the bag, so it says so.
+        if info.total_count_change <= 0:
+            return
+        self.lost[topic] = self.lost.get(topic, 0) + int(info.total_count_change)
+        self.get_logger().warning(f'{topic}: {self.lost[topic]} messages lost before they '
+                                  'reached the recorder', throttle_duration_sec=1.0)
 
     def _skip(self, topic, why):
         self._skipped.add(topic)
@@ -312,6 +331,9 @@ class BagRecorderNode(Node):
         """Stop recording and finish the bag; return its path (None when it failed)."""
         if self.writer.closed:
             return self.bag_path
+        taken_late = self._drain()
+        if taken_late:
+            self._say('info', f'{taken_late} messages still queued when told to stop: written')
         for subscription in self._recording.values():
             self.destroy_subscription(subscription)
         self.destroy_timer(self._discovery_timer)
@@ -336,7 +358,33 @@ class BagRecorderNode(Node):
             return None
         self._say('info', f'bag {self.bag_path}: {total} messages on '
                           f'{len(self.writer.counts)} topics')
+        if self.lost:
+            self._say('warn', f'messages lost before they reached the recorder: {self.lost}')
         return self.bag_path
+
+    def _drain(self):
+        """Take and write what every subscription still holds; return how many.
+
+        A recorder on a loaded machine runs behind a lockstep graph: when it is told to stop,
+        its subscriptions' queues still hold up to :data:`QUEUE_DEPTH` messages each that
+        the middleware has delivered and acknowledged, so their writers may have dropped
+        them: not taken, they would be lost with the process. Taken here the way an
+        executor takes them, oldest first, and written by the topic's own callback (receive
+        time: the clock as it stands, the last ``/clock`` heard).
+        """
+        if not self.context.ok():
+            return 0   # a context shut down elsewhere: its handles cannot be taken from
+        taken = 0
+        for subscription in self._recording.values():
+            while not self.writer.closed:
+                with subscription.handle:
+                    message = subscription.handle.take_message(subscription.msg_type,
+                                                               subscription.raw)
+                if message is None:
+                    break
+                subscription.callback(message[0])
+                taken += 1
+        return taken
 
     @property
     def exit_status(self):

@@ -26,6 +26,8 @@ import sys
 import threading
 import time
 
+from aifi_msgs_py.env import confine_dds
+
 SIM_MODULE = 'aifi_sim.sim_node'
 # Every pair's fish has the same name inside its simulator: the name keys the fish's noise
 # streams, so run j (seed j) measures the same on every pair.
@@ -69,7 +71,7 @@ class PairProcesses:
         self.respawn, self.log = respawn, log
         self.output = output if output is not None else subprocess.DEVNULL
         self.env = dict(os.environ if env is None else env)
-        self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        confine_dds(self.env)
         self.env.setdefault('PYTHONUNBUFFERED', '1')
         self.commands = {}
         for ns in namespaces:
