@@ -23,7 +23,8 @@ RUN_TIMEOUT_S = 120.0  # wall seconds a run may take (bring-up included; 2 busy 
 
 
 def _track(tmp_path, *args):
-    """{stamp (ns): (x, y, z, qz, qw, vx, vy, wz)} of the fish's camera over one launch.
+    """({stamp (ns): (x, y, z, qz, qw, vx, vy, wz)}, delivery warnings) of one launch: the
+    fish's camera track and what its nodes said about messages lost on the way.
 
     Read from the launch's own recording (``--record``): the launcher has the recorder
     subscribed before simulated time starts, so no frame is missed however fast the graph
@@ -53,7 +54,16 @@ def _track(tmp_path, *args):
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             track[stamp] = (p.position.x, p.position.y, p.position.z, p.orientation.z,
                             p.orientation.w, t.linear.x, t.linear.y, t.angular.z)
-    return track
+    return track, _delivery_warnings(tmp_path / 'logs')
+
+
+def _delivery_warnings(log_dir):
+    """What the nodes said about messages that did not reach a reader (the recorder's
+    ``lost``, a writer's ``not every reader``): the first thing to read when frames are
+    missing."""
+    return [line for log in sorted(log_dir.glob('*.log'))
+            for line in log.read_text(errors='replace').splitlines()
+            if 'lost' in line or 'not every reader' in line]
 
 
 def _first_difference(a, b):
@@ -65,13 +75,16 @@ def _first_difference(a, b):
 
 def test_same_seed_gives_bit_identical_trajectories_composed_and_as_processes(
         ros_domain_id, tmp_path):
-    runs = {'processes 1': _track(tmp_path / 'p1'),
-            'processes 2': _track(tmp_path / 'p2'),
-            'composed': _track(tmp_path / 'c', '--composed')}
+    recorded = {'processes 1': _track(tmp_path / 'p1'),
+                'processes 2': _track(tmp_path / 'p2'),
+                'composed': _track(tmp_path / 'c', '--composed')}
+    runs = {name: track for name, (track, _) in recorded.items()}
+    said = {name: warnings for name, (_, warnings) in recorded.items() if warnings}
     reference = runs['processes 1']
     frames = SIM_S * CAMERA_HZ
     for name, track in runs.items():
-        assert len(track) >= frames / 2, f'{name}: only {len(track)} camera frames'
+        assert len(track) >= frames / 2, \
+            f'{name}: only {len(track)} camera frames; the nodes said: {said}'
     moved = abs(reference[max(reference)][0] - reference[min(reference)][0]) + \
         abs(reference[max(reference)][1] - reference[min(reference)][1])
     assert moved > 0.2, 'the fish did not swim'
@@ -87,5 +100,7 @@ def test_same_seed_gives_bit_identical_trajectories_composed_and_as_processes(
     # readers' acknowledgements, the launcher stops the recorder last, and the recorder
     # writes what is still queued for it).
     for name, track in runs.items():
-        assert len(track) >= frames - 1, f'{name}: {len(track)} of {frames:g} camera frames'
-        assert max(track) >= (SIM_S - 0.1) * 1e9, f'{name}: ends at {max(track) * 1e-9:.2f} s'
+        assert len(track) >= frames - 1, \
+            f'{name}: {len(track)} of {frames:g} camera frames; the nodes said: {said}'
+        assert max(track) >= (SIM_S - 0.1) * 1e9, \
+            f'{name}: ends at {max(track) * 1e-9:.2f} s; the nodes said: {said}'
