@@ -496,6 +496,37 @@ def test_follow_wall_turns_toward_a_lost_wall_then_searches_straight_on():
     assert follow(late, 0.5, p) is P.CRUISE_STRAIGHT and follow.wall is None
 
 
+def test_follow_wall_veers_right_a_bounded_angle_for_a_wall_met_at_an_angle_and_lost():
+    """Figure 6.7's search after a wall met from open water: the reflex's turn carried the
+    fish past the wall's direction, so it is to the right; veered for at most
+    oblique_search from the heading at the loss, then straight on."""
+    p = default_params()['follow_wall']
+    follow = behaviours.FollowWall()
+    follow(seen(right=0.3, yaw=0.5), 0.0, p, oblique=True)     # seen once, at an angle
+    assert follow(seen(t=0.1, yaw=0.5), 0.1, p) is P.CRUISE_VEER_RIGHT   # lost: searched
+    assert follow(seen(t=0.2, yaw=0.5 - p.oblique_search + 0.05), 0.2, p) is \
+        P.CRUISE_VEER_RIGHT
+    assert follow(seen(t=0.3, yaw=0.5 - p.oblique_search - 0.05), 0.3, p) is \
+        P.CRUISE_STRAIGHT                                        # the bound: straight on
+    # Seen again and lost again: a new search, from the new heading.
+    follow(seen(right=0.3, t=0.4, yaw=0.0), 0.4, p)
+    assert follow(seen(t=0.5, yaw=0.0), 0.5, p) is P.CRUISE_VEER_RIGHT
+    # Long unseen: not near, straight on.
+    late = seen(right=0.3, t=0.0)
+    late.add_ir('right', 0.5 + p.search_after + 0.1, 0.4)
+    late.add_imu(0.5 + p.search_after + 0.1, 0.0)
+    assert follow(late, 0.6, p) is P.CRUISE_STRAIGHT
+    # Not searched with oblique_search 0: straight on at once, as before it existed.
+    off = dataclasses.replace(p, oblique_search=0.0)
+    follow = behaviours.FollowWall()
+    follow(seen(right=0.3, yaw=0.5), 0.0, off, oblique=True)
+    assert follow(seen(t=0.1, yaw=0.5), 0.1, off) is P.CRUISE_STRAIGHT
+    # A wall whose direction is known is turned toward (tight), not veered for.
+    follow = behaviours.FollowWall()
+    follow(seen(right=0.3), 0.0, p, wall=0.0)
+    assert follow(seen(t=0.1), 0.1, p) is P.CRUISE_TURN_RIGHT
+
+
 def test_follow_wall_in_open_water_finds_a_wall_instead_of_circling():
     fish = InProcessFish(start=FishSetup(x=1.5, y=1.0, yaw=0.3, depth=0.5), seed=2)
     fish.select('follow_wall')

@@ -309,6 +309,16 @@ class FollowWall:
     within ``search_after`` seconds (more than half a circle) it is not
     near: swim straight on to find one (the reflex turns at what is ahead),
     rather than circle in open water for ever.
+
+    A wall met at an angle (its direction unknown, ``oblique``) and lost
+    again is searched for as the chapter's Figure 6.7 does after the sharp
+    turn, by cruising right: the reflex's turn from it carries the fish on
+    past the wall's direction (by 30-45 deg in the worst trips of the
+    learning criterion), and swimming straight on then crosses the tank. The
+    veer is bounded: at most ``oblique_search`` rad right of the heading at
+    the loss, and within ``search_after`` s of the last sight; past that it
+    swims straight on as above. (A tight turn, or no bound, pointed the fish
+    into the wall it looked for: more bumps over the tank matrix.)
     """
 
     def __init__(self):
@@ -320,6 +330,7 @@ class FollowWall:
         self.straight_since = None   # since when the tail has been straight
         self.oblique = False         # the wall was met at an angle: its direction unknown
         self.trim = 0.0              # the swing bound's centre, from the wall's direction (rad)
+        self.lost_heading = None     # compass when a wall met at an angle was lost (rad)
 
     def following(self, seen, now, p):
         """The direction of the wall being followed, if the fish has been following it
@@ -340,7 +351,7 @@ class FollowWall:
         previous, self.last = self.last, now
         if previous is None or now - previous > 0.5:   # another behaviour had the tail
             self.wall, self.known, self.straight_since = None, False, now
-            self.oblique, self.trim = False, 0.0
+            self.oblique, self.trim, self.lost_heading = False, 0.0, None
             previous = now
         if wall is not None:
             self.wall, self.known, self.since, self.trim = wall, True, now, 0.0
@@ -352,12 +363,23 @@ class FollowWall:
         if not seen.sees('right'):
             if self.wall is not None and seen.unseen_for('right') > p.search_after:
                 self.wall, self.known = None, False
+            if self.wall is None and self.oblique:
+                if self.lost_heading is None:
+                    self.lost_heading = seen.yaw
+                if wrap(self.lost_heading - seen.yaw) < p.oblique_search and \
+                        seen.unseen_for('right') < p.search_after:
+                    # Met at an angle and lost again: the turn from it carried the fish on
+                    # past the wall's direction, so the wall is to the right (Figure 6.7).
+                    # A veer, bounded: a tight turn, or an unbounded one, points the fish
+                    # into the wall it looks for.
+                    return P.CRUISE_VEER_RIGHT
             # (the compass as it is, not its beat average: a tight turn outruns the average)
             if self.wall is None or wrap(seen.yaw - self.wall) < -p.max_swing:
                 # No wall known (open water), or pointing back at the one just lost:
                 # straight on until one is seen (the reflex turns at what is ahead).
                 return P.CRUISE_STRAIGHT
             return P.CRUISE_TURN_RIGHT
+        self.lost_heading = None
         if self.wall is None and not self.oblique:
             # First sight: taken as parallel until straight swimming lets the IR rate tell.
             self.wall, self.known, self.learnt, self.since = heading, False, 0.0, now

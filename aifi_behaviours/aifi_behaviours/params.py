@@ -56,6 +56,9 @@ class FollowWallParams:
     speed: float = setting(
         0.245, 0.05, 1.0, 'swimming speed assumed when the right IR rate is read as the angle '
         'of the course to the wall (m/s; the cruise speed: the fish cannot measure its own)')
+    oblique_search: float = setting(
+        0.8, 0.0, 3.0, 'how far right a wall met at an angle and lost again is searched for, '
+        'from the heading at the loss (rad; 0: not searched, the fish swims straight on)')
     search_after: float = setting(
         6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '
         'turning toward it and swims straight on to find one (a full cruise turn takes ~10 s)')

@@ -52,6 +52,8 @@
       max_swing: 0.15
       # largest trim of the swing bound's centre (rad): the crab angle of a current across the wall at the cruise speed, asin(0.05 / 0.245) = 0.21 rad for 5 cm/s, with room for a wrong wall estimate [0, 1.5]
       max_trim: 0.8
+      # how far right a wall met at an angle and lost again is searched for, from the heading at the loss (rad; 0: not searched, the fish swims straight on) [0, 3]
+      oblique_search: 0.8
       # seconds without the wall on the right after which follow-wall stops turning toward it and swims straight on to find one (a full cruise turn takes ~10 s) [0.5, 60]
       search_after: 6.0
       # seconds of straight swimming after a veer before the heading is taken for the course: the crab dies out and the head weathervanes back meanwhile [0, 10]
