@@ -232,7 +232,8 @@ def wait_until_delivered(nodes, timeout_s=DELIVERY_WAIT_S):
 
     What a process does before it destroys its nodes. A reader in another process on a
     loaded machine (a recorder behind a lockstep run) may miss samples on the way; the
-    writer repairs the gaps from its history at its next heartbeat, a second or two later.
+    writer repairs the gaps from its history at its next heartbeat (every 100 ms with the
+    project's Fast DDS profile, :mod:`aifi_msgs_py.env`; every 3 s with Fast DDS's own).
     A writer destroyed first takes the samples with it: the reader never has them
     (a bag's camera track with seconds missing, in the middle or at the end of a run).
     Each topic still unacknowledged at the deadline is named in a warning.

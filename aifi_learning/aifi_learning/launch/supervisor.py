@@ -192,16 +192,12 @@ class Supervisor:
         leading = [p for p in self.processes if p.spec.name in first and p.poll() is None]
         trailing = [p for p in self.processes if p.spec.name in last and p not in leading]
         middle = [p for p in self.processes if p not in leading and p not in trailing]
-        told = {}
-        told['leading'] = interrupt(leading)
-        wait(leading, told['leading'] + min(first_grace, sigint_grace))
-        told['middle'] = interrupt(middle)
-        wait(leading + middle, told['leading'] + sigint_grace)
-        told['trailing'] = interrupt(trailing)
-        deadline = {id(p): told[group] + sigint_grace
-                    for group, ps in (('leading', leading), ('middle', middle),
-                                      ('trailing', trailing)) for p in ps}
-        wait(self.processes, max(deadline.values(), default=started))
+        told = interrupt(leading)
+        wait(leading, told + min(first_grace, sigint_grace))
+        interrupt(middle)
+        wait(leading + middle, told + sigint_grace)
+        # The last told have their whole grace too; those told before them, longer.
+        wait(self.processes, interrupt(trailing) + sigint_grace)
         for sig, grace in ((signal.SIGTERM, sigterm_grace), (signal.SIGKILL, 5.0)):
             running = [p for p in self.processes if p.poll() is None]
             if not running:
