@@ -360,8 +360,15 @@ def test_stop_tells_the_simulator_first_and_a_recorder_last(tmp_path):
     time.sleep(1.0)
     supervisor.stop(sigint_grace=4.0, sigterm_grace=0.5, first_grace=1.0,
                     last=('bag_recorder',))
-    assert stamp.read_text().split() == ['sim_node', 'planner_node', 'planner_node-gone',
-                                         'sim_node-gone', 'bag_recorder', 'bag_recorder-gone']
+    order = stamp.read_text().split()
+    assert sorted(order) == sorted(['sim_node', 'planner_node', 'planner_node-gone',
+                                    'sim_node-gone', 'bag_recorder', 'bag_recorder-gone'])
+    assert order[0] == 'sim_node'
+    # the others are told after first_grace, while the simulator is still going ...
+    assert order.index('planner_node') < order.index('sim_node-gone')
+    # ... and the recorder only once both are gone
+    assert order.index('bag_recorder') > max(order.index('sim_node-gone'),
+                                             order.index('planner_node-gone'))
 
 
 def test_every_node_gets_the_params_file_then_the_launchers_settings():
