@@ -22,13 +22,16 @@ def test_summary_differences_sees_a_changed_number_and_ignores_wall_times():
     assert 'stages.lap.extra: only in actual' in summary_differences(a, b)
 
 
-def test_the_recorded_log_s_message_count_is_not_compared_but_every_other_topic_s_is():
-    def topics(rosout, imu):
+def test_the_recorded_log_and_clock_counts_are_not_compared_but_every_other_topic_s_is():
+    # /rosout: nodes log on wall-clock events; /clock: said again while the lockstep waits
+    # for a first answer, as often as the machine is slow.
+    def topics(rosout, clock, imu):
         return {'stages': {'lap': {'recorded_topics': {
             '/rosout': {'type': 'rcl_interfaces/msg/Log', 'messages': rosout},
+            '/clock': {'type': 'rosgraph_msgs/msg/Clock', 'messages': clock},
             '/aifi/imu': {'type': 'sensor_msgs/msg/Imu', 'messages': imu}}}}}
-    assert summary_differences(topics(10, 500), topics(11, 500)) == []
-    assert summary_differences(topics(10, 500), topics(10, 501)) == [
+    assert summary_differences(topics(10, 5501, 500), topics(11, 5502, 500)) == []
+    assert summary_differences(topics(10, 5501, 500), topics(10, 5501, 501)) == [
         'stages.lap.recorded_topics./aifi/imu.messages: 500 != 501']
 
 

@@ -155,8 +155,13 @@ def run_main_job(out='runs/report', seed=0, pg_episodes=50, trials=30, repeats=3
 # What differs between two runs of the same job by their nature: wall-clock times, the
 # paths of the files written (they name the run's own folder), and the recorded /rosout
 # log, whose number of messages the seed does not fix (nodes log there on wall-clock
-# events too: a fresh clone gave 11 where the committed run had 10, every other field equal).
-UNREPRODUCIBLE = ('wall_s', 'q_table', 'recording', '/rosout')
+# events too: a fresh clone gave 11 where the committed run had 10, every other field equal),
+# and the recorded /clock: while the lockstep waits for a controller's first answer, the
+# simulator says the time again (the same stamp, nothing ticks) at every timer tick, so how
+# many times depends on how fast the machine is (5502 on a loaded CI run against 5501
+# committed, every other topic's count equal). Every other topic's count is compared: a
+# frame lost on the way to the bag shows there.
+UNREPRODUCIBLE = ('wall_s', 'q_table', 'recording', '/rosout', '/clock')
 
 
 def summary_differences(expected, actual, path='', rel=1e-9):
