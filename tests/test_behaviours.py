@@ -302,7 +302,7 @@ def test_find_wall_keep_level_seek_goal_and_wander():
     fw = default_params()['follow_wall']
     assert behaviours.find_wall(seen(), fw) is P.CRUISE_STRAIGHT
     assert behaviours.find_wall(seen(front=0.3), fw) is P.CRUISE_TURN_LEFT
-    assert behaviours.find_wall(seen(left=0.3), fw) is P.CRUISE_TURN_LEFT
+    assert behaviours.find_wall(seen(left=0.3), fw) is P.CRUISE_VEER_RIGHT
     assert behaviours.find_wall(seen(right=0.3), fw) is P.CRUISE_STRAIGHT
     kl = default_params()['keep_level']
     deep, shallow, level = Perception(), Perception(), Perception()
@@ -418,6 +418,23 @@ def test_follow_wall_holds_its_distance_in_a_current_onto_the_wall_with_a_wrong_
     untrimmed, _ = mean_distance(0.0)
     assert abs(trimmed - appointed) < 0.04, trimmed
     assert untrimmed < appointed - 0.08, untrimmed
+
+
+def test_find_wall_leaves_a_wall_on_its_left_without_a_bump_and_finds_one_on_its_right():
+    """Alongside a wall with it on the left (the wrong way round), near a corner or not:
+    the U-turn toward it that find-wall made brought the nose round onto it and the reflex
+    back against the swing (2 of these 12 runs bumped, 3 bumps); veering away and on to the
+    next wall ahead, none does, and each puts a wall on its right."""
+    tank = tank_from_dict({'tank': {'length': 3.0, 'width': 2.0, 'depth': 1.0}})
+    for x, y, yaw in ((1.0, 1.63, 0.0), (2.0, 1.7, 0.1), (0.6, 1.75, 0.0), (1.5, 0.37, math.pi)):
+        for seed in (1, 2, 3):
+            fish = InProcessFish(tank=tank, start=FishSetup(x=x, y=y, yaw=yaw), seed=seed)
+            fish.select('find_wall')
+            right_only = []
+            fish.run(25.0, lambda f: right_only.append(
+                f.arbiter.perception.sees('right') and not f.arbiter.perception.sees('left')))
+            assert fish.sim.bumps() == 0, (x, y, yaw, seed, fish.sim.bump_record())
+            assert any(right_only[250:]), (x, y, yaw, seed)
 
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():

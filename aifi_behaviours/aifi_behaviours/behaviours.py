@@ -437,14 +437,23 @@ def follow_wall(seen, p):
 
 
 def find_wall(seen, p):
-    """Swim straight until a wall is seen, then turn until it is on the right.
+    """Swim straight until a wall is seen ahead, then turn until it is on the right.
 
-    A wall ahead or on the left is put on the right by turning left (toward
-    and past it); once only the right IR sees it, swim straight (follow_wall
-    takes over from there).
+    A wall ahead is put on the right by turning left (toward and past it; the
+    reflex's turn from it, nearer, goes left on a tie too). A wall seen only on
+    the left, the fish alongside it the wrong way round, is left behind: veer
+    right, away from it, until the left IR loses it, then straight on to the next
+    wall ahead. Turning left at it there, as for a wall ahead, was a U-turn beside
+    the wall: a cruise turn pivots the fish about its head, which swims on about
+    0.18 m per 90 deg, so the nose came round onto the wall within the IR's range
+    and the reflex, with the wall nearer on the left, turned it back right against
+    the turn's swing (head and tail bumps in the corners of the tank matrix). Once
+    only the right IR sees a wall, swim straight (follow_wall takes over from there).
     """
-    if seen.sees('front') or seen.sees('left'):
+    if seen.sees('front'):
         return P.CRUISE_TURN_LEFT
+    if seen.sees('left'):
+        return P.CRUISE_VEER_RIGHT
     return P.CRUISE_STRAIGHT
 
 
