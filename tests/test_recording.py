@@ -270,6 +270,35 @@ def test_messages_still_queued_when_the_recorder_stops_are_written(tmp_path, ros
     assert [m.data for _, m in messages['/news']] == [f'news {i}' for i in range(sent)]
 
 
+def test_messages_the_middleware_reports_lost_are_counted_and_named(tmp_path, ros_domain_id,
+                                                                    capfd):
+    """The recorder's subscriptions carry a message-lost handler: what the middleware
+    reports lost (a gap a writer could no longer fill) is counted per topic, warned of at
+    once and named again when the bag is closed; the bag itself is still finished. (The
+    report is the middleware's: it is fed here through the subscription's own handler,
+    as the executor would call it, since a loss cannot be provoked on loopback at will.)"""
+    from types import SimpleNamespace
+    from rclpy.event_handler import QoSSubscriptionEventType
+    out = tmp_path / 'lossy'
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        graph.node('talker').create_publisher(String, '/news', QUEUE_DEPTH)
+        recorder = graph.add(BagRecorderNode, parameters={'output': str(out)})
+        assert '/news' in recorder.recorded_topics
+        handlers = [h for h in recorder._recording['/news'].event_handlers
+                    if h.event_type == QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST]
+        assert len(handlers) == 1
+        handlers[0].callback(SimpleNamespace(total_count=3, total_count_change=3))
+        handlers[0].callback(SimpleNamespace(total_count=3, total_count_change=0))  # no news
+        handlers[0].callback(SimpleNamespace(total_count=5, total_count_change=2))
+        assert recorder.lost == {'/news': 5}
+        assert recorder.close() == out
+    logged = capfd.readouterr()
+    text = logged.out + logged.err
+    assert '/news: 3 messages lost before they reached the recorder' in text
+    assert "messages lost before they reached the recorder: {'/news': 5}" in text
+    assert (out / 'metadata.yaml').is_file()
+
+
 def test_the_node_refuses_an_existing_bag_and_leaves_it_untouched(tmp_path, ros_domain_id):
     out = tmp_path / 'users_bag'
     out.mkdir()
