@@ -20,7 +20,7 @@ from aifi_learning.experiments.scoring.evaluation import desired_path_offset, tr
 from aifi_msgs_py.enums import LevelAction
 from aifi_sim.tank import load_tank
 
-TRIPS, STEPS, SEED = 8, 20, 0
+TRIPS, STEPS, SEED = 24, 20, 0
 # Largest allowed difference of the mean per-trip RMS of the two paths (see the test).
 TOLERANCE = 0.15
 
@@ -49,21 +49,23 @@ def reference_table(path):
 
 
 def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id, tmp_path):
-    """The chapter's deployed policy (find-wall, then follow-wall) from the same 8 open-water
-    starts with the same simulator seeds, 20 decisions a trip, in-process and through the
-    four-node graph.
+    """The chapter's deployed policy (find-wall, then follow-wall) from the same 24
+    open-water starts with the same simulator seeds, 20 decisions a trip, in-process and
+    through the four-node graph.
 
-    Why the tolerance: from one start the per-trip RMS spreads with a standard deviation of
-    about 0.5 (the approach to the wall from a random heading), so two independent sets of 8
-    trips could only be told apart at about 0.5 (an unpaired two-sample test would accept
-    almost anything). The trips are paired instead: same start, same simulator seed, so the
-    two fish differ only by what the transport changes (a command a tick later in lockstep,
-    behaviour_node's own seed and history). Measured over 12 such pairs the differences had
-    a standard deviation of 0.09 (most under 0.03, a trip that diverged at a wall 0.3), so
-    the mean of 8 differences has a standard error of about 0.03 and 0.15 is about 5 of
-    them. The test can fail: the same starts in-process with the wander-only policy (what
-    a graph whose planner ignored its table would swim) differ from the reference policy by
-    more than twice the tolerance, which is checked too.
+    Why 24 trips and the tolerance: from one start the per-trip RMS spreads with a standard
+    deviation of about 0.5 (the approach to the wall from a random heading), so the trips
+    are paired: same start, same simulator seed, the two fish differing only by what the
+    transport changes (a command a tick later in lockstep, behaviour_node's own seed and
+    history, kept across the trips). Most pairs differ by a few tenths, and a pair that
+    diverges at a wall (one fish round the corner, the other along the wrong wall) by 1 to
+    2, so the differences' standard deviation is 0.4-0.5: with 8 pairs the mean's standard
+    error was 0.15, the tolerance itself, and a change of find-wall that moved one trip's
+    course failed the test (session 12). With 24 pairs it is about 0.1. The test can fail:
+    the same starts in-process with the wander-only policy (what a graph whose planner
+    ignored its table would swim) differ from the reference policy by more than twice the
+    tolerance, which is checked too. (The median pair is about 0.13-0.16 lower through the
+    graph, before that change and after it: an open question, CHANGELOG session 12.)
     """
     tank = load_tank(None)
     starts = trip_starts(tank, TRIPS, SEED)

@@ -21,7 +21,6 @@ from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 
 
-
 def avoid_obstacle(seen, p, sides=('left', 'right')):
     """What the reflex asks for now: turn away from an obstacle ahead, veer off a side one.
 
@@ -439,17 +438,12 @@ def follow_wall(seen, p):
 def find_wall(seen, p):
     """Swim straight until a wall is seen ahead, then turn until it is on the right.
 
-    A wall ahead is put on the right by turning left (toward and past it; the
-    reflex's turn from it, nearer, goes left on a tie too). A wall seen only on
-    the left, the fish alongside it the wrong way round, is left behind: veer
-    right, away from it, until the left IR loses it, then straight on to the next
-    wall ahead. Turning left at it there, as for a wall ahead, was a U-turn beside
-    the wall: a cruise turn pivots the fish about its head, which swims on about
-    0.18 m per 90 deg, so the nose came round onto the wall within the IR's range
-    and the reflex, with the wall nearer on the left, turned it back right against
-    the turn's swing (head and tail bumps in the corners of the tank matrix). Once
-    only the right IR sees a wall, swim straight (follow_wall takes over from there).
-    """
+    A wall ahead is put on the right by turning left, toward and past it. A wall seen only
+    on the left (the fish alongside it the wrong way round) is left behind: veer right until
+    the left IR loses it, then straight on to the next wall ahead. A U-turn beside it (a
+    cruise turn pivots about the head, which swims on 0.18 m per 90 deg) brought the nose
+    onto it, and the reflex, the wall nearer on the left, turned the fish back against the
+    swing: bumps in the tank matrix's corners. A wall on the right only: straight on."""
     if seen.sees('front'):
         return P.CRUISE_TURN_LEFT
     if seen.sees('left'):
