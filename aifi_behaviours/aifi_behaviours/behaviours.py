@@ -21,7 +21,6 @@ from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 
 
-
 def avoid_obstacle(seen, p, sides=('left', 'right')):
     """What the reflex asks for now: turn away from an obstacle ahead, veer off a side one.
 
@@ -437,14 +436,18 @@ def follow_wall(seen, p):
 
 
 def find_wall(seen, p):
-    """Swim straight until a wall is seen, then turn until it is on the right.
+    """Swim straight until a wall is seen ahead, then turn until it is on the right.
 
-    A wall ahead or on the left is put on the right by turning left (toward
-    and past it); once only the right IR sees it, swim straight (follow_wall
-    takes over from there).
-    """
-    if seen.sees('front') or seen.sees('left'):
+    A wall ahead is put on the right by turning left, toward and past it. A wall seen only
+    on the left (the fish alongside it the wrong way round) is left behind: veer right until
+    the left IR loses it, then straight on to the next wall ahead. A U-turn beside it (a
+    cruise turn pivots about the head, which swims on 0.18 m per 90 deg) brought the nose
+    onto it, and the reflex, the wall nearer on the left, turned the fish back against the
+    swing: bumps in the tank matrix's corners. A wall on the right only: straight on."""
+    if seen.sees('front'):
         return P.CRUISE_TURN_LEFT
+    if seen.sees('left'):
+        return P.CRUISE_VEER_RIGHT
     return P.CRUISE_STRAIGHT
 
 
