@@ -88,10 +88,10 @@ def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
     assert summary['deployed']['mean_strikes'] < 0.5 * summary['hold_control']['mean_strikes']
     learner, meta = load_q_table(tmp_path / VERTICAL_TABLE, expect_shape=(N_VERTICAL_STATES, 3))
     # Over something below, the policy rises where it has learned most: in the near-bottom
-    # state it met most often. (The other one's entries can end within a few hundredths of
-    # each other after 40 trips, either way: one of them is no finding.)
-    near_bottom = [VERTICAL_STATE_NAMES.index(n) for n in VERTICAL_STATE_NAMES
-                   if n.startswith('near_bottom')]
+    # state it met most often. (The other one's three values can end within a quarter of
+    # each other after 40 trips, in either order: its greedy action is no finding.)
+    near_bottom = [i for i, name in enumerate(VERTICAL_STATE_NAMES)
+                   if name.startswith('near_bottom')]
     most = max(near_bottom, key=lambda s: learner.visits[s].sum())
     assert summary['greedy'][VERTICAL_STATE_NAMES[most]] == 'RISE', learner.q[near_bottom]
     assert meta['trips'] == 40 and learner.updates == sum(len(t.rewards) for t in trips)
