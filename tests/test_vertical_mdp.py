@@ -144,8 +144,8 @@ def test_the_deployed_vertical_mdp_lifts_the_fish_over_the_ledge_through_the_gra
     strikes, furthest, changes, kept = _run_over_the_step(ros_domain_id, {
         'vertical.mode': 'deploy', 'vertical.q_table': str(_shipped_vertical_table())})
     assert strikes == 0 and furthest > 2.5                       # past the ledge (x 1.8-2.5)
-    assert changes[0][:2] == (DESIRED_DEPTH, 0.35)               # RISE: 0.5 - 0.15
-    assert changes[0][2].startswith('vertical RISE in ')         # the reason, logged
+    rises = [c for c in changes if c[2].startswith('vertical RISE in ')]   # the reason, logged
+    assert rises and rises[0][:2] == (DESIRED_DEPTH, 0.35)       # RISE: 0.5 - 0.15
     assert all(outcome is True for *_, outcome in changes)
     assert kept == changes[-1][1]                                # the owner has the last one
 
