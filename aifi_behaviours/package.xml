@@ -13,6 +13,7 @@
   <!-- ROS 2 Jazzy packages (from the ros-jazzy-* wheels when installed with pip) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
 

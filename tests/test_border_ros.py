@@ -21,8 +21,10 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_sim.tank import load_tank
 
 TRIPS, STEPS, SEED = 24, 20, 0
-# Largest allowed difference of the mean per-trip RMS of the two paths (see the test).
-TOLERANCE = 0.15
+# Largest allowed difference of the mean per-trip RMS of the two paths, and of the median
+# pair (see the test).
+TOLERANCE = 0.05
+PAIR_TOLERANCE = 0.02
 
 
 def in_process(learner, starts, seeds):
@@ -48,24 +50,24 @@ def reference_table(path):
     return learner
 
 
-def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id, tmp_path):
+def test_via_ros_and_in_process_agree_trip_by_trip(ros_domain_id, tmp_path):
     """The chapter's deployed policy (find-wall, then follow-wall) from the same 24
     open-water starts with the same simulator seeds, 20 decisions a trip, in-process and
-    through the four-node graph.
+    through the four-node graph: paired, the trips agree.
 
-    Why 24 trips and the tolerance: from one start the per-trip RMS spreads with a standard
-    deviation of about 0.5 (the approach to the wall from a random heading), so the trips
-    are paired: same start, same simulator seed, the two fish differing only by what the
-    transport changes (a command a tick later in lockstep, behaviour_node's own seed and
-    history, kept across the trips). Most pairs differ by a few tenths, and a pair that
-    diverges at a wall (one fish round the corner, the other along the wrong wall) by 1 to
-    2, so the differences' standard deviation is 0.4-0.5: with 8 pairs the mean's standard
-    error was 0.15, the tolerance itself, and a change of find-wall that moved one trip's
-    course failed the test (session 12). With 24 pairs it is about 0.1. The test can fail:
-    the same starts in-process with the wander-only policy (what a graph whose planner
-    ignored its table would swim) differ from the reference policy by more than twice the
-    tolerance, which is checked too. (The median pair is about 0.13-0.16 lower through the
-    graph, before that change and after it: an open question, CHANGELOG session 12.)
+    Each trip through the graph begins with the controllers' resets
+    (``behaviour_node/reset``, ``swim_pattern_node/reset``), as an in-process trip begins
+    with a new controller, so the two fish differ only by what the transport changes (the
+    arbiter's tick phase; behaviour_node's seed, which the reference policy never draws
+    on). Measured: half the pairs equal, the largest difference 0.06, against per-trip
+    RMS errors that spread with a standard deviation of about 0.6 (the approach to the
+    wall from a random heading). Without the resets, behaviour_node's sensor history and
+    the tail wave under way carried over from the trip before: the paired differences
+    spread with a standard deviation of 0.53 and the median pair was 0.13-0.16 lower
+    through the graph (CHANGELOG, session 13). The test can fail: the same starts
+    in-process with the wander-only policy (what a graph whose planner ignored its table
+    would swim) differ from the reference policy by more than twice the tolerance, which
+    is checked too.
     """
     tank = load_tank(None)
     starts = trip_starts(tank, TRIPS, SEED)
@@ -86,8 +88,11 @@ def test_via_ros_and_in_process_agree_on_the_mean_trip_rms(ros_domain_id, tmp_pa
     diffs = [y - x for x, y in zip(a, b)]
     print(f'mean trip RMS in-process {statistics.mean(a):.3f} (sd {statistics.stdev(a):.3f}), '
           f'via ROS {statistics.mean(b):.3f} (sd {statistics.stdev(b):.3f}); paired '
-          f'differences mean {statistics.mean(diffs):+.3f}, sd {statistics.stdev(diffs):.3f}')
+          f'differences mean {statistics.mean(diffs):+.3f}, median {statistics.median(diffs):+.3f}, '
+          f'sd {statistics.stdev(diffs):.3f}; {sum(d < 0 for d in diffs)} of {len(diffs)} lower '
+          'via ROS')
     assert abs(statistics.mean(b) - statistics.mean(a)) <= TOLERANCE
+    assert statistics.median(abs(d) for d in diffs) <= PAIR_TOLERANCE
     wander = QLearner(4, 4)
     wander.q[:, LevelAction.WD] = 1.0
     other = rms(in_process(wander, starts, seeds))

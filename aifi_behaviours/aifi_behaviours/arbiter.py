@@ -54,8 +54,15 @@ class Arbiter:
 
     def __init__(self, params=None, seed=None):
         self.params = dict(params or default_params())
-        self.perception = Perception()
         self.selected = B.FIND_WALL
+        self.reset(seed)
+
+    def reset(self, seed=None):
+        """Start afresh, as a new arbiter would: the readings, the manoeuvre under way and
+        the wall estimates are forgotten, wander is seeded with ``seed``; the parameters
+        and the selected behaviour stay. (A border trip begins with this, in-process by
+        a new arbiter and through the graph by ``behaviour_node/reset``.)"""
+        self.perception = Perception()
         self.wander = behaviours.Wander(seed)
         self.avoid = behaviours.AvoidObstacle()
         self.follow = behaviours.FollowWall()

@@ -22,12 +22,15 @@ by itself when readings return. Malformed readings (NaN, negative) are
 dropped and counted; an unknown behaviour name is refused with a warning
 and the current one kept. Coordination parameters (``follow_wall.*``,
 ``avoid_obstacle.*``, ``keep_level.*``, ...) are ROS parameters with
-ranges, changeable at run time.
+ranges, changeable at run time. The service ``~/reset`` (std_srvs/Trigger) makes
+it start afresh, as at its start, keeping its parameters and the selected
+behaviour: a border trip through the graph begins with it.
 """
 
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, serve_setting_groups
@@ -47,9 +50,11 @@ class BehaviourNode(Node):
         settings = serve_setting_groups(self, NODE_GROUPS, lambda new: self.arbiter.set_params(
             {group: new[group] for group in PARAMETER_GROUPS}))
         own = settings['']
+        self.seed = own.seed
         self.arbiter = Arbiter({group: settings[group] for group in PARAMETER_GROUPS},
-                               seed=own.seed)
+                               seed=self.seed)
         self.arbiter.select(own.initial_behaviour)
+        self.create_service(Trigger, '~/reset', self._on_reset)
         qos = ros_qos.for_topic
         # raw=True: the few fields used are read off the CDR bytes (aifi_msgs_py.cdr), no
         # message is built per sample (most of a sensor callback's cost when it was)
@@ -74,6 +79,17 @@ class BehaviourNode(Node):
         self.ticks = ControlTicks(self, 1.0 / own.decision_rate,
                                   self._decide, answer=True, upstream=('planner_node',))
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
+
+    def _on_reset(self, request, response):
+        """``~/reset``: start afresh as at the node's start (:meth:`Arbiter.reset`), keeping
+        the parameters and the selected behaviour; the patterns are sent again at the next
+        decision."""
+        self.arbiter.reset(self.seed)
+        self._sent, self._last_repeat, self._silent = (None, None, None), None, False
+        response.success = True
+        response.message = f'behaviour_node reset: {self.arbiter.selected.value} selected'
+        self.get_logger().info(response.message)
+        return response
 
     def _check(self, accepted, topic, what='a malformed reading'):
         if not accepted:

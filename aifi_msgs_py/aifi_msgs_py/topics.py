@@ -52,6 +52,12 @@ COGNITIVE_VERTICAL_REWARD = 'cognitive/vertical_reward'
 # Service of the cognitive layer (std_srvs/Trigger, planner_node): end the trip in
 # progress and begin the next at once (see aifi_cognitive.planner_node).
 COGNITIVE_END_TRIP_SERVICE = 'cognitive/end_trip'
+# The controllers' own resets (std_srvs/Trigger, each private to its node): start afresh
+# as at the node's start (the sensor history, the manoeuvre and the tail wave under way
+# forgotten; the parameters kept). A border trip through the graph begins with both, as
+# an in-process trip begins with a new controller (aifi_learning.ros_clients.border_trainer).
+BEHAVIOUR_RESET_SERVICE = 'behaviour_node/reset'
+SWIM_PATTERN_RESET_SERVICE = 'swim_pattern_node/reset'
 
 # Lockstep: added to the contract's first topic list by the project (docs/lockstep.md).
 # std_msgs/Header: a controller that answers ticks at its own period says on it when it

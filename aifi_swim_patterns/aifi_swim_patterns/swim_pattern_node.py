@@ -39,13 +39,16 @@ processes.
 If simulated time jumps back (a simulator restarted: its ``/clock`` starts
 again from 0) the node says so and starts afresh from stop, with its
 current parameters: a turn begun on the old clock would otherwise run
-until the new clock caught up with it.
+until the new clock caught up with it. The service ``~/reset``
+(std_srvs/Trigger) does the same on request: a border trip through the graph
+begins with it.
 """
 
 from importlib import resources
 
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
+from std_srvs.srv import Trigger
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, load_params_file, serve_setting_groups
@@ -98,6 +101,7 @@ class SwimPatternNode(Node):
         self.ticks = ControlTicks(self, self.control_period,
                                   self._tick, on_jump_back=self._restart,
                                   upstream=('behaviour_node',), answer=LISTENING)
+        self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'{NODE_NAME} ready: hand-tuned defaults from {HAND_TUNED}')
 
     # -- patterns -------------------------------------------------------------------
@@ -107,6 +111,16 @@ class SwimPatternNode(Node):
         self.get_logger().warn(
             f'simulated time jumped back to {now:.3f} s (simulator restarted?): '
             'starting afresh from stop')
+        self._start_afresh()
+
+    def _on_reset(self, request, response):
+        """``~/reset``: start afresh from stop, with the current parameters."""
+        self._start_afresh()
+        response.success, response.message = True, f'{NODE_NAME} reset: from stop'
+        self.get_logger().info(response.message)
+        return response
+
+    def _start_afresh(self):
         self.generator = SwimPatternGenerator(self.generator.params,
                                               control_period=self.control_period)
         self._last_vertical = self._last_active = self._last_repeat = None

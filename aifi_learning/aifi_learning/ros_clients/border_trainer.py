@@ -17,6 +17,8 @@ One trip, through standard interfaces only:
    ``seed * 100_003 + trip`` as in-process), ``start_poses`` (the trip's start)
    and ``paused`` true; then ``<ns>/reset``: the fish at its start, at rest,
    held at the reset world's tick 0 (simulated time t0, read from the answer);
+   then ``<ns>/behaviour_node/reset`` and ``<ns>/swim_pattern_node/reset``: the
+   controller starts afresh, as in-process each trip gets a new one;
 2. ``<ns>/cognitive/end_trip`` (planner_node): no update bridges two trips,
    the event history is forgotten, the trip's first decision is taken at
    once (on ``cognitive/state`` and ``behaviour/command``) and the planner's
@@ -33,17 +35,17 @@ One trip, through standard interfaces only:
    planner save its table (``q_table`` = ``<out>/q_table.json``); the trainer
    reads the table back for the record's greedy policy.
 
-Differences from the in-process path (why they agree only statistically):
+Differences from the in-process path (deployed, the two agree nearly trip by trip,
+tests/test_border_ros.py; learning, they part where an exploring step falls differently):
 
 * **bumps**: in-process the simulator's collision count; through ROS
   nothing reports collisions, so ``bumps`` is the number of bump rewards
   (-3 on ``cognitive/reward``), i.e. the bumps the fish *felt* (IR at bump
   range, accelerometer spike), which can differ from the contacts.
-* behaviour_node and swim_pattern_node are not rebuilt per trip (in-process
-  each trip gets a fresh arbiter, seeded with the trip's seed, and a fresh
-  generator): their sensor histories and the tail wave's phase carry over
-  the reset, and the arbiter's 10 Hz timer and the wander randomness keep
-  their own phase and stream (behaviour_node's ``seed`` is the run's seed);
+* behaviour_node and swim_pattern_node are reset at each trip's start, as
+  in-process each trip gets a fresh arbiter and generator, but the arbiter's
+  10 Hz ticks keep their phase, and the wander randomness its own stream
+  (behaviour_node's ``seed`` is the run's seed; in-process the trip's seed);
 * message timing moves a command by a tick or so (lockstep waits for the
   tail controller only), and planner_node draws its epsilon-greedy numbers
   from its own generator (seeded with ``seed``), which also takes one draw
@@ -119,6 +121,8 @@ class BorderTripClient:
                                              ns + 'sim_node/set_parameters_atomically')
         self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
         self.end_trip = node.create_client(Trigger, ns + topics.COGNITIVE_END_TRIP_SERVICE)
+        self.controller_resets = [node.create_client(Trigger, ns + name) for name in (
+            topics.BEHAVIOUR_RESET_SERVICE, topics.SWIM_PATTERN_RESET_SERVICE)]
         self.clock = None
         self.states, self.rewards, self.commands, self.odometry = [], [], [], []
         qos = ros_qos.for_topic
@@ -143,7 +147,8 @@ class BorderTripClient:
     def wait_until_ready(self):
         deadline = time.monotonic() + self.timeout
         while True:
-            missing = [c.srv_name for c in (self.sim_params, self.reset, self.end_trip)
+            missing = [c.srv_name for c in (self.sim_params, self.reset, self.end_trip,
+                                            *self.controller_resets)
                        if not c.service_is_ready()]
             if not missing:
                 return
@@ -201,6 +206,10 @@ class BorderTripClient:
         if not answer.success or match is None:
             raise BorderRosError(f'{self.reset.srv_name} refused to reset: {answer.message}')
         t0 = float(match.group(1))
+        for client in self.controller_resets:
+            answer = self._call(client, Trigger.Request(), 'reset')
+            if not answer.success:
+                raise BorderRosError(f'{client.srv_name} refused to reset: {answer.message}')
         t_end = t0 + steps * decision_period
         self.clock = t0
         for record in (self.states, self.rewards, self.commands, self.odometry):
