@@ -159,19 +159,22 @@ def test_learn_border_command_writes_figures_6_5_and_6_6(tmp_path, capsys):
 
 
 
-def test_the_table_starts_optimistic_by_default_and_at_zero_when_asked():
-    """Algorithm 6.2 line 1 leaves the start to the trainer: by default every entry is the
-    largest discounted return, r_max / (1 - gamma); ``--initial-q 0`` is the literal "knows
-    nothing" start, and says so in the run's command."""
+def test_the_table_starts_at_zero_by_default_and_optimistic_when_asked():
+    """Algorithm 6.2 line 1 leaves the start to the trainer: by default every entry is 0, the
+    literal "knows nothing" start; None (or ``--initial-q 1.43``) is the largest discounted
+    return, r_max / (1 - gamma), and a start other than the default says so in the run's
+    command."""
     from aifi_cognitive.mdp import REWARD_KEEPS_FOLLOWING, optimistic_initial_q
     config = BorderLearningConfig()
-    assert config.start_q() == pytest.approx(REWARD_KEEPS_FOLLOWING / (1 - config.gamma))
-    assert optimistic_initial_q(0.3) == pytest.approx(1 / 0.7)
+    assert config.start_q() == 0.0 and '--initial-q' not in config.command()
     trainer = BorderTrainer(BorderLearningConfig(trips=1), log=lambda *_: None)
-    assert trainer.learner.q.tolist() == [[pytest.approx(1 / 0.7)] * 4] * 4
-    zero = BorderLearningConfig(initial_q=0.0)
-    assert zero.start_q() == 0.0 and '--initial-q 0.0' in zero.command()
-    assert BorderTrainer(zero, log=lambda *_: None).learner.q.max() == 0.0
+    assert trainer.learner.q.tolist() == [[0.0] * 4] * 4
+    optimistic = BorderLearningConfig(initial_q=None)
+    assert optimistic.start_q() == pytest.approx(REWARD_KEEPS_FOLLOWING / (1 - config.gamma))
+    assert optimistic_initial_q(0.3) == pytest.approx(1 / 0.7)
+    assert BorderTrainer(optimistic, log=lambda *_: None).learner.q.min() == \
+        pytest.approx(1 / 0.7)
+    assert '--initial-q 1.5' in BorderLearningConfig(initial_q=1.5).command()
     with pytest.raises(ValueError, match='gamma'):
         optimistic_initial_q(1.0)
 
@@ -201,9 +204,10 @@ def test_the_default_300_trip_run_makes_the_shipped_table_and_its_error_falls(fu
     and 3 of Table 6.1); and the RMS error of the last 50 trips is at most half that of a
     planner that never learns over 50 trips of the same run (the report's control,
     ``never_learning_control``, recomputed here for its first 10 trips, which must agree).
-    The learner (optimistic start, alpha falling as 1/n) learns within its first few trips,
-    so its own first 50 trips are no baseline: the error falls from the first trip's to
-    the floor the tank's corners keep under it, and stays there.
+    The learner (zero start, alpha falling as 1/n) wanders in its first trips as the
+    control does, until a penalty or an epsilon step moves it; its error then falls to the
+    floor the tank's corners keep under it and stays there (the criterion over five seeds,
+    ``aifi learning-criterion``, is in docs/results.md).
 
     The run is the main job's second stage (``aifi report`` at its default sizes: a
     ``BorderTrainer`` of ``BorderLearningConfig(trips=300, steps=50, seed=0)``, the default

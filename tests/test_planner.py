@@ -107,8 +107,8 @@ def test_planner_node_in_learn_mode_saves_its_table(ros_context, tmp_path):
     table = tmp_path / 'learned.json'
     node = PlannerNode(context=ros_context, parameter_overrides=[
         Parameter('mode', value='learn'), Parameter('q_table', value=str(table))])
-    # learned from scratch, the table starts optimistic, as aifi learn-border's does
-    assert node.planner.learner.q == pytest.approx(np.full((4, 4), 1 / (1 - 0.3)))
+    # learned from scratch, the table starts at zero, as aifi learn-border's does
+    assert (node.planner.learner.q == 0.0).all()
     node.planner.learner.q[0, 0] = 0.25
     node.destroy_node()
     learner, meta = load_q_table(table)

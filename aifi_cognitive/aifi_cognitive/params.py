@@ -15,7 +15,6 @@ import dataclasses
 from aifi_msgs_py import coordination
 from aifi_msgs_py.settings import option, setting
 from aifi_cognitive.events import EventConfig, VerticalEventConfig
-from aifi_cognitive.mdp import optimistic_initial_q
 from aifi_cognitive.q_learning import ALPHA_SCHEDULES, TIE_RULES
 from aifi_cognitive.vertical import VerticalTaskConfig
 
@@ -44,10 +43,10 @@ class PlannerNodeParams:
         50, 0, 1_000_000, 'decisions between saves (learn); 0: only at trip ends and shutdown')
     seed: int = option(0, 'seed of epsilon-greedy', read_only=True)
     initial_q: float = option(
-        optimistic_initial_q(CHAPTER_GAMMA), 'value of every entry of a table learned from '
-        'scratch (Algorithm 6.2 line 1); default 1 / (1 - gamma) at the default gamma, the '
-        'largest discounted return (optimistic, as aifi learn-border starts): 0, a table '
-        'that knows nothing, locks in whichever action earned first', read_only=True)
+        0.0, 'value of every entry of a table learned from scratch (Algorithm 6.2 line 1); '
+        'default 0, a table that knows nothing, as aifi learn-border starts; 1 / (1 - gamma) '
+        '(1.43 at the default gamma), the largest discounted return, starts optimistic',
+        read_only=True)
     ties: str = option(
         'first', f"how the greedy choice breaks ties when learning: {', '.join(TIE_RULES)}",
         read_only=True, choices=TIE_RULES)

@@ -21,8 +21,8 @@ naming the file; a corrupt file is never overwritten. Learning
 hyperparameters default to the chapter's alpha = 0.5, gamma = 0.3,
 epsilon = 0.01 (Figure 6.5); ``initial_q``, ``ties`` and ``alpha_schedule``
 are those of :class:`~aifi_cognitive.q_learning.QLearner` (``initial_q`` only
-fills a table learned from scratch, by default optimistically as ``aifi learn-border``
-starts, :func:`~aifi_cognitive.mdp.optimistic_initial_q`; ``alpha_schedule`` defaults to
+fills a table learned from scratch, by default with zeros as ``aifi learn-border``
+starts; ``alpha_schedule`` defaults to
 ``visits``, alpha falling as 1/n after each entry's first update, as
 ``aifi learn-border`` learns). The node never reads the overhead camera.
 

@@ -97,11 +97,10 @@ class QLearner:
         self.epsilon = epsilon
         # Algorithm 6.2 line 1: "Initialize Q(s, a) arbitrarily". Zeros by
         # default (see select() for how ties are broken). ``initial_q`` lets a
-        # trainer start optimistic: with epsilon = 0.01 a zero table that meets
-        # one penalty on the right action (a lost wall at a corner) settles on
-        # untried zero-valued actions and never explores back; a table that
-        # starts at the largest possible return, 1 / (1 - gamma) for rewards
-        # <= 1, tries every action until its value has come down to the truth.
+        # trainer start optimistic: a table that starts at the largest possible
+        # return, 1 / (1 - gamma) for rewards <= 1, tries every action until its
+        # value has come down to the truth, where a zero table that meets one
+        # penalty on the right action may settle on untried zero-valued actions.
         if not _is_number(initial_q) or not math.isfinite(initial_q):
             raise ValueError(f'QLearner: initial_q = {initial_q!r} is not a finite number')
         self.q = np.full((self.n_states, self.n_actions), float(initial_q))

@@ -32,8 +32,8 @@
       seen_fraction: 0.6
     # discount of equation 6.15 [0, 1]
     gamma: 0.3
-    # value of every entry of a table learned from scratch (Algorithm 6.2 line 1); default 1 / (1 - gamma) at the default gamma, the largest discounted return (optimistic, as aifi learn-border starts): 0, a table that knows nothing, locks in whichever action earned first
-    initial_q: 1.4285714285714286
+    # value of every entry of a table learned from scratch (Algorithm 6.2 line 1); default 0, a table that knows nothing, as aifi learn-border starts; 1 / (1 - gamma) (1.43 at the default gamma), the largest discounted return, starts optimistic
+    initial_q: 0.0
     # 'learn' (epsilon-greedy, updates, saves) or 'deploy' (greedy, read-only)
     mode: learn
     # Q-table file (JSON); empty: learn from scratch and keep it in memory

@@ -134,10 +134,10 @@ def add_commands(subparsers):
     learn.add_argument('--starts', choices=('continue', 'random'), default='continue',
                        help='continue: each trip where the last ended, the first in open '
                             'water; random: a fresh open-water start every trip')
-    learn.add_argument('--initial-q', type=float, default=None, metavar='Q',
-                       help='initial Q-values (default: the largest discounted return, '
-                            '1 / (1 - gamma) = 1.43, optimistic; 0: a planner that knows '
-                            'nothing, which locks in early)')
+    learn.add_argument('--initial-q', type=float, default=0.0, metavar='Q',
+                       help='initial Q-values (default: 0, a planner that knows nothing; '
+                            '1 / (1 - gamma) = 1.43, the largest discounted return, starts '
+                            'optimistic)')
     learn.add_argument('--alpha-schedule', choices=('visits', 'constant'), default='visits',
                        help="visits: each entry's alpha falls as 1/n after its first update "
                             '(0.5), so the table settles; constant: 0.5 always, equation 6.15 '

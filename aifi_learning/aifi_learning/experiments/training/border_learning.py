@@ -41,19 +41,22 @@ they may learn follow-wall there; follow-wall swims straight on after
 ``search_after`` without the wall, so such a table still finds a wall when
 deployed in open water (Figure 6.7).
 
-Algorithm 6.2 line 1 initialises Q "arbitrarily". The default here is
-optimistic: every entry at the largest discounted return, ``1 / (1 -
-gamma)`` (:func:`~aifi_cognitive.mdp.optimistic_initial_q`), so every action
-is tried in every state until its value has come down to what it earns.
-``initial_q = 0`` is a planner that "knows nothing" (section 6.5.2) in the
-literal sense, which with ``ties = 'first'`` wanders (action 0) until a
-penalty or an epsilon step moves it. Why optimistic: one penalty on the
-right action (a lost wall, a bump, which the behaviours do not avoid every
-time) puts a zero-started entry below the untried actions' zeros, and an
-epsilon of 0.01 hardly ever tries it again, so a zero start locks in
-whichever action was lucky first; with the falling step below it stays
-locked in (the seeds measured when this was chosen are in the CHANGELOG;
-``aifi learn-border --seed N [--initial-q 0]`` reruns them).
+Algorithm 6.2 line 1 initialises Q "arbitrarily". The default is zero, a
+planner that "knows nothing" (section 6.5.2) in the literal sense: with
+``ties = 'first'`` it wanders (action 0) until a penalty puts wander below
+zero or an epsilon step tries another action, and an action that earns
+(follow-wall along the wall, +1 a decision) then stays greedy. So its first
+trips swim as a planner that never learns does, and the error falls over the
+next tens of trips, as in the chapter's Figure 6.6. A zero start can lock in
+on an action that was lucky first; on the current behaviours it settles on
+follow-wall wherever the wall is on the right on four seeds of five (the
+fifth keeps avoid-obstacle with the wall out of range; docs/results.md).
+``initial_q = 1 / (1 - gamma)``, the largest discounted return
+(:func:`~aifi_cognitive.mdp.optimistic_initial_q`), starts optimistic: every
+action is tried in every state until its value has come down to what it
+earns, and the table is learned within the first few trips. That was the
+default until the behaviours stopped locking a zero start in (CHANGELOG,
+sessions 8 and 13); ``aifi learn-border --initial-q 1.43`` runs it.
 
 The step size: by default each entry's alpha falls as 1/n after its first
 update, which is the chapter's 0.5 (``alpha_schedule = 'visits'``,
@@ -109,7 +112,7 @@ class BorderLearningConfig:
     alpha: float = 0.5            # eq. 6.15 learning rate (Figure 6.5)
     gamma: float = 0.3            # eq. 6.15 discount (Figure 6.5)
     epsilon: float = 0.01         # epsilon-greedy exploration (Figure 6.5)
-    initial_q: Optional[float] = None   # Algorithm 6.2 line 1; None: optimistic, see above
+    initial_q: Optional[float] = 0.0    # Algorithm 6.2 line 1; None: optimistic, see above
     alpha_schedule: str = 'visits'  # QLearner.step_size: alpha at an entry's first update,
     #                                 then falling as 1 / n ('constant': eq. 6.15 as written)
     ties: str = 'first'           # QLearner.select tie rule (see its docstring)
