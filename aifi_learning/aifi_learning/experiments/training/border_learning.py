@@ -48,15 +48,14 @@ zero or an epsilon step tries another action, and an action that earns
 (follow-wall along the wall, +1 a decision) then stays greedy. So its first
 trips swim as a planner that never learns does, and the error falls over the
 next tens of trips, as in the chapter's Figure 6.6. A zero start can lock in
-on an action that was lucky first; on the current behaviours it settles on
-follow-wall wherever the wall is on the right on four seeds of five (the
-fifth keeps avoid-obstacle with the wall out of range; docs/results.md).
+on an action that was lucky first; where it settles, seed by seed, is in the
+criterion's table (docs/results.md, ``aifi learning-criterion``).
 ``initial_q = 1 / (1 - gamma)``, the largest discounted return
 (:func:`~aifi_cognitive.mdp.optimistic_initial_q`), starts optimistic: every
 action is tried in every state until its value has come down to what it
-earns, and the table is learned within the first few trips. That was the
-default until the behaviours stopped locking a zero start in (CHANGELOG,
-sessions 8 and 13); ``aifi learn-border --initial-q 1.43`` runs it.
+earns, and the table is learned within the first few trips, so the first
+trips are no baseline of an unlearned fish; ``aifi learn-border --initial-q
+1.43`` runs it.
 
 The step size: by default each entry's alpha falls as 1/n after its first
 update, which is the chapter's 0.5 (``alpha_schedule = 'visits'``,
