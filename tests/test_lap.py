@@ -64,3 +64,19 @@ def test_a_lap_past_a_box_is_scored_by_the_closest_approach_to_its_surface(tmp_p
     expected = min(shape.distance(o.x, o.y) for shape in shapes for o in lap.track)
     assert lap.closest_obstacle_m == pytest.approx(expected)
     assert 0.0 < lap.closest_obstacle_m < 1.0
+
+
+@pytest.mark.ros
+def test_the_lap_through_the_graph_is_the_in_process_lap(ros_domain_id):
+    """Started as a border trip is (paused, reset, the first decision at t = 0) and with
+    times compared at the clock's resolution, the node graph swims the in-process lap:
+    the same states at every decision, the same camera track, the same bumps. (Started
+    running, the graph's first decision came a period late, and the two laps parted.)"""
+    in_process = run_lap(duration=45.0)
+    graph = run_lap(duration=45.0, via_ros=True, domain_id=ros_domain_id)
+    assert graph.states == in_process.states
+    assert len(graph.track) == len(in_process.track) > 1000
+    assert max(max(abs(a.x - b.x), abs(a.y - b.y), abs(a.yaw - b.yaw))
+               for a, b in zip(graph.track, in_process.track)) < 1e-9
+    assert graph.bump_kinds == in_process.bump_kinds
+    assert {s for _, s in graph.states} >= {0, 3}    # it left open water and found the wall

@@ -33,6 +33,7 @@ import dataclasses
 
 from aifi_msgs_py.enums import Behaviour as B
 from aifi_msgs_py.enums import SwimPattern as P
+from aifi_msgs_py.sim_time import at_clock_resolution
 from aifi_behaviours import behaviours
 from aifi_behaviours.params import PARAMETER_GROUPS
 from aifi_behaviours.perception import Perception
@@ -78,6 +79,7 @@ class Arbiter:
         self.params.update(params)
 
     def decide(self, now):
+        now = at_clock_resolution(now)   # the same decision whichever way the time came
         p, seen = self.params, self.perception
         vertical = behaviours.keep_level(seen, p['keep_level'])
         if seen.silent_for(now) > p['arbiter'].sensor_timeout:

@@ -9,8 +9,15 @@ Bad samples (NaN, infinite, negative) are dropped and counted.
 import collections
 import math
 
+from aifi_msgs_py.sim_time import at_clock_resolution
+
 ATMOSPHERE_PA = 101325.0
 RHO_G = 1000.0 * 9.81
+# A reading stamped exactly a window's length before the latest is in the window: the
+# stamps fall on the control ticks, and without the slack the float subtraction
+# (16.1 - 0.4 > 15.7) decided whether the edge reading, which moves an end-point rate by
+# up to 0.1 m/s, counted.
+STAMP_SLACK = 1e-6
 
 
 class Perception:
@@ -41,6 +48,7 @@ class Perception:
             self.rejected += 1
             return False
         value = min(value, self.max_range)
+        stamp = at_clock_resolution(stamp)
         self.ranges[which] = value
         if which in self._history:
             self._history[which].append((stamp, value))
@@ -57,7 +65,7 @@ class Perception:
             self.rejected += 1
             return False
         self.depth = max(0.0, (pascal - ATMOSPHERE_PA) / RHO_G)
-        self._depths.append((stamp, self.depth))
+        self._depths.append((at_clock_resolution(stamp), self.depth))
         return True
 
     def depth_rate(self, window=1.0):
@@ -65,7 +73,7 @@ class Perception:
         if len(self._depths) < 2:
             return 0.0
         latest = self._depths[-1][0]
-        recent = [(t, d) for t, d in self._depths if t >= latest - window]
+        recent = [(t, d) for t, d in self._depths if t >= latest - window - STAMP_SLACK]
         if len(recent) < 2 or recent[-1][0] <= recent[0][0]:
             return 0.0
         return (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
@@ -75,7 +83,7 @@ class Perception:
             self.rejected += 1
             return False
         self.yaw = yaw
-        self._yaws.append((stamp, math.cos(yaw), math.sin(yaw), yaw_rate))
+        self._yaws.append((at_clock_resolution(stamp), math.cos(yaw), math.sin(yaw), yaw_rate))
         self.yaw_rate = yaw_rate
         self.forward_accel = forward_accel
         return True
@@ -98,7 +106,7 @@ class Perception:
         if not self._yaws:
             return []
         latest = self._yaws[-1][0]
-        return [r for r in self._yaws if r[0] >= latest - window]
+        return [r for r in self._yaws if r[0] >= latest - window - STAMP_SLACK]
 
     def sees(self, which):
         return self.ranges[which] < self.max_range
@@ -117,7 +125,7 @@ class Perception:
         if len(samples) < 2:
             return 0.0
         latest = samples[-1][0]
-        window = [(t, r) for t, r in samples if t >= latest - self.rate_window]
+        window = [(t, r) for t, r in samples if t >= latest - self.rate_window - STAMP_SLACK]
         if len(window) < 2 or window[-1][0] <= window[0][0]:
             return 0.0
         return (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
@@ -128,7 +136,7 @@ class Perception:
         if not self.sees(which):
             return False
         samples = [(t, r) for t, r in self._history[which] if r < self.max_range]
-        recent = [s for s in samples if s[0] >= samples[-1][0] - self.rate_window]
+        recent = [s for s in samples if s[0] >= samples[-1][0] - self.rate_window - STAMP_SLACK]
         return len(recent) < 3 or self.rate(which) < 0.0
 
     def silent_for(self, now):

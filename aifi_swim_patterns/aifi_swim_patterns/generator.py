@@ -52,6 +52,7 @@ import math
 from typing import Optional, Tuple
 
 from aifi_msgs_py.enums import SwimPattern
+from aifi_msgs_py.sim_time import at_clock_resolution
 from aifi_swim_patterns import cruise, depth, params as swim_params, sharp_turn
 
 _TURN_SIDE = {SwimPattern.CRUISE_TURN_LEFT: -1, SwimPattern.CRUISE_STRAIGHT: 0,
@@ -64,7 +65,7 @@ _SHARP_SIDE = {SwimPattern.SHARP_TURN_LEFT: -1, SwimPattern.SHARP_TURN_RIGHT: +1
 
 def _since(start, now):
     """``now - start`` (s), rounded to the nanosecond (see the module docstring)."""
-    return round(now - start, 9)
+    return at_clock_resolution(now - start)
 
 
 def default_params():

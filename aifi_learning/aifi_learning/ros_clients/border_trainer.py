@@ -243,9 +243,11 @@ class BorderTripClient:
 
 def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_file='',
                      decision_period=1.0, alpha=0.5, gamma=0.3, epsilon=0.01, initial_q=0.0,
-                     ties='first', alpha_schedule='visits', namespace='aifi'):
-    """Add sim_node (lockstep, paused), swim_pattern_node, behaviour_node and planner_node
-    under ``namespace`` to ``graph`` (a ComposedGraph); returns the nodes."""
+                     ties='first', alpha_schedule='visits', namespace='aifi',
+                     swim_parameters=None):
+    """Add sim_node (lockstep, paused), swim_pattern_node (with ``swim_parameters``,
+    ``{ROS parameter name: value}``), behaviour_node and planner_node under ``namespace``
+    to ``graph`` (a ComposedGraph); returns the nodes."""
     from aifi_behaviours.behaviour_node import BehaviourNode
     from aifi_cognitive.planner_node import PlannerNode
     from aifi_sim.sim_node import SimNode
@@ -254,7 +256,8 @@ def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_f
     sim = graph.add(SimNode, namespace=namespace, parameters={
         'lockstep': True, 'paused': True, 'seed': int(seed) % 2**31, 'tank_file': tank_file,
         'start_poses': [float(start.x), float(start.y), float(start.yaw), float(start.depth)]})
-    swim = graph.add(SwimPatternNode, namespace=namespace)
+    swim = graph.add(SwimPatternNode, namespace=namespace,
+                     parameters=dict(swim_parameters or {}))
     behaviour = graph.add(BehaviourNode, namespace=namespace,
                           parameters={'seed': int(seed) % 2**31})
     planner = graph.add(PlannerNode, namespace=namespace, parameters={

@@ -108,62 +108,58 @@ def swim_params_from_parameters(swim_parameters):
     return groups
 
 
+def _decisions(duration):
+    """The lap's planner decisions: (how many, the period), at planner_node's period, so
+    that a decision falls on a control tick on both paths (a period off the tick grid runs
+    in-process to the next tick, and the two paths drift apart)."""
+    from aifi_cognitive.params import PlannerNodeParams
+    period = PlannerNodeParams().decision_period
+    return max(1, round(duration / period)), period
+
+
 def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None):
     from aifi_cognitive.planner import LevelPlanner
     from aifi_learning.harness.border_trips import run_trip
     planner = LevelPlanner(learner, learn=False)
-    steps = max(1, round(duration))
+    steps, period = _decisions(duration)
     swim_params = swim_params_from_parameters(swim_parameters) if swim_parameters else None
     x, y, yaw, depth = start
     result = run_trip(planner, FishSetup(x=x, y=y, yaw=yaw, depth=depth), tank=tank,
-                      seed=seed, steps=steps, decision_period=duration / steps,
-                      swim_params=swim_params)
-    period = duration / steps
+                      seed=seed, steps=steps, decision_period=period, swim_params=swim_params)
     return result.truth, [(i * period, s) for i, s in enumerate(result.states)], result.bump_kinds
 
 
 def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_parameters=None,
                  record=None):
-    from nav_msgs.msg import Odometry
-    from std_msgs.msg import UInt8
-
-    from aifi_behaviours.behaviour_node import BehaviourNode
-    from aifi_cognitive.planner_node import PlannerNode
-    from aifi_msgs_py import convert, ros_qos, topics
-    from aifi_sim.sim_node import SimNode
-    from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
+    """The lap through the node graph, started as a border trip is
+    (:meth:`~aifi_learning.ros_clients.border_trainer.BorderTripClient.run_trip`): the
+    world paused and reset, the controllers reset, the planner's first decision taken at
+    t = 0, then the world let go. So the graph runs the in-process lap nearly tick for
+    tick (tests/test_lap.py); started running, its first decision came a period late."""
     from aifi_learning.launch.composed_graph import ComposedGraph
     from aifi_learning.launch.domains import own_domain
+    from aifi_learning.ros_clients.border_trainer import BorderTripClient, add_border_graph
 
-    track, states = [], []
+    steps, period = _decisions(duration)
+    x, y, yaw, depth = start
+    setup = FishSetup(x=x, y=y, yaw=yaw, depth=depth)
     with own_domain(domain_id) as domain, ComposedGraph(domain_id=domain) as graph:
-        sim = graph.add(SimNode, namespace='aifi', parameters={
-            'lockstep': True, 'seed': int(seed), 'tank_file': tank_file,
-            'start_poses': [float(v) for v in start]})
-        graph.add(SwimPatternNode, namespace='aifi', parameters=dict(swim_parameters or {}))
-        graph.add(BehaviourNode, namespace='aifi')
-        graph.add(PlannerNode, namespace='aifi', parameters={'mode': 'deploy',
-                                                             'q_table': q_table})
+        sim, *_ = add_border_graph(graph, mode='deploy', q_table=q_table, seed=seed,
+                                   start=setup, tank_file=tank_file, decision_period=period,
+                                   swim_parameters=swim_parameters)
         if record is not None:
             # Last, so that its first discovery (in its constructor) sees every publisher;
             # stamped on simulated time, as rosbag2 stamps receive times on the node's clock.
             from aifi_learning.recording.recorder_node import BagRecorderNode
             recorder = graph.add(BagRecorderNode, parameters={'output': str(record)},
                                  sim_time=True)
-        probe = graph.node('lap_recorder')
-        probe.create_subscription(
-            Odometry, '/aifi/' + topics.GROUND_TRUTH_ODOM,
-            lambda m: track.append(convert.ground_truth_from_odom(m)),
-            ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
-        probe.create_subscription(
-            UInt8, '/aifi/' + topics.COGNITIVE_STATE,
-            lambda m: states.append((sim.sim.time, m.data)),
-            ros_qos.for_topic(topics.COGNITIVE_STATE))
-        graph.spin_until_sim_time(duration, timeout_sec=max(300.0, 10 * duration))
+        client = BorderTripClient(graph.node('lap_recorder'), graph.executor)
+        client.wait_until_ready()
+        trip = client.run_trip(setup, seed, steps, period, learn=False)
         kinds = sim.sim.bump_kinds('aifi')
     if record is not None and recorder.failure is not None:
         raise recorder.failure   # the recording was lost (disk full): not a finished lap
-    return track, states, kinds
+    return trip.truth, [(i * period, s) for i, s in enumerate(trip.states)], kinds
 
 
 def write_lap(result, tank, out):
