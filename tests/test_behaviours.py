@@ -424,17 +424,23 @@ def test_find_wall_leaves_a_wall_on_its_left_without_a_bump_and_finds_one_on_its
     """Alongside a wall with it on the left (the wrong way round), near a corner or not:
     the U-turn toward it that find-wall made brought the nose round onto it and the reflex
     back against the swing (2 of these 12 runs bumped, 3 bumps); veering away and on to the
-    next wall ahead, none does, and each puts a wall on its right."""
+    next wall ahead, none does before it has a wall on its right, and each gets one there.
+    (What happens at the corners after that is the reflex's and follow-wall's, tested
+    with them.)"""
     tank = tank_from_dict({'tank': {'length': 3.0, 'width': 2.0, 'depth': 1.0}})
     for x, y, yaw in ((1.0, 1.63, 0.0), (2.0, 1.7, 0.1), (0.6, 1.75, 0.0), (1.5, 0.37, math.pi)):
         for seed in (1, 2, 3):
             fish = InProcessFish(tank=tank, start=FishSetup(x=x, y=y, yaw=yaw), seed=seed)
             fish.select('find_wall')
-            right_only = []
-            fish.run(25.0, lambda f: right_only.append(
-                f.arbiter.perception.sees('right') and not f.arbiter.perception.sees('left')))
-            assert fish.sim.bumps() == 0, (x, y, yaw, seed, fish.sim.bump_record())
-            assert any(right_only[250:]), (x, y, yaw, seed)
+            ticks = []   # (the wall on the right only, bumps so far)
+            fish.run(25.0, lambda f: ticks.append(
+                (f.arbiter.perception.sees('right') and not f.arbiter.perception.sees('left'),
+                 f.sim.bumps())))
+            # (the first 250 ticks, 5 s, are the start alongside the wall on the left)
+            found = next((i for i, (right_only, _) in enumerate(ticks) if i >= 250 and right_only),
+                         None)
+            assert found is not None, (x, y, yaw, seed)
+            assert ticks[found][1] == 0, (x, y, yaw, seed, fish.sim.bump_record())
 
 
 def test_changing_the_appointed_distance_at_run_time_changes_the_held_distance():

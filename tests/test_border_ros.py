@@ -1,8 +1,9 @@
 """The q_learning_trainer through ROS (aifi learn-border --via-ros, issue 5): the full node
-graph agrees statistically with the in-process fast path, and a learning run writes the same
+graph swims and learns what the in-process fast path does, and a learning run writes the same
 outputs, checkpoints and resumes."""
 
 import csv
+import dataclasses
 import json
 import statistics
 
@@ -21,10 +22,10 @@ from aifi_msgs_py.enums import LevelAction
 from aifi_sim.tank import load_tank
 
 TRIPS, STEPS, SEED = 24, 20, 0
-# Largest allowed difference of the mean per-trip RMS of the two paths, and of the median
-# pair (see the test).
+# Largest allowed difference of a trip's RMS between the two paths (float rounding of the
+# camera's stamps, nothing more), and the least difference a wrong policy must show.
+PAIR_TOLERANCE = 1e-9
 TOLERANCE = 0.05
-PAIR_TOLERANCE = 0.02
 
 
 def in_process(learner, starts, seeds):
@@ -53,21 +54,18 @@ def reference_table(path):
 def test_via_ros_and_in_process_agree_trip_by_trip(ros_domain_id, tmp_path):
     """The chapter's deployed policy (find-wall, then follow-wall) from the same 24
     open-water starts with the same simulator seeds, 20 decisions a trip, in-process and
-    through the four-node graph: paired, the trips agree.
+    through the four-node graph: trip by trip, the same trip.
 
     Each trip through the graph begins with the controllers' resets
     (``behaviour_node/reset``, ``swim_pattern_node/reset``), as an in-process trip begins
-    with a new controller, so the two fish differ only by what the transport changes (the
-    arbiter's tick phase; behaviour_node's seed, which the reference policy never draws
-    on). Measured: half the pairs equal, the largest difference 0.06, against per-trip
-    RMS errors that spread with a standard deviation of about 0.6 (the approach to the
-    wall from a random heading). Without the resets, behaviour_node's sensor history and
-    the tail wave under way carried over from the trip before: the paired differences
-    spread with a standard deviation of 0.53 and the median pair was 0.13-0.16 lower
-    through the graph (CHANGELOG, session 13). The test can fail: the same starts
+    with a new controller, and the layers compare times at the clock's resolution
+    (aifi_msgs_py.sim_time), so what the transport carries differently (whole-nanosecond
+    stamps) changes no decision. Before that, half the pairs were equal and the largest
+    difference was 0.06; without the resets the paired differences spread with a standard
+    deviation of 0.53 (CHANGELOG, sessions 13 and 14). The test can fail: the same starts
     in-process with the wander-only policy (what a graph whose planner ignored its table
-    would swim) differ from the reference policy by more than twice the tolerance, which
-    is checked too.
+    would swim) differ from the reference policy by more than twice TOLERANCE, which is
+    checked too.
     """
     tank = load_tank(None)
     starts = trip_starts(tank, TRIPS, SEED)
@@ -91,13 +89,33 @@ def test_via_ros_and_in_process_agree_trip_by_trip(ros_domain_id, tmp_path):
           f'differences mean {statistics.mean(diffs):+.3f}, median {statistics.median(diffs):+.3f}, '
           f'sd {statistics.stdev(diffs):.3f}; {sum(d < 0 for d in diffs)} of {len(diffs)} lower '
           'via ROS')
-    assert abs(statistics.mean(b) - statistics.mean(a)) <= TOLERANCE
-    assert statistics.median(abs(d) for d in diffs) <= PAIR_TOLERANCE
+    assert max(abs(d) for d in diffs) <= PAIR_TOLERANCE
     wander = QLearner(4, 4)
     wander.q[:, LevelAction.WD] = 1.0
     other = rms(in_process(wander, starts, seeds))
     print(f'wander-only in-process: {statistics.mean(other):.3f}')
     assert abs(statistics.mean(other) - statistics.mean(a)) > 2 * TOLERANCE
+
+
+@pytest.mark.ros
+def test_learning_through_the_graph_is_the_in_process_learning(ros_domain_id):
+    """The same learning run (epsilon 0.2, so that exploring steps fall in every trip) in
+    the node graph and in-process: the same actions, trip by trip, and the same table to
+    the bit. Through the graph each trip's wander is seeded with the trip's seed (set on
+    behaviour_node before its reset) and the trip's end saves the table without a decision
+    (``cognitive/save``); before, ``end_trip`` there took a decision, and an epsilon draw,
+    for a trip that never ran, and the two runs parted at the first exploring step."""
+    config = BorderLearningConfig(trips=4, steps=15, seed=2, epsilon=0.2)
+    local = BorderTrainer(config, None, log=lambda *_: None)
+    local.run()
+    graph = RosBorderTrainer(config, None, log=lambda *_: None, domain_id=ros_domain_id)
+    graph.run()
+    assert [r.actions for r in graph.records] == [r.actions for r in local.records]
+    assert graph.learner.updates == local.learner.updates == 4 * 15
+    assert (graph.learner.q == local.learner.q).all()
+    greedy = BorderTrainer(dataclasses.replace(config, epsilon=0.0), None, log=lambda *_: None)
+    greedy.run()
+    assert [r.actions for r in greedy.records] != [r.actions for r in local.records]
 
 
 @pytest.mark.ros

@@ -90,3 +90,26 @@ def test_the_controller_nodes_reset_on_request_and_keep_their_parameters(ros_con
             executor.remove_node(node)
             node.destroy_node()
         executor.shutdown()
+
+
+@pytest.mark.ros
+def test_a_new_wander_seed_starts_at_the_next_reset(ros_context):
+    """behaviour_node's ``seed`` may be set while it runs (the border trainer sets each
+    trip's): the wander under way keeps its stream, and the reset starts the new one, as
+    a new arbiter seeded so would."""
+    from aifi_behaviours.behaviours import Wander
+
+    behaviour = BehaviourNode(context=ros_context, namespace='/reset_b',
+                              parameter_overrides=[Parameter('seed', value=3)])
+    try:
+        before = behaviour.arbiter.wander.rng.getstate()
+        result = behaviour.set_parameters([Parameter('seed', value=11)])[0]
+        assert result.successful, result.reason
+        assert behaviour.arbiter.wander.rng.getstate() == before   # not until the reset
+        from std_srvs.srv import Trigger
+        answer = behaviour._on_reset(Trigger.Request(), Trigger.Response())
+        assert answer.success and 'wander seed 11' in answer.message
+        assert behaviour.arbiter.wander.rng.getstate() == Wander(11).rng.getstate()
+        assert behaviour.arbiter.wander.rng.getstate() != Wander(3).rng.getstate()
+    finally:
+        behaviour.destroy_node()

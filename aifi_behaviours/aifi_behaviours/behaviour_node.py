@@ -47,8 +47,7 @@ class BehaviourNode(Node):
     def __init__(self, **kwargs):
         super().__init__('behaviour_node', **kwargs)
         default_to_sim_time(self)
-        settings = serve_setting_groups(self, NODE_GROUPS, lambda new: self.arbiter.set_params(
-            {group: new[group] for group in PARAMETER_GROUPS}))
+        settings = serve_setting_groups(self, NODE_GROUPS, self._on_settings)
         own = settings['']
         self.seed = own.seed
         self.arbiter = Arbiter({group: settings[group] for group in PARAMETER_GROUPS},
@@ -80,6 +79,12 @@ class BehaviourNode(Node):
                                   self._decide, answer=True, upstream=('planner_node',))
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
 
+    def _on_settings(self, new):
+        self.arbiter.set_params({group: new[group] for group in PARAMETER_GROUPS})
+        # The wander under way keeps its stream; a new seed starts at the next ~/reset (a
+        # border trip through the graph sets the trip's seed, as in-process).
+        self.seed = new[''].seed
+
     def _on_reset(self, request, response):
         """``~/reset``: start afresh as at the node's start (:meth:`Arbiter.reset`), keeping
         the parameters and the selected behaviour; the patterns are sent again at the next
@@ -87,7 +92,8 @@ class BehaviourNode(Node):
         self.arbiter.reset(self.seed)
         self._sent, self._last_repeat, self._silent = (None, None, None), None, False
         response.success = True
-        response.message = f'behaviour_node reset: {self.arbiter.selected.value} selected'
+        response.message = (f'behaviour_node reset: {self.arbiter.selected.value} selected, '
+                            f'wander seed {self.seed}')
         self.get_logger().info(response.message)
         return response
 

@@ -155,7 +155,7 @@ class BehaviourNodeParams:
     initial_behaviour: str = option(
         'find_wall', 'behaviour run before the cognitive layer chooses one', read_only=True,
         choices=tuple(b.value for b in Behaviour if b is not Behaviour.KEEP_LEVEL))
-    seed: int = option(0, 'seed of wander', read_only=True)
+    seed: int = option(0, 'seed of wander, applied at the start and at each ~/reset')
 
 
 NODE_GROUPS = {'': BehaviourNodeParams, **PARAMETER_GROUPS}

@@ -146,6 +146,7 @@ class PlannerNode(Node):
         # such a timer twice for one tick and then miss a decision (aifi_msgs_py.ros_ticks).
         self.ticks = ControlTicks(self, own.decision_period, self._decide, answer=True)
         self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
+        self.create_service(Trigger, topics.COGNITIVE_SAVE_SERVICE, self._on_save)
         self.get_logger().info(f'planner_node ready: {own.mode}, table '
                                f'{self.path or "in memory"} ({learner.updates} updates so far)'
                                + ('' if self.vertical is None else
@@ -328,6 +329,23 @@ class PlannerNode(Node):
                              + (f'table saved to {saved}' if saved is not None else
                                 'table not saved (' + ('deploy mode' if not self.planner.learn
                                                        else 'no q_table file') + ')'))
+        return response
+
+    def _on_save(self, request, response):
+        """``cognitive/save``: write the tables now, taking no decision (a trip has ended and
+        the next is not begun: ``end_trip`` would decide, and draw, for a trip that never
+        runs)."""
+        try:
+            saved = self.save()
+        except OSError as exc:
+            response.success = False
+            response.message = f'the table could not be saved: {exc}'
+            self.get_logger().error(response.message)
+            return response
+        response.success = True
+        response.message = (f'table saved to {saved}' if saved is not None else
+                            'table not saved (' + ('deploy mode' if not self.planner.learn
+                                                   else 'no q_table file') + ')')
         return response
 
     def _decide(self, now):

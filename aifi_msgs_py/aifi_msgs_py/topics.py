@@ -52,6 +52,8 @@ COGNITIVE_VERTICAL_REWARD = 'cognitive/vertical_reward'
 # Service of the cognitive layer (std_srvs/Trigger, planner_node): end the trip in
 # progress and begin the next at once (see aifi_cognitive.planner_node).
 COGNITIVE_END_TRIP_SERVICE = 'cognitive/end_trip'
+# ... and save the tables now, with no decision (a trip ended, the next not yet begun).
+COGNITIVE_SAVE_SERVICE = 'cognitive/save'
 # The controllers' own resets (std_srvs/Trigger, each private to its node): start afresh
 # as at the node's start (the sensor history, the manoeuvre and the tail wave under way
 # forgotten; the parameters kept). A border trip through the graph begins with both, as

@@ -75,7 +75,7 @@
       desired_depth: 0.5
       # dead band around the desired depth (m) [0.005, 0.3]
       tolerance: 0.04
-    # seed of wander
+    # seed of wander, applied at the start and at each ~/reset
     seed: 0
     seek_goal:
       # compass heading to swim toward (rad, CCW from the tank x axis) [-3.14159, 3.14159]

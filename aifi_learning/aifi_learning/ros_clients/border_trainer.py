@@ -17,8 +17,10 @@ One trip, through standard interfaces only:
    ``seed * 100_003 + trip`` as in-process), ``start_poses`` (the trip's start)
    and ``paused`` true; then ``<ns>/reset``: the fish at its start, at rest,
    held at the reset world's tick 0 (simulated time t0, read from the answer);
-   then ``<ns>/behaviour_node/reset`` and ``<ns>/swim_pattern_node/reset``: the
-   controller starts afresh, as in-process each trip gets a new one;
+   then behaviour_node's ``seed`` (``set_parameters_atomically``) := the trip's
+   seed, and ``<ns>/behaviour_node/reset`` and ``<ns>/swim_pattern_node/reset``:
+   the controller starts afresh, wander seeded as in-process, where each trip
+   gets a new controller;
 2. ``<ns>/cognitive/end_trip`` (planner_node): no update bridges two trips,
    the event history is forgotten, the trip's first decision is taken at
    once (on ``cognitive/state`` and ``behaviour/command``) and the planner's
@@ -31,25 +33,22 @@ One trip, through standard interfaces only:
    reached t0 + steps * period and the camera's sample of that tick has
    arrived on ``<ns>/ground_truth/odom`` (evaluation only: the trip's RMS,
    its end pose);
-4. ``paused`` true, and ``cognitive/end_trip`` again, which makes the
-   planner save its table (``q_table`` = ``<out>/q_table.json``); the trainer
-   reads the table back for the record's greedy policy.
+4. ``paused`` true, and (learning) ``<ns>/cognitive/save``: the planner saves
+   its table (``q_table`` = ``<out>/q_table.json``) and takes no decision (the
+   next trip's ``end_trip`` ends this one); the trainer reads the table back for
+   the record's greedy policy.
 
-Differences from the in-process path (deployed, the two agree nearly trip by trip,
-tests/test_border_ros.py; learning, they part where an exploring step falls differently):
+The two paths swim the same trips and learn the same table, decision for
+decision (tests/test_border_ros.py), with these exceptions:
 
 * **bumps**: in-process the simulator's collision count; through ROS
   nothing reports collisions, so ``bumps`` is the number of bump rewards
   (-3 on ``cognitive/reward``), i.e. the bumps the fish *felt* (IR at bump
   range, accelerometer spike), which can differ from the contacts.
-* behaviour_node and swim_pattern_node are reset at each trip's start, as
-  in-process each trip gets a fresh arbiter and generator, but the arbiter's
-  10 Hz ticks keep their phase, and the wander randomness its own stream
-  (behaviour_node's ``seed`` is the run's seed; in-process the trip's seed);
-* message timing moves a command by a tick or so (lockstep waits for the
-  tail controller only), and planner_node draws its epsilon-greedy numbers
-  from its own generator (seeded with ``seed``), which also takes one draw
-  for the throw-away decision of step 4.
+* a 'continue' start is the camera's end pose of the trip before, which
+  reaches the trainer as a message (a quaternion): the next trip starts a
+  float's rounding away, the tracks part slowly, and over a long run a
+  decision will fall differently.
 
 Checkpoints: with ``out``, after every trip the trainer writes
 ``checkpoint.json`` (format ``aifi-border-learning-ros-checkpoint``: the
@@ -120,7 +119,10 @@ class BorderTripClient:
         self.sim_params = node.create_client(SetParametersAtomically,
                                              ns + 'sim_node/set_parameters_atomically')
         self.reset = node.create_client(Trigger, ns + topics.RESET_SERVICE)
+        self.behaviour_params = node.create_client(SetParametersAtomically,
+                                                   ns + 'behaviour_node/set_parameters_atomically')
         self.end_trip = node.create_client(Trigger, ns + topics.COGNITIVE_END_TRIP_SERVICE)
+        self.save = node.create_client(Trigger, ns + topics.COGNITIVE_SAVE_SERVICE)
         self.controller_resets = [node.create_client(Trigger, ns + name) for name in (
             topics.BEHAVIOUR_RESET_SERVICE, topics.SWIM_PATTERN_RESET_SERVICE)]
         self.clock = None
@@ -147,8 +149,8 @@ class BorderTripClient:
     def wait_until_ready(self):
         deadline = time.monotonic() + self.timeout
         while True:
-            missing = [c.srv_name for c in (self.sim_params, self.reset, self.end_trip,
-                                            *self.controller_resets)
+            missing = [c.srv_name for c in (self.sim_params, self.behaviour_params, self.reset,
+                                            self.end_trip, self.save, *self.controller_resets)
                        if not c.service_is_ready()]
             if not missing:
                 return
@@ -167,11 +169,13 @@ class BorderTripClient:
         return future.result()
 
     def _set_sim(self, what, **values):
-        response = self._call(self.sim_params, SetParametersAtomically.Request(
+        self._set(self.sim_params, what, values)
+
+    def _set(self, client, what, values):
+        response = self._call(client, SetParametersAtomically.Request(
             parameters=[_parameter(k, v) for k, v in values.items()]), what)
         if not response.result.successful:
-            raise BorderRosError(f'{self.sim_params.srv_name} refused {what}: '
-                                 f'{response.result.reason}')
+            raise BorderRosError(f'{client.srv_name} refused {what}: {response.result.reason}')
 
     def _end_trip(self):
         response = self._call(self.end_trip, Trigger.Request(), 'end_trip')
@@ -206,6 +210,8 @@ class BorderTripClient:
         if not answer.success or match is None:
             raise BorderRosError(f'{self.reset.srv_name} refused to reset: {answer.message}')
         t0 = float(match.group(1))
+        # wander seeded with the trip's seed, as in-process (applied at the reset below)
+        self._set(self.behaviour_params, 'the wander seed', {'seed': int(seed)})
         for client in self.controller_resets:
             answer = self._call(client, Trigger.Request(), 'reset')
             if not answer.success:
@@ -228,7 +234,11 @@ class BorderTripClient:
                          f'trip from t = {t0:.3f} s')
         self._set_sim('paused := true', paused=True)
         if learn:
-            self._end_trip()   # saves the table (the new "trip" it begins is thrown away)
+            # The table as the trip left it, with no decision taken for a trip that never
+            # runs (end_trip would take one, and an epsilon draw with it).
+            answer = self._call(self.save, Trigger.Request(), 'save')
+            if not answer.success:
+                raise BorderRosError(f'{self.save.srv_name}: {answer.message}')
         late = [t - (t0 + i * decision_period) for i, (t, _) in enumerate(self.states[:decisions])]
         self.lateness = max(late)  # simulated s the decisions came after their due time
         rewards = list(self.rewards[:decisions - 1])
