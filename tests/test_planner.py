@@ -159,6 +159,30 @@ def test_planner_node_end_trip_forgets_saves_and_restarts_the_decisions(graph, t
     assert rewards == [2.0, 3.45, 4.45]
 
 
+def test_planner_node_save_writes_the_table_and_takes_no_decision(graph, tmp_path):
+    from std_srvs.srv import Trigger
+    table = tmp_path / 'learned.json'
+    node = graph.add(PlannerNode, namespace='aifi', parameters={
+        'mode': 'learn', 'q_table': str(table), 'save_every': 0})
+    node.planner.learner.q[1, 2] = 0.75
+    probe = graph.node('probe')
+    client = probe.create_client(Trigger, '/aifi/' + topics.COGNITIVE_SAVE_SERVICE)
+    assert client.wait_for_service(timeout_sec=5.0)
+    decisions = node.decisions
+    answer = graph.spin_future(client.call_async(Trigger.Request()))
+    assert answer.success and answer.message == f'table saved to {table}'
+    assert node.decisions == decisions
+    learner, _ = load_q_table(table)
+    assert learner.q[1, 2] == 0.75
+    # Unwritable (a folder where the file should be): refused by name, nothing decided.
+    table.unlink()
+    table.mkdir()
+    answer = graph.spin_future(client.call_async(Trigger.Request()))
+    assert not answer.success and 'could not be saved' in answer.message
+    assert node.decisions == decisions
+    table.rmdir()   # (the node saves again when it is destroyed)
+
+
 def test_planner_node_end_trip_in_deploy_mode_never_writes(graph, tmp_path):
     from std_srvs.srv import Trigger
     table = tmp_path / 'q.json'

@@ -312,41 +312,39 @@ class PlannerNode(Node):
         self.planner.end_trip()
         if self.vertical is not None:
             self.vertical.end_trip()
-        try:
-            saved = self.save()
-        except OSError as exc:
-            response.success = False
-            response.message = f'trip ended, but the table could not be saved: {exc}'
-            self.get_logger().error(response.message)
+        saved = self._save_answering(response, 'trip ended, but the table could not be saved')
+        if not response.success:
             return response
         self.ticks.begin_out_of_turn()   # what follows belongs to this tick (lockstep)
         now = self.ticks.now if self.ticks.sim_time else \
             self.get_clock().now().nanoseconds * 1e-9
         self._decide(now)        # the new trip's first decision at once
         self.ticks.restart()     # and the next one decision_period from now
-        response.success = True
-        response.message = (f'trip started at t = {now:.3f} s, decision {self.decisions}; '
-                             + (f'table saved to {saved}' if saved is not None else
-                                'table not saved (' + ('deploy mode' if not self.planner.learn
-                                                       else 'no q_table file') + ')'))
+        response.message = f'trip started at t = {now:.3f} s, decision {self.decisions}; {saved}'
         return response
 
     def _on_save(self, request, response):
         """``cognitive/save``: write the tables now, taking no decision (a trip has ended and
         the next is not begun: ``end_trip`` would decide, and draw, for a trip that never
         runs)."""
+        response.message = self._save_answering(response, 'the table could not be saved')
+        return response
+
+    def _save_answering(self, response, failure):
+        """:meth:`save` for a service: ``response.success`` says whether it went; returns what
+        became of the table (the failure, logged, names ``failure`` and the error)."""
         try:
             saved = self.save()
         except OSError as exc:
             response.success = False
-            response.message = f'the table could not be saved: {exc}'
+            response.message = f'{failure}: {exc}'
             self.get_logger().error(response.message)
-            return response
+            return response.message
         response.success = True
-        response.message = (f'table saved to {saved}' if saved is not None else
-                            'table not saved (' + ('deploy mode' if not self.planner.learn
-                                                   else 'no q_table file') + ')')
-        return response
+        if saved is not None:
+            return f'table saved to {saved}'
+        return 'table not saved (' + ('deploy mode' if not self.planner.learn
+                                      else 'no q_table file') + ')'
 
     def _decide(self, now):
         """One step of Algorithm 6.2 at (simulated) time ``now``, s."""
