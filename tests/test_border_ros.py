@@ -60,12 +60,10 @@ def test_via_ros_and_in_process_agree_trip_by_trip(ros_domain_id, tmp_path):
     (``behaviour_node/reset``, ``swim_pattern_node/reset``), as an in-process trip begins
     with a new controller, and the layers compare times at the clock's resolution
     (aifi_msgs_py.sim_time), so what the transport carries differently (whole-nanosecond
-    stamps) changes no decision. Before that, half the pairs were equal and the largest
-    difference was 0.06; without the resets the paired differences spread with a standard
-    deviation of 0.53 (CHANGELOG, sessions 13 and 14). The test can fail: the same starts
-    in-process with the wander-only policy (what a graph whose planner ignored its table
-    would swim) differ from the reference policy by more than twice TOLERANCE, which is
-    checked too.
+    stamps) changes no decision (CHANGELOG, sessions 13 and 14). The test can fail: the
+    same starts in-process with the wander-only policy (what a graph whose planner ignored
+    its table would swim) differ from the reference policy by more than twice TOLERANCE,
+    which is checked too.
     """
     tank = load_tank(None)
     starts = trip_starts(tank, TRIPS, SEED)
@@ -103,8 +101,8 @@ def test_learning_through_the_graph_is_the_in_process_learning(ros_domain_id):
     the node graph and in-process: the same actions, trip by trip, and the same table to
     the bit. Through the graph each trip's wander is seeded with the trip's seed (set on
     behaviour_node before its reset) and the trip's end saves the table without a decision
-    (``cognitive/save``); before, ``end_trip`` there took a decision, and an epsilon draw,
-    for a trip that never ran, and the two runs parted at the first exploring step."""
+    (``cognitive/save``): ``end_trip`` there would take a decision, and an epsilon draw,
+    for a trip that never runs, and the two runs would part at the first exploring step."""
     config = BorderLearningConfig(trips=4, steps=15, seed=2, epsilon=0.2)
     local = BorderTrainer(config, None, log=lambda *_: None)
     local.run()

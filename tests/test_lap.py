@@ -70,8 +70,7 @@ def test_a_lap_past_a_box_is_scored_by_the_closest_approach_to_its_surface(tmp_p
 def test_the_lap_through_the_graph_is_the_in_process_lap(ros_domain_id):
     """Started as a border trip is (paused, reset, the first decision at t = 0) and with
     times compared at the clock's resolution, the node graph swims the in-process lap:
-    the same states at every decision, the same camera track, the same bumps. (Started
-    running, the graph's first decision came a period late, and the two laps parted.)"""
+    the same states at every decision, the same camera track, the same bumps."""
     in_process = run_lap(duration=45.0)
     graph = run_lap(duration=45.0, via_ros=True, domain_id=ros_domain_id)
     assert graph.states == in_process.states

@@ -134,8 +134,8 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
     """The lap through the node graph, started as a border trip is
     (:meth:`~aifi_learning.ros_clients.border_trainer.BorderTripClient.run_trip`): the
     world paused and reset, the controllers reset, the planner's first decision taken at
-    t = 0, then the world let go. So the graph runs the in-process lap nearly tick for
-    tick (tests/test_lap.py); started running, its first decision came a period late."""
+    t = 0, then the world let go. So the graph swims the in-process lap decision for
+    decision (tests/test_lap.py); a graph started running would decide a period late."""
     from aifi_learning.launch.composed_graph import ComposedGraph
     from aifi_learning.launch.domains import own_domain
     from aifi_learning.ros_clients.border_trainer import BorderTripClient, add_border_graph
