@@ -81,20 +81,29 @@ def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
     from aifi_learning.experiments.training.vertical_learning import (VERTICAL_TABLE,
                                                                       VerticalLearningConfig,
                                                                       learn_vertical)
+    # The command's 60 trips (aifi learn-vertical's default, the documented run). 40 were
+    # too few on seed 0 (CHANGELOG, session 14).
     summary, trips, deployed, control = learn_vertical(
-        VerticalLearningConfig(trips=40, eval_trips=3), tmp_path)
+        VerticalLearningConfig(eval_trips=3), tmp_path)
     # keep-level alone (HOLD) strikes the ledge on each pass; the learned table passes it
     assert summary['hold_control']['mean_strikes'] >= 1.5
     assert summary['deployed']['mean_strikes'] < 0.5 * summary['hold_control']['mean_strikes']
     learner, meta = load_q_table(tmp_path / VERTICAL_TABLE, expect_shape=(N_VERTICAL_STATES, 3))
-    # Over something below, the policy rises where it has learned most: in the near-bottom
-    # state it met most often. (The other one's three values can end within a quarter of
-    # each other after 40 trips, in either order: its greedy action is no finding.)
+    _rises_where_it_met_most_below(learner)
+    assert meta['trips'] == 60 and learner.updates == sum(len(t.rewards) for t in trips)
+
+
+def _rises_where_it_met_most_below(learner):
+    """Over something below, the table rises where it has learned most: in the near-bottom
+    state it met most often, RISE worth strictly more than the rest (a table that never
+    learned ties there, and a tie goes to RISE). The other near-bottom state is met
+    rarely, and its greedy action changes from run to run: no finding."""
     near_bottom = [i for i, name in enumerate(VERTICAL_STATE_NAMES)
                    if name.startswith('near_bottom')]
     most = max(near_bottom, key=lambda s: learner.visits[s].sum())
-    assert summary['greedy'][VERTICAL_STATE_NAMES[most]] == 'RISE', learner.q[near_bottom]
-    assert meta['trips'] == 40 and learner.updates == sum(len(t.rewards) for t in trips)
+    others = [a for a in range(3) if a != int(RISE)]
+    assert learner.q[most, int(RISE)] > max(learner.q[most, a] for a in others), \
+        learner.q[near_bottom]
 
 
 
@@ -106,7 +115,7 @@ def _shipped_vertical_table():
 def test_the_shipped_vertical_table_says_how_it_was_made_and_rises_over_what_is_below():
     learner, meta = load_q_table(_shipped_vertical_table(), expect_shape=(N_VERTICAL_STATES, 3))
     assert meta['command'] == 'aifi learn-vertical --trips 60 --seed 0'
-    assert learner.greedy(5) == int(RISE) and learner.greedy(4) == int(RISE)
+    _rises_where_it_met_most_below(learner)
 
 
 def _vertical_graph(graph, vertical_parameters):
