@@ -79,3 +79,49 @@ def test_the_lap_through_the_graph_is_the_in_process_lap(ros_domain_id):
                for a, b in zip(graph.track, in_process.track)) < 1e-9
     assert graph.bump_kinds == in_process.bump_kinds
     assert {s for _, s in graph.states} >= {0, 3}    # it left open water and found the wall
+
+
+def test_lap_seeds_counts_the_laps_that_bump_seed_by_seed(tmp_path, capsys, monkeypatch):
+    """``aifi lap-seeds``: the lap of ``aifi lap`` once per seed, with a main job's learned
+    sharp turn; each run is the lap ``run_lap`` swims for that seed, and the count is theirs."""
+    from aifi_learning.experiments.scoring import lap as lap_module
+    swum = []
+
+    def spy(*args, **kwargs):
+        swum.append(kwargs.get('swim_parameters'))
+        return run_lap(*args, **kwargs)
+    monkeypatch.setattr(lap_module, 'run_lap', spy)
+    turn = {'sharp_turn.bend_duration': 1.2, 'sharp_turn.return_duration': 0.3}
+    summary = tmp_path / 'summary.json'
+    summary.write_text(json.dumps({'stages': {'sharp_turn': {'learned': turn}}}))
+    out = tmp_path / 'out'
+    assert aifi(['lap-seeds', '--swim-from', str(summary), '--seeds', '3', '2',
+                 '--duration', '25', '--out', str(out)]) == 0
+    printed = capsys.readouterr().out
+    data = json.loads((out / 'lap_seeds.json').read_text())
+    assert f'{data["bumped"]} of 2 laps bump' in printed
+    assert [r['seed'] for r in data['runs']] == [3, 4]
+    assert data['swim_parameters'] == turn and data['total'] == 2
+    assert data['bumped'] == sum(1 for r in data['runs'] if r['bumps'] > 0)
+    for r in data['runs']:
+        alone = run_lap(duration=25.0, seed=r['seed'], swim_parameters=turn)
+        assert (r['bumps'], r['lap_s'], r['wall_found_s']) == \
+            (alone.bumps, alone.lap_s, alone.wall_found_s)
+    assert swum == [turn, turn]      # every lap swam the learned turn
+
+
+@pytest.mark.parametrize('content, message', [
+    ('{"stages": {}}', 'not a main job summary'),
+    ('{"stages": {"sharp_turn": {"learned": {"sharp_turn.nope": 1.0}}}}', 'sharp_turn.nope'),
+    ('{"stages": {"sharp_turn": {"learned": {"sharp_turn.bend_1": NaN}}}}', 'numbers'),
+    ('{"stages": ', 'not a main job summary'),
+])
+def test_lap_seeds_refuses_a_summary_without_a_learned_turn_naming_it(tmp_path, capsys, content,
+                                                                      message):
+    summary = tmp_path / 'summary.json'
+    summary.write_text(content)
+    assert aifi(['lap-seeds', '--swim-from', str(summary), '--seeds', '0', '1',
+                 '--out', str(tmp_path / 'out')]) == 2
+    err = capsys.readouterr().err
+    assert 'summary.json' in err and message in err
+    assert not (tmp_path / 'out').exists()

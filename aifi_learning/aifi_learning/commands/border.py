@@ -56,6 +56,43 @@ def lap(args):
     return 0
 
 
+def lap_seeds(args):
+    import json
+    import shlex
+    import sys
+    from aifi_msgs_py.files import atomic_write
+    from aifi_learning.experiments.scoring.lap import (OBSTACLE_TANK, SHIPPED_TABLE,
+                                                       laps_over_seeds, learned_turn)
+    from aifi_sim.tank import load_tank, resolve_tank_file
+    first, count = args.seeds
+    if count < 1:
+        raise ValueError(f'--seeds {first} {count}: the count must be at least 1')
+    tank_file = str(resolve_tank_file(args.tank)) if args.tank else str(OBSTACLE_TANK)
+    load_tank(tank_file)                       # refused here, naming the file, if bad
+    turn = learned_turn(args.swim_from) if args.swim_from else {}
+    runs = laps_over_seeds(range(first, first + count), args.q_table or None, tank_file,
+                           tuple(args.start), args.duration, turn, via_ros=args.via_ros)
+    for run in runs:
+        kinds = run['bump_kinds']
+        lap = 'no lap' if run['lap_s'] is None else f'lap {run["lap_s"]:.1f} s'
+        print(f'seed {run["seed"]:>4}: {run["bumps"]} bumps (wall {kinds["wall"]}, obstacle '
+              f'{kinds["obstacle"]}), {lap}')
+    bumped = sum(1 for run in runs if run['bumps'])
+    print(f'{bumped} of {len(runs)} laps bump')
+    summary = {'command': shlex.join(['aifi'] + sys.argv[1:]) if sys.argv[1:2] == ['lap-seeds']
+               else 'aifi lap-seeds',
+               'q_table': str(args.q_table or SHIPPED_TABLE), 'tank': tank_file,
+               'start': list(args.start), 'duration': args.duration,
+               'via': 'ros' if args.via_ros else 'in-process',
+               'swim_from': args.swim_from or None, 'swim_parameters': turn,
+               'runs': runs, 'bumped': bumped, 'total': len(runs)}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / 'lap_seeds.json', json.dumps(summary, indent=1) + '\n')
+    print(f'wrote lap_seeds.json in {out}')
+    return 0
+
+
 def learn_vertical(args):
     from aifi_learning.experiments.training.vertical_learning import (VerticalLearningConfig,
                                                                       learn_vertical as learn)
@@ -205,3 +242,19 @@ def add_commands(subparsers):
     add_seed_option(parser, default=3, what="the simulator's noise and the wander behaviour")
     parser.add_argument('--via-ros', action='store_true', help='through the four-node graph')
     parser.add_argument('--out', default='runs/lap', help='output folder')
+    seeds = add_command(subparsers, 'lap-seeds',
+                        'the lap of aifi lap over many seeds: how often it bumps', lap_seeds)
+    seeds.add_argument('--q-table', default='', metavar='FILE',
+                       help='Q-table (default: the shipped one)')
+    add_tank_option(seeds, default_help='border_obstacle, the tank with a post')
+    seeds.add_argument('--start', type=float, nargs=4, default=[1.5, 1.0, -1.2, 0.5],
+                       metavar=('X', 'Y', 'YAW', 'DEPTH'), help='start pose, m m rad m')
+    seeds.add_argument('--duration', type=float, default=110.0, help='simulated seconds a lap')
+    seeds.add_argument('--seeds', type=int, nargs=2, default=[0, 20], metavar=('FIRST', 'COUNT'),
+                       help='seeds FIRST, FIRST + 1, ... (COUNT of them)')
+    seeds.add_argument('--swim-from', default='', metavar='SUMMARY',
+                       help="a main job's summary.json whose learned sharp turn to swim "
+                            '(docs/results/summary.json: the committed main job\'s lap); '
+                            'default: the default sharp turn')
+    seeds.add_argument('--via-ros', action='store_true', help='through the four-node graph')
+    seeds.add_argument('--out', default='runs/lap_seeds', help='output folder')

@@ -1,11 +1,16 @@
-"""The generated blocks of the chapter's task under harder conditions (issue 14): the vertical
-MDP, the tank matrix, several fish in one tank and the learning criterion over seeds. Each a
+"""The generated blocks of the chapter's task under harder conditions (issue 14): the main
+job's lap over seeds, the vertical MDP, the tank matrix, several fish in one tank and the
+learning criterion over seeds. Each a
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
 from aifi_learning.reporting.format import _f, _table, provenance
 
 SOURCES = {
+    'lap_seeds.json': (
+        'aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out runs/lap_seeds',
+        '`aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out '
+        'runs/lap_seeds`: `runs/lap_seeds/lap_seeds.json`'),
     'vertical_learning.json': (
         'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
         '`aifi learn-vertical --trips 60 --seed 0 --out runs/vertical`: '
@@ -25,6 +30,30 @@ SOURCES = {
 
 
 _source_line, _missing = provenance(SOURCES)
+
+
+def block_lap_seeds(results):
+    data = results.get('lap_seeds.json')
+    if data is None:
+        return [_missing('lap_seeds.json')]
+    rows = []
+    for r in data.get('runs', []):
+        k = r.get('bump_kinds') or {}
+        rows.append((r.get('seed'), f'{r.get("bumps")} ({k.get("wall", 0)}/{k.get("obstacle", 0)})',
+                     _f(r.get('wall_found_s'), 1, ' s'), _f(r.get('lap_s'), 1, ' s'),
+                     _f(r.get('closest_obstacle_m'), 2, ' m')))
+    lines = _table(('seed', 'bumps (wall/obstacle)', 'wall found', 'first lap',
+                    'closest obstacle'), rows)
+    turn = 'the learned sharp turn of ' + f'`{data["swim_from"]}`' if data.get('swim_from') \
+        else 'the default sharp turn'
+    q_table = str(data.get('q_table', ''))
+    table = 'the shipped table' if q_table.endswith('data/border_q_table.json') \
+        else f'`{q_table}`'
+    lines += ['', f'{data.get("bumped")} of {data.get("total")} laps ({data.get("via")}, '
+                  f'{_f(data.get("duration"), 0, " s")} each, {table}, {turn}) '
+                  'bump at least once.',
+              '', _source_line('lap_seeds.json', results)]
+    return lines
 
 
 def block_vertical_learning(results):
@@ -138,5 +167,5 @@ def block_criterion(results):
     return lines
 
 
-BLOCKS = {'vertical-learning': block_vertical_learning, 'tank-matrix': block_tank_matrix,
+BLOCKS = {'lap-seeds': block_lap_seeds, 'vertical-learning': block_vertical_learning, 'tank-matrix': block_tank_matrix,
           'school': block_school, 'criterion': block_criterion}

@@ -162,6 +162,45 @@ def _lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_para
     return trip.truth, [(i * period, s) for i, s in enumerate(trip.states)], kinds
 
 
+def learned_turn(summary_file):
+    """The learned sharp turn of a main job's ``summary.json`` (``stages.sharp_turn.learned``,
+    ``{swim_pattern_node parameter: value}``); ``ValueError`` naming the file if it has
+    none, or names a parameter the swim-pattern generator does not have."""
+    import json
+    from pathlib import Path
+    path = Path(summary_file)
+    try:
+        turn = json.loads(path.read_text())['stages']['sharp_turn']['learned']
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f'{path}: not a main job summary with a learned sharp turn '
+                         f'({type(exc).__name__}: {exc})') from None
+    if not isinstance(turn, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in turn.values()):
+        raise ValueError(f'{path}: stages.sharp_turn.learned must map parameters to numbers')
+    try:
+        swim_params_from_parameters(turn)
+    except ValueError as exc:
+        raise ValueError(f'{path}: {exc}') from None
+    return turn
+
+
+def laps_over_seeds(seeds, q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0,
+                    swim_parameters=None, via_ros=False):
+    """:func:`run_lap` once per seed of the simulator's noise and wander: one lap is one
+    draw (whether the front IR's edge ray crosses a post on the follow line depends on
+    where in its tail beat the head swings), and this says how often the lap bumps. A
+    list of ``{seed, bumps, bump_kinds, wall_found_s, lap_s, closest_obstacle_m}``."""
+    runs = []
+    for seed in seeds:
+        result = run_lap(q_table, tank_file, start, duration, seed, via_ros=via_ros,
+                         swim_parameters=swim_parameters)
+        runs.append({'seed': seed, 'bumps': result.bumps, 'bump_kinds': result.bump_kinds,
+                     'wall_found_s': result.wall_found_s, 'lap_s': result.lap_s,
+                     'closest_obstacle_m': result.closest_obstacle_m})
+    return runs
+
+
 def write_lap(result, tank, out):
     """Figure 6.7 (PNG + CSV) and the lap's summary (JSON) under ``out``."""
     import json
