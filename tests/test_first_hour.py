@@ -35,6 +35,7 @@ TANK_RUNS = {
     'demo': ['--duration', '1'],
     'learn-border': ['--trips', '1', '--steps', '2'],
     'lap': ['--duration', '2'],
+    'lap-seeds': ['--duration', '2', '--seeds', '0', '1'],
 }
 
 
