@@ -87,9 +87,10 @@ class AvoidObstacleParams:
     turn_timeout: float = setting(
         3.0, 0.5, 10.0, 'longest turn away from an obstacle ahead (s)')
     hold_past: float = setting(
-        0.15, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
-        'the sideslip dies out (rad): the fish goes nearly where it points, so more than this '
-        'loses the new wall and brings the fish back onto it steeply')
+        0.0, -0.5, 1.0, 'heading held past the direction of the new wall after the turn, while '
+        'the sideslip dies out (rad): the fish goes nearly where it points, so more loses the '
+        'new wall and brings the fish back onto it steeply, and a heading held away from the '
+        'wall turns the front IR off a post on the follow line (aifi lap-seeds)')
     corner_angle: float = setting(
         math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
         'is a rectangle): the direction of the next wall, from the one followed')

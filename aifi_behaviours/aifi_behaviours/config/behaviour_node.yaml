@@ -11,8 +11,8 @@
       corner_angle: 1.5707963267948966
       # seconds of compass readings averaged for the heading a turn is measured from (the tail beat swings the head a few degrees each beat) [0.1, 10]
       heading_window: 2.0
-      # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad): the fish goes nearly where it points, so more than this loses the new wall and brings the fish back onto it steeply [-0.5, 1]
-      hold_past: 0.15
+      # heading held past the direction of the new wall after the turn, while the sideslip dies out (rad): the fish goes nearly where it points, so more loses the new wall and brings the fish back onto it steeply, and a heading held away from the wall turns the front IR off a post on the follow line (aifi lap-seeds) [-0.5, 1]
+      hold_past: 0.0
       # heading error swum straight while holding the heading after a turn (rad) [0, 1]
       hold_tolerance: 0.1
       # an obstacle the front IR loses within this much turn is narrow (a post, a fish): the turn ends here (rad) [0, 1.5]
