@@ -117,13 +117,11 @@ class AvoidObstacle:
     (``sharp_distance``) the turn is a sharp turn, which the swim-pattern
     generator runs to its end by itself.
 
-    ``turn_past`` is set by ``aifi wall-bumps`` (14 runs of 100 s of follow-wall
-    over the default and post tanks, several seeds): with the rotating-frame
-    added-mass terms the fish goes nearly where it points, so an overturn
-    carries it off the new wall and back onto it steeply. ``hold_past`` is 0,
-    by ``aifi lap-seeds`` on the tank with a post: a heading held past the new
-    wall's direction still points away from the wall when the fish comes up to
-    a post on the follow line, and the front IR's cone then misses it.
+    ``turn_past`` is set by ``aifi wall-bumps``: the fish goes nearly where it
+    points, so an overturn carries it off the new wall and back onto it
+    steeply. ``hold_past`` is 0 by ``aifi lap-seeds``: a heading held past the
+    new wall's direction still points away from it at a post on the follow
+    line, and the front IR's cone misses the post.
     """
 
     def __init__(self):
