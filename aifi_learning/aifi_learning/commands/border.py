@@ -93,6 +93,20 @@ def lap_seeds(args):
     return 0
 
 
+def _add_lap_options(parser):
+    """The options of a lap, shared by ``aifi lap`` and ``aifi lap-seeds``."""
+    parser.add_argument('--q-table', default='', metavar='FILE',
+                        help='Q-table (default: the shipped one, '
+                             'aifi_cognitive/aifi_cognitive/data/border_q_table.json)')
+    add_tank_option(parser, default_help='border_obstacle, the tank with a post')
+    parser.add_argument('--start', type=float, nargs=4, default=[1.5, 1.0, -1.2, 0.5],
+                        metavar=('X', 'Y', 'YAW', 'DEPTH'),
+                        help='start pose, m m rad m (open water)')
+    parser.add_argument('--duration', type=float, default=110.0,
+                        help='simulated seconds a lap')
+    parser.add_argument('--via-ros', action='store_true', help='through the four-node graph')
+
+
 def learn_vertical(args):
     from aifi_learning.experiments.training.vertical_learning import (VerticalLearningConfig,
                                                                       learn_vertical as learn)
@@ -231,30 +245,16 @@ def add_commands(subparsers):
                             'planner_node composed in this process')
     parser = add_command(subparsers, 'lap',
                          'one lap of the tank with a learned Q-table (Figure 6.7)', lap)
-    parser.add_argument('--q-table', default='', metavar='FILE',
-                        help='Q-table (default: the shipped one, '
-                             'aifi_cognitive/aifi_cognitive/data/border_q_table.json)')
-    add_tank_option(parser, default_help='border_obstacle, the tank with a post')
-    parser.add_argument('--start', type=float, nargs=4, default=[1.5, 1.0, -1.2, 0.5],
-                        metavar=('X', 'Y', 'YAW', 'DEPTH'),
-                        help='start pose, m m rad m (open water)')
-    parser.add_argument('--duration', type=float, default=110.0, help='simulated seconds')
+    _add_lap_options(parser)
     add_seed_option(parser, default=3, what="the simulator's noise and the wander behaviour")
-    parser.add_argument('--via-ros', action='store_true', help='through the four-node graph')
     parser.add_argument('--out', default='runs/lap', help='output folder')
     seeds = add_command(subparsers, 'lap-seeds',
                         'the lap of aifi lap over many seeds: how often it bumps', lap_seeds)
-    seeds.add_argument('--q-table', default='', metavar='FILE',
-                       help='Q-table (default: the shipped one)')
-    add_tank_option(seeds, default_help='border_obstacle, the tank with a post')
-    seeds.add_argument('--start', type=float, nargs=4, default=[1.5, 1.0, -1.2, 0.5],
-                       metavar=('X', 'Y', 'YAW', 'DEPTH'), help='start pose, m m rad m')
-    seeds.add_argument('--duration', type=float, default=110.0, help='simulated seconds a lap')
+    _add_lap_options(seeds)
     seeds.add_argument('--seeds', type=int, nargs=2, default=[0, 20], metavar=('FIRST', 'COUNT'),
                        help='seeds FIRST, FIRST + 1, ... (COUNT of them)')
     seeds.add_argument('--swim-from', default='', metavar='SUMMARY',
                        help="a main job's summary.json whose learned sharp turn to swim "
                             '(docs/results/summary.json: the committed main job\'s lap); '
                             'default: the default sharp turn')
-    seeds.add_argument('--via-ros', action='store_true', help='through the four-node graph')
     seeds.add_argument('--out', default='runs/lap_seeds', help='output folder')
