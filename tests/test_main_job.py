@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from aifi_learning.experiments import report as main_job
-from aifi_learning.reporting.blocks import CHAPTER
+from aifi_learning.experiments.report import CHAPTER
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 

@@ -260,6 +260,10 @@ def rng_state(generator):
     return generator.bit_generator.state
 
 
+# What setting a generator (numpy's or random.Random) from a malformed state raises.
+GENERATOR_STATE_ERRORS = (TypeError, ValueError, KeyError, OverflowError)
+
+
 def rng_from_state(field, saved, like):
     """A new numpy Generator of ``like``'s kind in the state ``saved`` (what
     :func:`rng_state` wrote to ``field``); ``ValueError`` naming ``field`` if it is not a
@@ -293,7 +297,7 @@ def rng_from_state(field, saved, like):
     generator = np.random.Generator(kind())
     try:
         generator.bit_generator.state = saved
-    except (TypeError, ValueError, KeyError, OverflowError) as exc:
+    except GENERATOR_STATE_ERRORS as exc:
         raise bad(exc) from None
     if generator.bit_generator.state != saved:
         raise bad('numpy reads it back otherwise')

@@ -6,8 +6,10 @@ that writes it; :data:`BLOCKS` says which block stands in which file.
 blocks (``aifi docs``). A core module: no ``rclpy``.
 """
 
+from aifi_learning.experiments.report import main_job_rows
+from aifi_learning.markdown import _f, _finite, _pct, _table
 from aifi_learning.reporting import task_blocks
-from aifi_learning.reporting.format import _f, _finite, _pct, _table, provenance
+from aifi_learning.reporting.format import provenance
 
 # name -> (the command that produces it, where its JSON is in that command's output)
 SOURCES = {
@@ -38,52 +40,6 @@ _source_line, _missing = provenance(SOURCES)
 
 BORDER_CRITERION = 0.50   # last-50 mean RMS error at most this fraction of the never-learning
 #                           control's (border_learning.never_learning_control)
-
-# The chapter's numbers (section 6.5 and docs/design.md), beside the main job's.
-CHAPTER = {
-    'sharp_turn': 'about 50° → about 110° in 50 episodes (m = 30, k = 3); 90 hours on the fish',
-    'border': 'RMS error "decreases and converges to a low value" over 300 trips of 50 steps',
-    'policy': 'follow-wall with the wall on the right',
-    'lap': '105 s round the real tank, an obstacle avoided by a sharp left turn',
-}
-
-
-def main_job_rows(summary):
-    """The main job's four results beside the chapter's, as (result, the chapter, this run)
-    rows: the report's summary.md and the docs' tables both show these."""
-    st = summary['stages']['sharp_turn']
-    border = summary['stages']['border']
-    lap = summary['stages']['lap']
-    first, last = st.get('first_deg'), st.get('last_deg')
-    gain = last / first if _finite(first) and _finite(last) and first > 0 else None
-    found = lap.get('wall_found_s')
-    lap_s = lap.get('lap_s')
-    closest = lap.get('closest_obstacle_m')
-    policy = border.get('greedy_policy') or {}
-    return [
-        ('Sharp turn (Algorithm 6.1): turning angle, first → last episode',
-         CHAPTER['sharp_turn'],
-         f'{_f(first, 1, "°")} → {_f(last, 1, "°")} ({_f(gain, 2, "×")}) in '
-         f'{st.get("episodes", "—")} episodes, {_f(st.get("wall_s"), 0, " s")}'),
-        (f'Border exploration (Algorithm 6.2): mean RMS error, first → last '
-         f'{border.get("window", "—")} trips', CHAPTER['border'],
-         f'{_f(border.get("first_rms"), 2)} → {_f(border.get("last_rms"), 2)} '
-         f'({_pct(border.get("ratio"))}) over {border.get("trips", "—")} trips, '
-         f'{_f(border.get("wall_s"), 0, " s")}'
-         + ('' if border.get('control_rms') is None else
-            f'; a planner that never learns {_f(border.get("control_rms"), 2)} over its '
-            f'{border.get("control_trips", "—")} (last {border.get("window", "—")} at '
-            f'{_pct(border.get("control_ratio"))} of it)')),
-        ('Learned greedy policy (' + ' / '.join(policy) + ')' if policy else
-         'Learned greedy policy', CHAPTER['policy'], ' / '.join(policy.values()) or '—'),
-        ('One lap of the tank with a post (Figure 6.7), through the node graph',
-         CHAPTER['lap'],
-         ('wall not found' if found is None else f'wall found after {_f(found, 0, " s")}')
-         + (', no full lap' if lap_s is None else f', lap {_f(lap_s, 0, " s")}')
-         + f', {lap.get("bumps", "—")} bump{"" if lap.get("bumps") == 1 else "s"}'
-         + ('' if closest is None else f', closest to the post {_f(closest, 2, " m")}')),
-    ]
-
 
 def block_results_table(results):
     """README: the main job's four results next to the chapter's."""

@@ -1,30 +1,7 @@
-"""Number formatting and provenance lines shared by the generated blocks (core, no rclpy)."""
-
-import math
+"""Provenance lines shared by the generated blocks (core, no rclpy); their numbers are
+formatted by :mod:`aifi_learning.markdown`."""
 
 GENERATOR = '`aifi docs`'
-
-
-def _finite(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool) \
-        and math.isfinite(value)
-
-
-def _f(value, digits=1, unit=''):
-    """``value`` with ``digits`` decimals (and ``unit``), or an em dash when it is absent."""
-    if not _finite(value):
-        return '—'
-    return f'{value:.{digits}f}{unit}'
-
-
-def _pct(value):
-    return f'{value:.0%}' if _finite(value) else '—'
-
-
-def _table(header, rows):
-    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
-    lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
-    return lines
 
 
 def source_line(name, command, results):

@@ -4,7 +4,8 @@ learning criterion over seeds. Each a
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
-from aifi_learning.reporting.format import _f, _table, provenance
+from aifi_learning.markdown import _f, _table
+from aifi_learning.reporting.format import provenance
 
 SOURCES = {
     'lap_seeds.json': (

@@ -28,7 +28,7 @@ from aifi_msgs_py.angles import wrap
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.scoring.evaluation import border_lap
 from aifi_learning.experiments.scoring.lap import SHIPPED_TABLE, sensor_settings
-from aifi_learning.reporting.format import _f
+from aifi_learning.markdown import _f
 
 
 @dataclasses.dataclass

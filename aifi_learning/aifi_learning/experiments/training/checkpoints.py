@@ -32,11 +32,10 @@ import random
 from pathlib import Path
 
 from aifi_msgs_py.files import atomic_write
-from aifi_cognitive.q_learning import whole_number_below
+from aifi_cognitive.q_learning import GENERATOR_STATE_ERRORS, whole_number_below
 
 # (OverflowError: int() of an infinite number, a generator state out of range)
 _READ_ERRORS = (OSError, ValueError, KeyError, TypeError, OverflowError)
-_GENERATOR_ERRORS = (TypeError, ValueError, KeyError, OverflowError)
 
 
 class CheckpointError(ValueError):
@@ -98,6 +97,6 @@ def random_generator(field, saved):
     generator = random.Random()
     try:
         generator.setstate((version, tuple(internal), gauss))
-    except _GENERATOR_ERRORS as exc:
+    except GENERATOR_STATE_ERRORS as exc:
         raise bad(exc) from None
     return generator

@@ -1,0 +1,26 @@
+"""Markdown numbers and tables, shared by the commands' own reports and the generated docs
+blocks (:mod:`aifi_learning.reporting`). A core module: no ``rclpy``, no project imports."""
+
+import math
+
+
+def _finite(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value)
+
+
+def _f(value, digits=1, unit=''):
+    """``value`` with ``digits`` decimals (and ``unit``), or an em dash when it is absent."""
+    if not _finite(value):
+        return '—'
+    return f'{value:.{digits}f}{unit}'
+
+
+def _pct(value):
+    return f'{value:.0%}' if _finite(value) else '—'
+
+
+def _table(header, rows):
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+    lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
+    return lines
