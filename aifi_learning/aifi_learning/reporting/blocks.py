@@ -9,27 +9,24 @@ blocks (``aifi docs``). A core module: no ``rclpy``.
 from aifi_learning.experiments.report import main_job_rows
 from aifi_learning.markdown import _f, _finite, _pct, _table
 from aifi_learning.reporting import task_blocks
-from aifi_learning.reporting.format import provenance
+from aifi_learning.reporting.format import provenance, ran
 
-# name -> (the command that produces it, where its JSON is in that command's output)
+# name -> (the command that produces it, where its JSON is in that command's output);
+# ran(command, file) when the command writes it to a file of its own
 SOURCES = {
     'summary.json': ('make run', '`make run` (`aifi report`): `runs/report-<time>/summary.json`'),
     'bench.json': ('aifi bench', '`aifi bench` (`make bench`): the JSON object on its last line'),
-    'gym_cma.json': ('aifi gym-cma --out gym_cma.json',
-                     '`aifi gym-cma --out FILE`: FILE'),
-    'cruise_speed_learning.json': (
+    'gym_cma.json': ('aifi gym-cma --out gym_cma.json', '`aifi gym-cma --out FILE`: FILE'),
+    'cruise_speed_learning.json': ran(
         'aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed',
-        '`aifi learn-swim --objective cruise_speed --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/cruise_speed`: '
-        '`runs/cruise_speed/cruise_speed_learning.json`'),
-    'efficiency_learning.json': (
+        'runs/cruise_speed/cruise_speed_learning.json'),
+    'efficiency_learning.json': ran(
         'aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency',
-        '`aifi learn-swim --objective efficiency --episodes 15 --trials 30 --repeats 1 --workers 2 --out runs/efficiency`: '
-        '`runs/efficiency/efficiency_learning.json`'),
+        'runs/efficiency/efficiency_learning.json'),
     'physics.json': ('aifi physics', '`aifi physics --out DIR`: `DIR/physics.json`'),
-    'follow_wall_tuning.json': (
+    'follow_wall_tuning.json': ran(
         'aifi tune-follow-wall --episodes 25 --out runs/follow_wall_tuning',
-        '`aifi tune-follow-wall --episodes 25 --out runs/follow_wall_tuning`: '
-        '`runs/follow_wall_tuning/follow_wall_tuning.json`'),
+        'runs/follow_wall_tuning/follow_wall_tuning.json'),
 }
 
 

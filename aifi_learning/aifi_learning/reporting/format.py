@@ -25,6 +25,11 @@ def missing_line(name, command, where):
             f'{GENERATOR}.*')
 
 
+def ran(command, output):
+    """A ``SOURCES`` entry for a result that ``command`` writes to the file ``output``."""
+    return command, f'`{command}`: `{output}`'
+
+
 def provenance(sources):
     """``(source line, missing line)`` functions of a block module whose result files are
     ``sources`` ({name: (command, where its JSON is)}): where a block's numbers came from,

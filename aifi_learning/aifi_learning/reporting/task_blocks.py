@@ -5,51 +5,39 @@ function of the committed results -> Markdown lines, as :mod:`aifi_learning.repo
 """
 
 from aifi_learning.markdown import _f, _table
-from aifi_learning.reporting.format import provenance
+from aifi_learning.reporting.format import provenance, ran
 
 SOURCES = {
-    'lap_seeds.json': (
+    'lap_seeds.json': ran(
         'aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out runs/lap_seeds',
-        '`aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out '
-        'runs/lap_seeds`: `runs/lap_seeds/lap_seeds.json`'),
-    'vertical_learning.json': (
+        'runs/lap_seeds/lap_seeds.json'),
+    'vertical_learning.json': ran(
         'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
-        '`aifi learn-vertical --trips 60 --seed 0 --out runs/vertical`: '
-        '`runs/vertical/vertical.json`'),
-    'vertical_seeds.json': (
-        'aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out '
-        'runs/vertical-seeds',
-        '`aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out '
-        'runs/vertical-seeds`: `runs/vertical-seeds/vertical_seeds.json`'),
-    'evaluation.json': (
+        'runs/vertical/vertical.json'),
+    'vertical_seeds.json': ran(
+        'aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out runs/vertical-seeds',
+        'runs/vertical-seeds/vertical_seeds.json'),
+    'evaluation.json': ran(
         'aifi evaluate --via-ros --out runs/evaluation',
-        '`aifi evaluate --via-ros --out runs/evaluation`: `runs/evaluation/evaluation.json`'),
-    'school.json': (
+        'runs/evaluation/evaluation.json'),
+    'school.json': ran(
         'aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school',
-        '`aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school`: '
-        '`runs/school/school.json`'),
-    'evaluation_seeds.json': (
+        'runs/school/school.json'),
+    'evaluation_seeds.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --out runs/evaluation-seeds',
-        '`aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --out runs/evaluation-seeds`: '
-        '`runs/evaluation-seeds/evaluation.json`'),
-    'evaluation_wide_ir.json': (
-        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 '
-        '--out runs/evaluation-wide-ir',
-        '`aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 --out '
-        'runs/evaluation-wide-ir`: `runs/evaluation-wide-ir/evaluation.json`'),
-    'school_seeds.json': (
+        'runs/evaluation-seeds/evaluation.json'),
+    'evaluation_wide_ir.json': ran(
+        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 --out runs/evaluation-wide-ir',
+        'runs/evaluation-wide-ir/evaluation.json'),
+    'school_seeds.json': ran(
         'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --out runs/school-seeds',
-        '`aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --out '
-        'runs/school-seeds`: `runs/school-seeds/school.json`'),
-    'school_wide_ir.json': (
-        'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor '
-        'ir_field_of_view=0.9 --out runs/school-wide-ir',
-        '`aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor '
-        'ir_field_of_view=0.9 --out runs/school-wide-ir`: `runs/school-wide-ir/school.json`'),
-    'criterion.json': (
+        'runs/school-seeds/school.json'),
+    'school_wide_ir.json': ran(
+        'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor ir_field_of_view=0.9 --out runs/school-wide-ir',
+        'runs/school-wide-ir/school.json'),
+    'criterion.json': ran(
         'aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion',
-        '`aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion`: '
-        '`runs/criterion/criterion.json`'),
+        'runs/criterion/criterion.json'),
 }
 
 
