@@ -39,6 +39,22 @@ def test_a_contact_felt_by_both_fish_counts_once_and_a_fin_touch_once():
     assert run.contact_kinds() == {'from behind': 2, 'head-on': 0, 'side': 0}
 
 
+def test_each_bump_is_counted_by_how_many_of_the_two_had_seen_the_other_just_before():
+    # aifi0's record of each bump: when it had last seen aifi1, when aifi1 had seen it
+    a = SchoolFish('aifi0', None, {}, None, [], [
+        FishContact(2.0, 'aifi1', 0, 2, 0.1, 0.5),     # both, within the window
+        FishContact(5.0, 'aifi1', 0, 0, 0.1, 3.5),     # aifi1's sight too long before
+        FishContact(7.0, 'aifi1', 0, 1, None, None),   # neither ever saw the other
+        FishContact(9.0, 'aifi1', 1, 3, 2.0, None)])   # on its fin: in aifi0's record only
+    b = SchoolFish('aifi1', None, {}, None, [], [
+        FishContact(2.0, 'aifi0', 2, 0, 0.5, 0.1), FishContact(5.0, 'aifi0', 0, 0, 3.5, 0.1),
+        FishContact(7.0, 'aifi0', 1, 0, None, None)])
+    run = SchoolRun('t', 10.0, [a, b], 0.0)
+    assert run.contact_sight() == {'both': 1, 'one': 2, 'neither': 1}
+    assert run.contact_sight(window=4.0) == {'both': 2, 'one': 1, 'neither': 1}
+    assert sum(run.contact_sight().values()) == run.fish_bumps
+
+
 def test_closest_heads_is_the_nearest_two_heads_came_at_one_stamp():
     def track(points):
         return [SimpleNamespace(stamp=t, x=x, y=y, yaw=0.0) for t, x, y in points]
@@ -59,6 +75,7 @@ def test_the_in_process_school_scores_every_contact_and_repeats_itself():
     assert all(len(f.track) > 900 for f in first.fish)   # the camera at 25 Hz for 40 s
     kinds = first.contact_kinds()
     assert set(kinds) == set(CONTACT_KINDS) and sum(kinds.values()) == first.fish_bumps
+    assert sum(first.contact_sight().values()) == first.fish_bumps
     felt = sum(f.bump_kinds['fish'] for f in first.fish)
     assert (felt + 1) // 2 <= first.fish_bumps <= felt
     again = run_school(tank, count=3, duration=40.0, seed=3)

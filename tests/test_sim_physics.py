@@ -280,6 +280,33 @@ def test_bumps_are_counted_by_what_was_struck():
     assert sim.fish_contacts('post') == []
 
 
+def test_a_bump_with_a_fish_records_who_had_seen_whom_on_the_irs():
+    """Ground truth for scoring: a fish swimming up behind another that drifts sees its
+    tail on the front IR all the way in; the one ahead looks ahead and to its sides and
+    never sees it. Head-on, each sees the other."""
+    def run(setups, swimmers, seconds=6.0):
+        sim = Simulator(tank=tank_from_dict({}), seed=1, fish=setups)
+        beat = TailBeat(frequency=2.0)
+        end = sim.time + seconds
+        while sim.time < end and not sim.fish_contacts(swimmers[0]):
+            for name in swimmers:
+                sim.set_tail_targets(name, beat.angles(sim.time))
+            sim.advance(0.02)
+        return sim
+    sim = run([FishSetup('follower', x=0.6, y=1.0, yaw=0.0),
+               FishSetup('ahead', x=1.7, y=1.0, yaw=0.0)], ['follower'])
+    struck = sim.fish_contacts('follower')
+    assert struck, 'the follower never reached the fish ahead'
+    assert struck[0].other == 'ahead'
+    assert struck[0].saw_other_s is not None and struck[0].saw_other_s < 0.2
+    assert struck[0].seen_by_other_s is None
+    sim = run([FishSetup('east', x=0.9, y=1.0, yaw=0.0),
+               FishSetup('west', x=2.1, y=1.0, yaw=math.pi)], ['east', 'west'])
+    met = sim.fish_contacts('east')
+    assert met and met[0].other == 'west'
+    assert met[0].saw_other_s < 0.2 and met[0].seen_by_other_s < 0.2
+
+
 def test_moving_obstacle_follows_its_waypoints_and_current_drifts_the_fish():
     tank = tank_from_dict({'current': [0.05, 0.0], 'moving_obstacles': [
         {'radius': 0.08, 'speed': 0.2, 'waypoints': [[0.5, 0.5], [2.5, 0.5]]}]})

@@ -67,6 +67,11 @@ class FishSensors:
         self.filter = pymunk.ShapeFilter(group=fish.group,
                                          mask=pymunk.ShapeFilter.ALL_MASKS() ^ SUBMERGED_CATEGORY)
         self.submerged = ()   # (pymunk shape, top) of the tank's submerged obstacles
+        # Ground truth for scoring, never a reading: which fish a horizontal IR's reading was
+        # of, and when. fish_shapes (set by the simulator): chipmunk shape address -> the
+        # name of the other fish it belongs to; saw_fish: name -> stamp of the last reading.
+        self.fish_shapes = {}
+        self.saw_fish = {}
         # Raycasts are the sensors' main cost: call chipmunk directly with a
         # prebuilt filter and result struct (Space.segment_query_first builds
         # both and a result object per ray). The filter is a cffi struct: handing
@@ -113,16 +118,23 @@ class FishSensors:
             start = (sx, sy)
             space, shape_filter, info = self._space_handle, self._filter, self._query_info
             distance = math.inf
+            nearest = None   # the chipmunk shape of the nearest hit, if a ray's
             for offset in self.ray_offsets:
                 a = angle + direction + offset
                 end = (sx + max_range * _cos(a), sy + max_range * _sin(a))
                 if _segment_query_first(space, start, end, 0.0, shape_filter, info) != _NULL:
-                    distance = min(distance, info.alpha * max_range)
+                    hit_at = info.alpha * max_range
+                    if hit_at < distance:
+                        distance, nearest = hit_at, info.shape
                 for shape, top in self.submerged:
                     if self.fish.depth > top:   # the IR is below the top: it sees the side
                         hit = shape.segment_query(start, end)
-                        if hit is not None:
-                            distance = min(distance, hit.alpha * max_range)
+                        if hit is not None and hit.alpha * max_range < distance:
+                            distance, nearest = hit.alpha * max_range, None
+            if nearest is not None and self.fish_shapes and distance < max_range:
+                seen = self.fish_shapes.get(int(_ffi.cast('uintptr_t', nearest)))
+                if seen is not None:
+                    self.saw_fish[seen] = stamp
         if distance >= max_range:
             value = max_range
         else:

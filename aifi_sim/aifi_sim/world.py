@@ -27,8 +27,10 @@ Minimal use::
 import dataclasses
 import functools
 import math
+from typing import Optional
 
 import pymunk
+from pymunk._chipmunk import ffi
 from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
@@ -84,6 +86,10 @@ class FishContact:
     other: str         # the other fish's name
     part: int          # this fish's shape that touched: 0 the head, 1 and 2 the rigid tail links
     other_part: int    # the other fish's shape: 0 the head, 1 and 2 the rigid links, 3 its fin
+    # When each had last seen the other on a horizontal IR (the nearest thing a reading
+    # was of), in simulated s before the bump; None: never.
+    saw_other_s: Optional[float] = None
+    seen_by_other_s: Optional[float] = None
 
 
 class _Entry:
@@ -167,6 +173,11 @@ class Simulator:
             self._fishes.append(fish)
             for shape in fish.shapes:
                 self._shape_owner[shape] = entry
+        for entry in self.entries.values():
+            entry.sensors.fish_shapes = {
+                int(ffi.cast('uintptr_t', shape._shape)): other.fish.name
+                for other in self.entries.values() if other is not entry
+                for shape in other.fish.shapes}
         for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, FISH_COLLISION_TYPE):
             space.on_collision(FISH_COLLISION_TYPE, kind, begin=self._on_bump)
         space.on_collision(FISH_COLLISION_TYPE, SUBMERGED_COLLISION_TYPE,
@@ -274,9 +285,13 @@ class Simulator:
                 entry.bump_record.append((self.time, entry.fish.shapes.index(shape)))
                 struck = self._shape_owner.get(other)
                 if struck is not None:
+                    saw = entry.sensors.saw_fish.get(struck.fish.name)
+                    seen = struck.sensors.saw_fish.get(entry.fish.name)
                     entry.fish_contacts.append(FishContact(
                         self.time, struck.fish.name, entry.fish.shapes.index(shape),
-                        struck.fish.shapes.index(other)))
+                        struck.fish.shapes.index(other),
+                        None if saw is None else self.time - saw,
+                        None if seen is None else self.time - seen))
 
     # -- commands ---------------------------------------------------------------
 

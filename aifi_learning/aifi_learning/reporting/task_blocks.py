@@ -169,16 +169,27 @@ def _school_over_seeds(results, name):
     data = results.get(name)
     if data is None:
         return [_missing(name)]
-    from aifi_learning.experiments.scoring.school import CONTACT_KINDS
+    from aifi_learning.experiments.scoring.school import CONTACT_KINDS, SIGHT_KINDS
     rows = [(tank, t.get('runs'), t.get('with_bumps'), t.get('fish_bumps'),
-             ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS))
+             ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS),
+             _sight(t.get('contact_sight')))
             for tank, t in (data.get('per_tank') or {}).items()]
     lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump', 'fish-to-fish bumps',
-                    ' / '.join(CONTACT_KINDS)), rows)
+                    ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS)),
+                   rows)
     lines += ['', f'{data.get("fish_bumps")} fish-to-fish bumps ({data.get("via")}, seeds '
                   + ', '.join(str(s) for s in data.get('seeds', []))
                   + _sensors_changed(data) + ').', '', _source_line(name, results)]
     return lines
+
+
+def _sight(counts):
+    """'both / one / neither' of a school result's ``contact_sight``; a dash for a result
+    written before it was scored."""
+    from aifi_learning.experiments.scoring.school import SIGHT_KINDS
+    if counts is None:
+        return '—'
+    return ' / '.join(str(counts.get(k, 0)) for k in SIGHT_KINDS)
 
 
 def _sensors_changed(data):
@@ -203,7 +214,7 @@ def block_school(results):
     if data is None:
         return [_missing('school.json')]
     from pathlib import Path
-    from aifi_learning.experiments.scoring.school import CONTACT_KINDS
+    from aifi_learning.experiments.scoring.school import CONTACT_KINDS, SIGHT_KINDS
     rows = []
     for r in data.get('runs', []):
         fish = r.get('fish') or []
@@ -212,12 +223,14 @@ def block_school(results):
                      r.get('fish_bumps'),
                      '—' if kinds is None else ' / '.join(str(kinds.get(k, 0))
                                                          for k in CONTACT_KINDS),
+                     _sight(r.get('contact_sight')),
                      _f(r.get('closest_heads_m'), 2, ' m'),
                      ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
                      ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
                      ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
     lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps',
-                    ' / '.join(CONTACT_KINDS), 'closest heads', 'wall bumps, per fish',
+                    ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS),
+                    'closest heads', 'wall bumps, per fish',
                     'obstacle bumps, per fish', 'first lap, per fish'), rows)
     return lines + ['', _source_line('school.json', results)]
 

@@ -10,7 +10,8 @@ same cores on one simulator
 only through its IRs, as moving obstacles. Scored per fish from the simulator's bump
 record: bumps by what was struck (walls, obstacles, other fish) and the first lap with
 the wall on the right; and each fish-to-fish bump by how the two met
-(:func:`contact_kind`), from the overhead camera at the moment of the bump.
+(:func:`contact_kind`), from the overhead camera at the moment of the bump, and by which of
+the two had seen the other on its IRs just before (:meth:`SchoolRun.contact_sight`).
 """
 
 import bisect
@@ -75,6 +76,26 @@ class SchoolRun:
                     closest = gap if closest is None else min(closest, gap)
         return closest
 
+    def contact_sight(self, window=None):
+        """The fish-to-fish bumps by how many of the two fish had seen the other on a
+        horizontal IR within ``window`` s before it (``SIGHT_WINDOW``): ``both``, ``one`` or
+        ``neither`` (:data:`SIGHT_KINDS`). Seen: the nearest thing an IR's rays struck was
+        that fish (the simulator's ground truth, which no controller reads). A bump seen by
+        neither is one no behaviour could have turned from; one seen by both is one the
+        behaviours met and did not avoid."""
+        window = SIGHT_WINDOW if window is None else window
+        seen_by = {}
+        for f in self.fish:
+            for c in f.contacts:
+                key = ((c.time, f.name, c.other, c.part, c.other_part) if f.name < c.other
+                       else (c.time, c.other, f.name, c.other_part, c.part))
+                seen_by[key] = sum(ago is not None and ago <= window
+                                   for ago in (c.saw_other_s, c.seen_by_other_s))
+        counts = {kind: 0 for kind in SIGHT_KINDS}
+        for n in seen_by.values():
+            counts[SIGHT_KINDS[2 - n]] += 1
+        return counts
+
     def contact_kinds(self):
         """The fish-to-fish bumps by :func:`contact_kind`."""
         tracks = {f.name: (f.track or [], [o.stamp for o in f.track or []]) for f in self.fish}
@@ -86,6 +107,10 @@ class SchoolRun:
 
 
 CONTACT_KINDS = ('from behind', 'head-on', 'side')
+SIGHT_KINDS = ('both', 'one', 'neither')   # of the two fish, who had seen the other
+# Seen within this long before a bump (s): a cruise turn of 90 degrees takes about 1.2 s,
+# so a fish that saw the other this soon had the time to start turning from it.
+SIGHT_WINDOW = 2.0
 SAME_WAY = math.radians(60)    # headings closer than this: the two swim the same way
 OPPOSITE = math.radians(120)   # headings further apart than this: they meet head-on
 
@@ -210,14 +235,15 @@ def _school_via_ros(tank_file, starts, duration, seed, q_table, domain_id, decis
 def school_table(runs):
     """Markdown: per tank, the fish-to-fish bumps and each fish's other bumps and lap."""
     lines = ['| tank | fish | simulated s | fish-to-fish bumps | from behind / head-on / side | '
-             'closest heads | wall bumps (per fish) | obstacle bumps (per fish) | '
-             'first lap (per fish) |',
-             '|---|---|---|---|---|---|---|---|---|']
+             'seen before by both / one / neither | closest heads | wall bumps (per fish) | '
+             'obstacle bumps (per fish) | first lap (per fish) |',
+             '|---|---|---|---|---|---|---|---|---|---|']
     for r in runs:
         laps = ' / '.join('—' if f.lap_s is None else f'{f.lap_s:.0f} s' for f in r.fish)
-        kinds = r.contact_kinds()
+        kinds, sight = r.contact_kinds(), r.contact_sight()
         lines.append(f'| {Path(r.tank).stem} | {len(r.fish)} | {r.duration:g} | {r.fish_bumps} | '
                      + ' / '.join(str(kinds[k]) for k in CONTACT_KINDS) + ' | '
+                     + ' / '.join(str(sight[k]) for k in SIGHT_KINDS) + ' | '
                      + _f(r.closest_heads(), 2, ' m') + ' | '
                      + ' / '.join(str(f.bump_kinds['wall']) for f in r.fish) + ' | '
                      + ' / '.join(str(f.bump_kinds['obstacle']) for f in r.fish) + f' | {laps} |')
@@ -231,12 +257,15 @@ def school_per_tank(runs):
     for r in runs:
         entry = tanks.setdefault(Path(r.tank).stem, {
             'runs': 0, 'fish_bumps': 0, 'with_bumps': 0,
-            'contact_kinds': {kind: 0 for kind in CONTACT_KINDS}})
+            'contact_kinds': {kind: 0 for kind in CONTACT_KINDS},
+            'contact_sight': {kind: 0 for kind in SIGHT_KINDS}})
         entry['runs'] += 1
         entry['fish_bumps'] += r.fish_bumps
         entry['with_bumps'] += r.fish_bumps > 0
         for kind, n in r.contact_kinds().items():
             entry['contact_kinds'][kind] += n
+        for kind, n in r.contact_sight().items():
+            entry['contact_sight'][kind] += n
     return tanks
 
 
@@ -245,10 +274,12 @@ def school_seeds_table(runs):
     bumps by how the fish met."""
     seeds = sorted({r.seed for r in runs if r.seed is not None})
     lines = ['| tank | runs | runs with a fish-to-fish bump | fish-to-fish bumps | '
-             + ' / '.join(CONTACT_KINDS) + ' |', '|---|---|---|---|---|']
+             + ' / '.join(CONTACT_KINDS) + ' | seen before by ' + ' / '.join(SIGHT_KINDS)
+             + ' |', '|---|---|---|---|---|---|']
     for tank, t in school_per_tank(runs).items():
         lines.append(f'| {tank} | {t["runs"]} | {t["with_bumps"]} | {t["fish_bumps"]} | '
-                     + ' / '.join(str(t['contact_kinds'][k]) for k in CONTACT_KINDS) + ' |')
+                     + ' / '.join(str(t['contact_kinds'][k]) for k in CONTACT_KINDS) + ' | '
+                     + ' / '.join(str(t['contact_sight'][k]) for k in SIGHT_KINDS) + ' |')
     lines += ['', f'{sum(r.fish_bumps for r in runs)} fish-to-fish bumps in {len(runs)} runs '
                   f'(seeds {", ".join(map(str, seeds))}).']
     return '\n'.join(lines) + '\n'
@@ -262,11 +293,12 @@ def write_school(runs, out, via='in-process', sensors=None):
     summary = {'runs': [{'tank': r.tank, 'seed': r.seed, 'duration': r.duration,
                          'fish_bumps': r.fish_bumps,
                          'contact_kinds': r.contact_kinds(),
+                         'contact_sight': r.contact_sight(),
                          'closest_heads_m': r.closest_heads(), 'wall_s': r.wall_s,
                          'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
                'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
-               'sensors': dict(sensors or {}),
+               'sensors': dict(sensors or {}), 'sight_window_s': SIGHT_WINDOW,
                'seeds': sorted({r.seed for r in runs if r.seed is not None}),
                'per_tank': school_per_tank(runs)}
     files.atomic_write(out / 'school.json', json.dumps(summary, indent=1) + '\n')
