@@ -132,3 +132,21 @@ def test_a_schools_sensor_settings_reach_the_simulator_on_both_paths(ros_domain_
 def test_a_school_needs_two_fish():
     with pytest.raises(ValueError, match='at least 2'):
         run_school(str(MATRIX_DIR / 'small.yaml'), count=1)
+
+
+def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_results():
+    from aifi_learning.reporting import task_blocks
+    tank = {'runs': 2, 'with_bumps': 1, 'fish_bumps': 3,
+            'contact_kinds': {'from behind': 1, 'head-on': 0, 'side': 2},
+            'contact_sight': {'both': 2, 'one': 1, 'neither': 0}}
+    data = {'fish_bumps': 3, 'via': 'in-process', 'seeds': [1, 2], 'sensors': {},
+            'sight_window_s': 2.0, 'per_tank': {'small': tank}, 'provenance': {}}
+    lines = task_blocks.block_school_seeds({'school_seeds.json': data, 'provenance': {}})
+    assert '| small | 2 | 1 | 3 | 1 / 0 / 2 | 2 / 1 / 0 |' in lines
+    assert any('Of them, 2 came after both fish had seen the other on an IR within 2 s, 1 '
+               'after one had, and 0 after neither had.' in line for line in lines)
+    older = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
+                                            if k != 'contact_sight'}}}
+    lines = task_blocks.block_school_seeds({'school_seeds.json': older, 'provenance': {}})
+    assert '| small | 2 | 1 | 3 | 1 / 0 / 2 | — |' in lines
+    assert not any('Of them' in line for line in lines)

@@ -179,8 +179,23 @@ def _school_over_seeds(results, name):
                    rows)
     lines += ['', f'{data.get("fish_bumps")} fish-to-fish bumps ({data.get("via")}, seeds '
                   + ', '.join(str(s) for s in data.get('seeds', []))
-                  + _sensors_changed(data) + ').', '', _source_line(name, results)]
+                  + _sensors_changed(data) + ').' + _sight_summary(data), '',
+              _source_line(name, results)]
     return lines
+
+
+def _sight_summary(data):
+    """' Of them, N came after both fish had seen ...' over every tank of a school result;
+    nothing for a result written before the sight was scored."""
+    tanks = (data.get('per_tank') or {}).values()
+    if not tanks or any(t.get('contact_sight') is None for t in tanks):
+        return ''
+    total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks)
+             for k in ('both', 'one', 'neither')}
+    window = data.get('sight_window_s')
+    return (f' Of them, {total["both"]} came after both fish had seen the other on an IR '
+            f'within {window:g} s, {total["one"]} after one had, and {total["neither"]} after '
+            'neither had.')
 
 
 def _sight(counts):
