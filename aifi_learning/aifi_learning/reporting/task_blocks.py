@@ -4,51 +4,40 @@ learning criterion over seeds. Each a
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
-from aifi_learning.reporting.format import _f, _table, provenance
+from aifi_learning.markdown import _f, _table
+from aifi_learning.reporting.format import provenance, ran
 
 SOURCES = {
-    'lap_seeds.json': (
+    'lap_seeds.json': ran(
         'aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out runs/lap_seeds',
-        '`aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out '
-        'runs/lap_seeds`: `runs/lap_seeds/lap_seeds.json`'),
-    'vertical_learning.json': (
+        'runs/lap_seeds/lap_seeds.json'),
+    'vertical_learning.json': ran(
         'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
-        '`aifi learn-vertical --trips 60 --seed 0 --out runs/vertical`: '
-        '`runs/vertical/vertical.json`'),
-    'vertical_seeds.json': (
-        'aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out '
-        'runs/vertical-seeds',
-        '`aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out '
-        'runs/vertical-seeds`: `runs/vertical-seeds/vertical_seeds.json`'),
-    'evaluation.json': (
+        'runs/vertical/vertical.json'),
+    'vertical_seeds.json': ran(
+        'aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out runs/vertical-seeds',
+        'runs/vertical-seeds/vertical_seeds.json'),
+    'evaluation.json': ran(
         'aifi evaluate --via-ros --out runs/evaluation',
-        '`aifi evaluate --via-ros --out runs/evaluation`: `runs/evaluation/evaluation.json`'),
-    'school.json': (
+        'runs/evaluation/evaluation.json'),
+    'school.json': ran(
         'aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school',
-        '`aifi evaluate --fish 3 --via-ros --duration 300 --out runs/school`: '
-        '`runs/school/school.json`'),
-    'evaluation_seeds.json': (
+        'runs/school/school.json'),
+    'evaluation_seeds.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --out runs/evaluation-seeds',
-        '`aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --out runs/evaluation-seeds`: '
-        '`runs/evaluation-seeds/evaluation.json`'),
-    'evaluation_wide_ir.json': (
-        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 '
-        '--out runs/evaluation-wide-ir',
-        '`aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 --out '
-        'runs/evaluation-wide-ir`: `runs/evaluation-wide-ir/evaluation.json`'),
-    'school_seeds.json': (
+        'runs/evaluation-seeds/evaluation.json'),
+    'evaluation_wide_ir.json': ran(
+        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.9 --out runs/evaluation-wide-ir',
+        'runs/evaluation-wide-ir/evaluation.json'),
+    'school_seeds.json': ran(
         'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --out runs/school-seeds',
-        '`aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --out '
-        'runs/school-seeds`: `runs/school-seeds/school.json`'),
-    'school_wide_ir.json': (
-        'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor '
-        'ir_field_of_view=0.9 --out runs/school-wide-ir',
-        '`aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor '
-        'ir_field_of_view=0.9 --out runs/school-wide-ir`: `runs/school-wide-ir/school.json`'),
-    'criterion.json': (
+        'runs/school-seeds/school.json'),
+    'school_wide_ir.json': ran(
+        'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor ir_field_of_view=0.9 --out runs/school-wide-ir',
+        'runs/school-wide-ir/school.json'),
+    'criterion.json': ran(
         'aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion',
-        '`aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion`: '
-        '`runs/criterion/criterion.json`'),
+        'runs/criterion/criterion.json'),
 }
 
 
@@ -180,16 +169,42 @@ def _school_over_seeds(results, name):
     data = results.get(name)
     if data is None:
         return [_missing(name)]
-    from aifi_learning.experiments.scoring.school import CONTACT_KINDS
+    from aifi_learning.experiments.scoring.school import CONTACT_KINDS, SIGHT_KINDS
     rows = [(tank, t.get('runs'), t.get('with_bumps'), t.get('fish_bumps'),
-             ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS))
+             ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS),
+             _sight(t.get('contact_sight')))
             for tank, t in (data.get('per_tank') or {}).items()]
     lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump', 'fish-to-fish bumps',
-                    ' / '.join(CONTACT_KINDS)), rows)
+                    ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS)),
+                   rows)
     lines += ['', f'{data.get("fish_bumps")} fish-to-fish bumps ({data.get("via")}, seeds '
                   + ', '.join(str(s) for s in data.get('seeds', []))
-                  + _sensors_changed(data) + ').', '', _source_line(name, results)]
+                  + _sensors_changed(data) + ').' + _sight_summary(data), '',
+              _source_line(name, results)]
     return lines
+
+
+def _sight_summary(data):
+    """' Of them, N came after both fish had seen ...' over every tank of a school result;
+    nothing for a result written before the sight was scored."""
+    tanks = (data.get('per_tank') or {}).values()
+    if not tanks or any(t.get('contact_sight') is None for t in tanks):
+        return ''
+    total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks)
+             for k in ('both', 'one', 'neither')}
+    window = data.get('sight_window_s')
+    return (f' Of them, {total["both"]} came after both fish had seen the other on an IR '
+            f'within {window:g} s, {total["one"]} after one had, and {total["neither"]} after '
+            'neither had.')
+
+
+def _sight(counts):
+    """'both / one / neither' of a school result's ``contact_sight``; a dash for a result
+    written before it was scored."""
+    from aifi_learning.experiments.scoring.school import SIGHT_KINDS
+    if counts is None:
+        return '—'
+    return ' / '.join(str(counts.get(k, 0)) for k in SIGHT_KINDS)
 
 
 def _sensors_changed(data):
@@ -214,7 +229,7 @@ def block_school(results):
     if data is None:
         return [_missing('school.json')]
     from pathlib import Path
-    from aifi_learning.experiments.scoring.school import CONTACT_KINDS
+    from aifi_learning.experiments.scoring.school import CONTACT_KINDS, SIGHT_KINDS
     rows = []
     for r in data.get('runs', []):
         fish = r.get('fish') or []
@@ -223,12 +238,14 @@ def block_school(results):
                      r.get('fish_bumps'),
                      '—' if kinds is None else ' / '.join(str(kinds.get(k, 0))
                                                          for k in CONTACT_KINDS),
+                     _sight(r.get('contact_sight')),
                      _f(r.get('closest_heads_m'), 2, ' m'),
                      ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
                      ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
                      ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
     lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps',
-                    ' / '.join(CONTACT_KINDS), 'closest heads', 'wall bumps, per fish',
+                    ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS),
+                    'closest heads', 'wall bumps, per fish',
                     'obstacle bumps, per fish', 'first lap, per fish'), rows)
     return lines + ['', _source_line('school.json', results)]
 
