@@ -39,19 +39,20 @@ def test_a_contact_felt_by_both_fish_counts_once_and_a_fin_touch_once():
     assert run.contact_kinds() == {'from behind': 2, 'head-on': 0, 'side': 0}
 
 
-def test_each_bump_is_counted_by_how_many_of_the_two_had_seen_the_other_just_before():
-    # aifi0's record of each bump: when it had last seen aifi1, when aifi1 had seen it
+def test_each_bump_is_counted_by_how_many_of_the_two_had_seen_the_other_coming():
+    # aifi0's record of each bump: how long before it aifi0 first saw aifi1, and aifi1 aifi0
     a = SchoolFish('aifi0', None, {}, None, [], [
-        FishContact(2.0, 'aifi1', 0, 2, 0.1, 0.5),     # both, within the window
-        FishContact(5.0, 'aifi1', 0, 0, 0.1, 3.5),     # aifi1's sight too long before
-        FishContact(7.0, 'aifi1', 0, 1, None, None),   # neither ever saw the other
-        FishContact(9.0, 'aifi1', 1, 3, 2.0, None)])   # on its fin: in aifi0's record only
+        FishContact(2.0, 'aifi1', 0, 2, 1.5, 0.6),     # both, in time
+        FishContact(5.0, 'aifi1', 0, 0, 1.5, 0.1),     # aifi1 only as they touched
+        FishContact(7.0, 'aifi1', 0, 1, None, None),   # neither in the 2 s before
+        FishContact(9.0, 'aifi1', 1, 3, 0.8, None)])   # on its fin: in aifi0's record only
     b = SchoolFish('aifi1', None, {}, None, [], [
-        FishContact(2.0, 'aifi0', 2, 0, 0.5, 0.1), FishContact(5.0, 'aifi0', 0, 0, 3.5, 0.1),
+        FishContact(2.0, 'aifi0', 2, 0, 0.6, 1.5), FishContact(5.0, 'aifi0', 0, 0, 0.1, 1.5),
         FishContact(7.0, 'aifi0', 1, 0, None, None)])
     run = SchoolRun('t', 10.0, [a, b], 0.0)
     assert run.contact_sight() == {'both': 1, 'one': 2, 'neither': 1}
-    assert run.contact_sight(window=4.0) == {'both': 2, 'one': 1, 'neither': 1}
+    assert run.contact_sight(warning=0.05) == {'both': 2, 'one': 1, 'neither': 1}
+    assert run.contact_sight(warning=1.0) == {'both': 0, 'one': 2, 'neither': 2}
     assert sum(run.contact_sight().values()) == run.fish_bumps
 
 
@@ -140,11 +141,12 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
             'contact_kinds': {'from behind': 1, 'head-on': 0, 'side': 2},
             'contact_sight': {'both': 2, 'one': 1, 'neither': 0}}
     data = {'fish_bumps': 3, 'via': 'in-process', 'seeds': [1, 2], 'sensors': {},
-            'sight_window_s': 2.0, 'per_tank': {'small': tank}, 'provenance': {}}
+            'sight_warning_s': 0.5, 'per_tank': {'small': tank}, 'provenance': {}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': data, 'provenance': {}})
     assert '| small | 2 | 1 | 3 | 1 / 0 / 2 | 2 / 1 / 0 |' in lines
-    assert any('Of them, 2 came after both fish had seen the other on an IR within 2 s, 1 '
-               'after one had, and 0 after neither had.' in line for line in lines)
+    assert any('Of them, 2 came after both fish had seen the other coming (on an IR at least '
+               '0.5 s before), 1 after one had, and 0 after neither had.' in line
+               for line in lines)
     older = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                             if k != 'contact_sight'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': older, 'provenance': {}})

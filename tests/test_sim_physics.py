@@ -282,8 +282,8 @@ def test_bumps_are_counted_by_what_was_struck():
 
 def test_a_bump_with_a_fish_records_who_had_seen_whom_on_the_irs():
     """Ground truth for scoring: a fish swimming up behind another that drifts sees its
-    tail on the front IR all the way in; the one ahead looks ahead and to its sides and
-    never sees it. Head-on, each sees the other."""
+    tail on the front IR all the way in; the one ahead looks ahead and to
+    its sides and never sees it. Head-on, each sees the other from 0.4 m away."""
     def run(setups, swimmers, seconds=6.0):
         sim = Simulator(tank=tank_from_dict({}), seed=1, fish=setups)
         beat = TailBeat(frequency=2.0)
@@ -298,13 +298,15 @@ def test_a_bump_with_a_fish_records_who_had_seen_whom_on_the_irs():
     struck = sim.fish_contacts('follower')
     assert struck, 'the follower never reached the fish ahead'
     assert struck[0].other == 'ahead'
-    assert struck[0].saw_other_s is not None and struck[0].saw_other_s < 0.2
+    # first seen at the IR's range, well before the touch (the follower starts from rest)
+    assert struck[0].saw_other_s is not None and struck[0].saw_other_s > 0.5
     assert struck[0].seen_by_other_s is None
     sim = run([FishSetup('east', x=0.9, y=1.0, yaw=0.0),
                FishSetup('west', x=2.1, y=1.0, yaw=math.pi)], ['east', 'west'])
     met = sim.fish_contacts('east')
     assert met and met[0].other == 'west'
-    assert met[0].saw_other_s < 0.2 and met[0].seen_by_other_s < 0.2
+    # closing at twice the cruise speed from 0.4 m: seen half a second or so before
+    assert 0.3 < met[0].saw_other_s < 2.0 and 0.3 < met[0].seen_by_other_s < 2.0
 
 
 def test_moving_obstacle_follows_its_waypoints_and_current_drifts_the_fish():

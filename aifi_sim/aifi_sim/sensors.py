@@ -29,6 +29,7 @@ fish's own seeded generator so that a seed fixes every sample.
   minus the internal-resistance drop; current is servos + pump + electronics.
 """
 
+import collections
 import math
 
 import pymunk
@@ -41,6 +42,7 @@ from aifi_msgs_py.angles import wrap
 ATMOSPHERE_PA = 101325.0
 GRAVITY = 9.81
 SUBMERGED_CATEGORY = 0b10   # aifi_sim.world's shape category of submerged obstacles
+SIGHT_MEMORY = 2.0          # s of a fish's sightings of other fish kept for scoring bumps
 
 # Straight to chipmunk (pymunk 7.4's cffi handles): the attribute wrappers build a
 # Vec2d per read and cost several times more (see aifi_sim.hydro.apply_drag).
@@ -69,9 +71,10 @@ class FishSensors:
         self.submerged = ()   # (pymunk shape, top) of the tank's submerged obstacles
         # Ground truth for scoring, never a reading: which fish a horizontal IR's reading was
         # of, and when. fish_shapes (set by the simulator): chipmunk shape address -> the
-        # name of the other fish it belongs to; saw_fish: name -> stamp of the last reading.
+        # name of the other fish it belongs to; sightings: name -> the stamps of the readings
+        # of that fish over the last SIGHT_MEMORY s (first_saw reads them).
         self.fish_shapes = {}
-        self.saw_fish = {}
+        self.sightings = {}
         # Raycasts are the sensors' main cost: call chipmunk directly with a
         # prebuilt filter and result struct (Space.segment_query_first builds
         # both and a result object per ray). The filter is a cffi struct: handing
@@ -134,7 +137,10 @@ class FishSensors:
             if nearest is not None and self.fish_shapes and distance < max_range:
                 seen = self.fish_shapes.get(int(_ffi.cast('uintptr_t', nearest)))
                 if seen is not None:
-                    self.saw_fish[seen] = stamp
+                    stamps = self.sightings.setdefault(seen, collections.deque())
+                    stamps.append(stamp)
+                    while stamps[0] < stamp - SIGHT_MEMORY:
+                        stamps.popleft()
         if distance >= max_range:
             value = max_range
         else:
@@ -143,6 +149,15 @@ class FishSensors:
         return readings.RangeReading(
             stamp=stamp, range=value, min_range=cfg.ir_min_range,
             max_range=max_range, field_of_view=cfg.ir_field_of_view)
+
+    def first_saw(self, name, now):
+        """How long before ``now`` (s) a horizontal IR first read the fish ``name`` within
+        the last ``SIGHT_MEMORY`` s; None if none did (ground truth, for scoring)."""
+        stamps = self.sightings.get(name)
+        if not stamps:
+            return None
+        first = next((t for t in stamps if t >= now - SIGHT_MEMORY), None)
+        return None if first is None else now - first
 
     def imu(self, stamp):
         cfg = self.config

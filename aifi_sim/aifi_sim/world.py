@@ -86,8 +86,8 @@ class FishContact:
     other: str         # the other fish's name
     part: int          # this fish's shape that touched: 0 the head, 1 and 2 the rigid tail links
     other_part: int    # the other fish's shape: 0 the head, 1 and 2 the rigid links, 3 its fin
-    # When each had last seen the other on a horizontal IR (the nearest thing a reading
-    # was of), in simulated s before the bump; None: never.
+    # How long before the bump (s) each had first seen the other on a horizontal IR (the
+    # nearest thing a reading was of) within the sensors' SIGHT_MEMORY; None: not in it.
     saw_other_s: Optional[float] = None
     seen_by_other_s: Optional[float] = None
 
@@ -285,13 +285,11 @@ class Simulator:
                 entry.bump_record.append((self.time, entry.fish.shapes.index(shape)))
                 struck = self._shape_owner.get(other)
                 if struck is not None:
-                    saw = entry.sensors.saw_fish.get(struck.fish.name)
-                    seen = struck.sensors.saw_fish.get(entry.fish.name)
                     entry.fish_contacts.append(FishContact(
                         self.time, struck.fish.name, entry.fish.shapes.index(shape),
                         struck.fish.shapes.index(other),
-                        None if saw is None else self.time - saw,
-                        None if seen is None else self.time - seen))
+                        entry.sensors.first_saw(struck.fish.name, self.time),
+                        struck.sensors.first_saw(entry.fish.name, self.time)))
 
     # -- commands ---------------------------------------------------------------
 

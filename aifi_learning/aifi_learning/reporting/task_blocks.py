@@ -192,10 +192,10 @@ def _sight_summary(data):
         return ''
     total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks)
              for k in ('both', 'one', 'neither')}
-    window = data.get('sight_window_s')
-    return (f' Of them, {total["both"]} came after both fish had seen the other on an IR '
-            f'within {window:g} s, {total["one"]} after one had, and {total["neither"]} after '
-            'neither had.')
+    warning = data.get('sight_warning_s')
+    return (f' Of them, {total["both"]} came after both fish had seen the other coming (on an '
+            f'IR at least {warning:g} s before), {total["one"]} after one had, and '
+            f'{total["neither"]} after neither had.')
 
 
 def _sight(counts):

@@ -11,7 +11,7 @@ only through its IRs, as moving obstacles. Scored per fish from the simulator's 
 record: bumps by what was struck (walls, obstacles, other fish) and the first lap with
 the wall on the right; and each fish-to-fish bump by how the two met
 (:func:`contact_kind`), from the overhead camera at the moment of the bump, and by which of
-the two had seen the other on its IRs just before (:meth:`SchoolRun.contact_sight`).
+the two had seen the other coming on its IRs (:meth:`SchoolRun.contact_sight`).
 """
 
 import bisect
@@ -76,20 +76,22 @@ class SchoolRun:
                     closest = gap if closest is None else min(closest, gap)
         return closest
 
-    def contact_sight(self, window=None):
-        """The fish-to-fish bumps by how many of the two fish had seen the other on a
-        horizontal IR within ``window`` s before it (``SIGHT_WINDOW``): ``both``, ``one`` or
-        ``neither`` (:data:`SIGHT_KINDS`). Seen: the nearest thing an IR's rays struck was
-        that fish (the simulator's ground truth, which no controller reads). A bump seen by
-        neither is one no behaviour could have turned from; one seen by both is one the
-        behaviours met and did not avoid."""
-        window = SIGHT_WINDOW if window is None else window
+    def contact_sight(self, warning=None):
+        """The fish-to-fish bumps by how many of the two fish had seen the other coming: first
+        read it on a horizontal IR at least ``warning`` s (``SIGHT_WARNING``) before the bump,
+        within the 2 s before it (the simulator's ``SIGHT_MEMORY``): ``both``, ``one`` or
+        ``neither`` (:data:`SIGHT_KINDS`). Read: the nearest thing an IR's rays struck was
+        that fish (the simulator's ground truth, which no controller reads). An IR reads the
+        other fish at the bump itself, so a sighting only that late is no warning. A bump
+        seen coming by neither is one no behaviour could have turned from; one seen by both
+        is one the behaviours met and did not avoid."""
+        warning = SIGHT_WARNING if warning is None else warning
         seen_by = {}
         for f in self.fish:
             for c in f.contacts:
                 key = ((c.time, f.name, c.other, c.part, c.other_part) if f.name < c.other
                        else (c.time, c.other, f.name, c.other_part, c.part))
-                seen_by[key] = sum(ago is not None and ago <= window
+                seen_by[key] = sum(ago is not None and ago >= warning
                                    for ago in (c.saw_other_s, c.seen_by_other_s))
         counts = {kind: 0 for kind in SIGHT_KINDS}
         for n in seen_by.values():
@@ -107,10 +109,11 @@ class SchoolRun:
 
 
 CONTACT_KINDS = ('from behind', 'head-on', 'side')
-SIGHT_KINDS = ('both', 'one', 'neither')   # of the two fish, who had seen the other
-# Seen within this long before a bump (s): a cruise turn of 90 degrees takes about 1.2 s,
-# so a fish that saw the other this soon had the time to start turning from it.
-SIGHT_WINDOW = 2.0
+SIGHT_KINDS = ('both', 'one', 'neither')   # of the two fish, who had seen the other coming
+# Seen at least this long before a bump (s): in half a second a cruise turn swings the
+# heading about 40 degrees (90 in about 1.2 s), so a fish warned this early could have
+# started to turn from the other.
+SIGHT_WARNING = 0.5
 SAME_WAY = math.radians(60)    # headings closer than this: the two swim the same way
 OPPOSITE = math.radians(120)   # headings further apart than this: they meet head-on
 
@@ -298,7 +301,7 @@ def write_school(runs, out, via='in-process', sensors=None):
                          'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
                'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
-               'sensors': dict(sensors or {}), 'sight_window_s': SIGHT_WINDOW,
+               'sensors': dict(sensors or {}), 'sight_warning_s': SIGHT_WARNING,
                'seeds': sorted({r.seed for r in runs if r.seed is not None}),
                'per_tank': school_per_tank(runs)}
     files.atomic_write(out / 'school.json', json.dumps(summary, indent=1) + '\n')
