@@ -152,3 +152,6 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     lines = task_blocks.block_school_seeds({'school_seeds.json': older, 'provenance': {}})
     assert '| small | 2 | 1 | 3 | 1 / 0 / 2 | — |' in lines
     assert not any('Of them' in line for line in lines)
+    unsaid = {k: v for k, v in data.items() if k != 'sight_warning_s'}   # how early: unknown
+    lines = task_blocks.block_school_seeds({'school_seeds.json': unsaid, 'provenance': {}})
+    assert not any('Of them' in line for line in lines)

@@ -188,11 +188,11 @@ def _sight_summary(data):
     """' Of them, N came after both fish had seen ...' over every tank of a school result;
     nothing for a result written before the sight was scored."""
     tanks = (data.get('per_tank') or {}).values()
-    if not tanks or any(t.get('contact_sight') is None for t in tanks):
+    warning = data.get('sight_warning_s')
+    if not tanks or warning is None or any(t.get('contact_sight') is None for t in tanks):
         return ''
     total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks)
              for k in ('both', 'one', 'neither')}
-    warning = data.get('sight_warning_s')
     return (f' Of them, {total["both"]} came after both fish had seen the other coming (on an '
             f'IR at least {warning:g} s before), {total["one"]} after one had, and '
             f'{total["neither"]} after neither had.')
