@@ -191,8 +191,8 @@ def _sight_summary(data):
     warning = data.get('sight_warning_s')
     if not tanks or warning is None or any(t.get('contact_sight') is None for t in tanks):
         return ''
-    total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks)
-             for k in ('both', 'one', 'neither')}
+    from aifi_learning.experiments.scoring.school import SIGHT_KINDS
+    total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks) for k in SIGHT_KINDS}
     return (f' Of them, {total["both"]} came after both fish had seen the other coming (on an '
             f'IR at least {warning:g} s before), {total["one"]} after one had, and '
             f'{total["neither"]} after neither had.')

@@ -54,9 +54,7 @@ class SchoolRun:
         """Every fish-to-fish bump once, as (time, name, other, part, other_part) with
         ``name < other``. A contact of two rigid shapes is in both fish's records; one
         that touched a fish's soft fin only in the other's (a fin touch is no bump)."""
-        return sorted({(c.time, f.name, c.other, c.part, c.other_part) if f.name < c.other
-                       else (c.time, c.other, f.name, c.other_part, c.part)
-                       for f in self.fish for c in f.contacts})
+        return sorted({_contact_key(f.name, c) for f in self.fish for c in f.contacts})
 
     @property
     def fish_bumps(self):
@@ -89,10 +87,9 @@ class SchoolRun:
         seen_by = {}
         for f in self.fish:
             for c in f.contacts:
-                key = ((c.time, f.name, c.other, c.part, c.other_part) if f.name < c.other
-                       else (c.time, c.other, f.name, c.other_part, c.part))
-                seen_by[key] = sum(ago is not None and ago >= warning
-                                   for ago in (c.saw_other_s, c.seen_by_other_s))
+                seen_by[_contact_key(f.name, c)] = sum(
+                    ago is not None and ago >= warning
+                    for ago in (c.saw_other_s, c.seen_by_other_s))
         counts = {kind: 0 for kind in SIGHT_KINDS}
         for n in seen_by.values():
             counts[SIGHT_KINDS[2 - n]] += 1
@@ -106,6 +103,14 @@ class SchoolRun:
             kinds[contact_kind(_pose_at(*tracks[name], t), _pose_at(*tracks[other], t),
                                part, other_part)] += 1
         return dict(kinds)
+
+
+def _contact_key(name, contact):
+    """A contact as ``(time, name, other, part, other_part)`` with ``name < other``, whichever
+    of the two fish's records ``contact`` (fish ``name``'s) comes from."""
+    c = contact
+    return ((c.time, name, c.other, c.part, c.other_part) if name < c.other
+            else (c.time, c.other, name, c.other_part, c.part))
 
 
 CONTACT_KINDS = ('from behind', 'head-on', 'side')
