@@ -49,7 +49,10 @@ def _traced_run(tmp_path, commands, discovery_range=None, seconds=5):
                      f'sendmmsg,connect -e signal=none -o {trace} '
                      + ' '.join(map(str, argv)) + ' >/dev/null 2>&1 &')
     lines.append('wait')
-    subprocess.run([UNSHARE, '--net', 'bash', '-c', '\n'.join(lines)], env=env,
+    # A PID namespace too, whose processes all die with it: a node that does not stop on
+    # SIGINT fails the test by the timeout, and does not run on through the rest of the suite.
+    subprocess.run([UNSHARE, '--net', '--pid', '--fork', '--kill-child', 'bash', '-c',
+                    '\n'.join(lines)], env=env,
                    stdin=subprocess.DEVNULL, timeout=seconds + 60, check=True)
     addresses = []
     for trace in traces:
