@@ -298,7 +298,6 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
     stop = threading.Event()
     _stop_on_signals(stop)
     nodes = []
-    executor = None
     try:
         try:
             nodes = [factory() for factory in factories]
@@ -324,14 +323,8 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
     finally:
         if nodes:
             wait_until_delivered(nodes)
-        # As the launcher and the composed graph end theirs: each node out of the executor
-        # and destroyed, then the executor shut down, then the context.
         for node in nodes:
-            if executor is not None:
-                executor.remove_node(node)
             node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
         rclpy.try_shutdown()
     # A node that lost what it was for (a recorder whose bag is gone) says so in its
     # ``exit_status``, read once it is destroyed: the process exits non-zero.
