@@ -70,8 +70,9 @@ class FishSensors:
                                          mask=pymunk.ShapeFilter.ALL_MASKS() ^ SUBMERGED_CATEGORY)
         self.submerged = ()   # (pymunk shape, top) of the tank's submerged obstacles
         # Ground truth for scoring, never a reading: which fish a horizontal IR's reading was
-        # of, and when. fish_shapes (set by the simulator): chipmunk shape address -> the
-        # name of the other fish it belongs to; sightings: name -> the stamps of the readings
+        # of, and when. fish_shapes (set by the simulator): chipmunk shape handle (cffi
+        # pointers hash by address) -> the name of the other fish it belongs to; sightings:
+        # name -> the stamps of the readings
         # of that fish over the last SIGHT_MEMORY s (first_saw reads them).
         self.fish_shapes = {}
         self.sightings = {}
@@ -132,10 +133,11 @@ class FishSensors:
                 for shape, top in self.submerged:
                     if self.fish.depth > top:   # the IR is below the top: it sees the side
                         hit = shape.segment_query(start, end)
-                        if hit is not None and hit.alpha * max_range < distance:
-                            distance, nearest = hit.alpha * max_range, None
+                        hit_at = math.inf if hit is None else hit.alpha * max_range
+                        if hit_at < distance:
+                            distance, nearest = hit_at, None
             if nearest is not None and self.fish_shapes and distance < max_range:
-                seen = self.fish_shapes.get(int(_ffi.cast('uintptr_t', nearest)))
+                seen = self.fish_shapes.get(nearest)
                 if seen is not None:
                     stamps = self.sightings.setdefault(seen, collections.deque())
                     stamps.append(stamp)

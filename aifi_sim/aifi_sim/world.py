@@ -30,7 +30,6 @@ import math
 from typing import Optional
 
 import pymunk
-from pymunk._chipmunk import ffi
 from pymunk._chipmunk import lib as _cp
 
 from aifi_msgs_py import readings
@@ -175,7 +174,7 @@ class Simulator:
                 self._shape_owner[shape] = entry
         for entry in self.entries.values():
             entry.sensors.fish_shapes = {
-                int(ffi.cast('uintptr_t', shape._shape)): other.fish.name
+                shape._shape: other.fish.name
                 for other in self.entries.values() if other is not entry
                 for shape in other.fish.shapes}
         for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, FISH_COLLISION_TYPE):
