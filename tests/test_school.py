@@ -9,7 +9,7 @@ from aifi_sim.tank import MATRIX_DIR
 from aifi_sim.contacts import FishContact
 from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, SchoolFish, SchoolRun,
                                                       contact_kind, first_bump_spread,
-                                                      run_school)
+                                                      level_gap, run_school, school_levels)
 
 
 def _pose(yaw, stamp=0.0):
@@ -103,8 +103,9 @@ def test_the_in_process_school_scores_every_contact_and_repeats_itself():
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize('tank', ['small', 'current_diagonal'])
-def test_the_school_through_the_graph_is_the_in_process_school(ros_domain_id, tank):
+@pytest.mark.parametrize('tank, levels', [('small', False), ('current_diagonal', False),
+                                          ('small', True)])
+def test_the_school_through_the_graph_is_the_in_process_school(ros_domain_id, tank, levels):
     """The graph swims the in-process school: every fish's camera track to 1e-9 m, the same
     bumps and the same fish-to-fish contacts. It parted in two ways. Started running, the
     graph's planners first decided at t = 1 s (in the small tank the third fish's track
@@ -112,22 +113,28 @@ def test_the_school_through_the_graph_is_the_in_process_school(ros_domain_id, ta
     first decision at t = 0). And behaviour_node sent its patterns only when they changed
     (and once a second), where in-process the generator is commanded at every decision: a
     sharp turn still wanted when the last one ended starts again at the next decision in
-    one and not in the other (current_diagonal, the first fish, at 21 s)."""
+    one and not in the other (current_diagonal, the first fish, at 21 s). On levels of
+    their own the depths match too: each planner_node's task set-up has set its fish's
+    level before the world is let go, as in-process before the first tick."""
     from aifi_learning.ros_clients.graph_runs import school_via_ros
     tank_file = str(MATRIX_DIR / f'{tank}.yaml')
-    in_process = run_school(tank_file, count=3, duration=30.0, seed=3)
+    in_process = run_school(tank_file, count=3, duration=30.0, seed=3, levels=levels)
     graph = run_school(tank_file, count=3, duration=30.0, seed=3, graph_school=school_via_ros,
-                       domain_id=ros_domain_id)
+                       domain_id=ros_domain_id, levels=levels)
     assert [f.name for f in graph.fish] == [f.name for f in in_process.fish]
     for ours, theirs in zip(graph.fish, in_process.fish):
         assert [round(o.stamp, 6) for o in ours.track] == \
             [round(o.stamp, 6) for o in theirs.track]
         assert len(ours.track) == 750      # the camera at 25 Hz, from 0.04 s to 30 s
-        assert max(max(abs(a.x - b.x), abs(a.y - b.y), abs(a.yaw - b.yaw))
+        assert max(max(abs(a.x - b.x), abs(a.y - b.y), abs(a.yaw - b.yaw), abs(a.depth - b.depth))
                    for a, b in zip(ours.track, theirs.track)) < 1e-9
         assert ours.bump_kinds == theirs.bump_kinds
     assert graph.contacts() == in_process.contacts()
-    assert in_process.fish_bumps > 0 or tank != 'small'   # they met: contacts compared
+    assert graph.levels == in_process.levels
+    if levels:
+        assert len({round(f.track[-1].depth, 1) for f in graph.fish}) == 3   # three levels
+    else:
+        assert in_process.fish_bumps > 0 or tank != 'small'   # they met: contacts compared
 
 
 @pytest.mark.ros
@@ -150,6 +157,69 @@ def test_a_schools_sensor_settings_reach_the_simulator_on_both_paths(ros_domain_
         run_school(tank_file, count=2, duration=1.0, sensors={'ir_field_of_view': 2.0})
 
 
+def _camera(points):
+    return [SimpleNamespace(stamp=i * 0.04, x=x, y=y, depth=d, yaw=0.0)
+            for i, (x, y, d) in enumerate(points)]
+
+
+def test_meetings_count_each_time_two_heads_came_within_a_body_length_and_the_depth_then():
+    # b swims past a twice, 0.3 m below it the first time and 0.25 m the second; c never near
+    a = _camera([(0.0, 0.0, 0.5)] * 6)
+    b = _camera([(2.0, 0.0, 0.8), (0.3, 0.0, 0.8), (2.0, 0.0, 0.8),
+                 (0.4, 0.1, 0.75), (0.1, 0.0, 0.9), (2.0, 0.0, 0.75)])
+    c = _camera([(5.0, 5.0, 0.5)] * 6)
+    fish = [SchoolFish(name=n, start=(), bump_kinds={}, lap_s=None, track=t)
+            for n, t in (('a', a), ('b', b), ('c', c))]
+    run = SchoolRun(tank='t.yaml', duration=0.2, fish=fish, wall_s=0.0)
+    count, closest = run.meetings()
+    assert count == 2 and closest == pytest.approx(0.25)
+    apart = SchoolRun(tank='t.yaml', duration=0.2, fish=[fish[0], fish[2]], wall_s=0.0)
+    assert apart.meetings() == (0, None)
+
+
+def test_school_levels_lie_a_fish_height_and_both_dead_bands_apart_within_the_tank():
+    from aifi_behaviours.params import KeepLevelParams
+    from aifi_msgs_py.coordination import DESIRED_DEPTH_RANGE
+    from aifi_sim.config import FishConfig
+    from aifi_sim.tank import load_tank
+    fish, band = FishConfig(), KeepLevelParams().tolerance
+    tallest = max(fish.head_height, *fish.link_heights)
+    assert level_gap() == pytest.approx(tallest + 2 * band)
+    tank = load_tank(str(MATRIX_DIR / 'small.yaml'))
+    for count in (2, 3):
+        levels = school_levels(tank, count)
+        assert len(levels) == count and levels == sorted(levels)
+        assert all(b - a >= level_gap() - 1e-9 for a, b in zip(levels, levels[1:]))
+        assert levels[0] - tallest / 2 >= band - 1e-9        # clear of the surface
+        assert levels[-1] + tallest / 2 <= tank.depth - band + 1e-9   # and of the floor
+        assert all(DESIRED_DEPTH_RANGE[0] <= d <= DESIRED_DEPTH_RANGE[1] for d in levels)
+    with pytest.raises(ValueError, match=r'4 fish need levels 0\.30 m apart.*holds 3'):
+        school_levels(tank, 4)
+    with pytest.raises(ValueError, match=r'3 fish .* 0\.6 m deep, holds 2'):
+        school_levels(SimpleNamespace(depth=0.6), 3)
+
+
+def test_on_levels_of_their_own_fish_that_meet_in_plan_pass_over_one_another():
+    """In the small tank three fish at one depth bump within seconds; on their levels they
+    meet in plan as often and pass over one another, each holding its level."""
+    tank = str(MATRIX_DIR / 'small.yaml')
+    one_depth = run_school(tank, count=3, duration=60.0, seed=3)
+    levelled = run_school(tank, count=3, duration=60.0, seed=3, levels=True)
+    assert one_depth.fish_bumps > 0 and one_depth.levels is None
+    assert levelled.levels == school_levels(SimpleNamespace(depth=1.0), 3)
+    assert levelled.fish_bumps == 0
+    met, closest_in_depth = levelled.meetings()
+    assert met >= 3
+    from aifi_behaviours.params import KeepLevelParams
+    from aifi_sim.config import FishConfig
+    fish, band = FishConfig(), KeepLevelParams().tolerance
+    assert closest_in_depth > max(fish.head_height, *fish.link_heights)   # no shapes overlap
+    for f, level in zip(levelled.fish, levelled.levels):
+        assert f.start[3] == level
+        # the dead band, and the pump's lag past it now and then
+        assert max(abs(o.depth - level) for o in f.track) < 2 * band
+
+
 def test_a_school_needs_two_fish():
     with pytest.raises(ValueError, match='at least 2'):
         run_school(str(MATRIX_DIR / 'small.yaml'), count=1)
@@ -163,18 +233,27 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     data = {'fish_bumps': 3, 'via': 'in-process', 'seeds': [1, 2], 'sensors': {},
             'sight_warning_s': 0.5, 'per_tank': {'small': tank}, 'provenance': {}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': data, 'provenance': {}})
-    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 |' in lines
+    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
+    met = {**data, 'levels': [[0.15, 0.5, 0.85]],
+           'per_tank': {'small': {**tank, 'meetings': 7, 'closest_in_depth_m': 0.2912},
+                        'large': {**tank, 'meetings': 0, 'closest_in_depth_m': None}}}
+    lines = task_blocks.block_school_seeds({'school_seeds.json': met, 'provenance': {}})
+    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 7 (0.29 m) |' in lines
+    assert '| large | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 0 |' in lines
+    assert any(line.endswith('Each fish on a depth level of its own (`--levels`): 0.15, 0.50 '
+                             'and 0.85 m.') for line in lines)
     before = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                              if k != 'first_bumps_s'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': before, 'provenance': {}})
-    assert '| small | 2 | 1 | — | 3 | 1 / 0 / 2 | 2 / 1 / 0 |' in lines
+    assert '| small | 2 | 1 | — | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
+    assert not any('depth level' in line for line in lines)
     assert any('Of them, 2 came after both fish had seen the other coming (on an IR at least '
                '0.5 s before), 1 after one had, and 0 after neither had.' in line
                for line in lines)
     older = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                             if k != 'contact_sight'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': older, 'provenance': {}})
-    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | — |' in lines
+    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | — | — |' in lines
     assert not any('Of them' in line for line in lines)
     unsaid = {k: v for k, v in data.items() if k != 'sight_warning_s'}   # how early: unknown
     lines = task_blocks.block_school_seeds({'school_seeds.json': unsaid, 'provenance': {}})
@@ -195,3 +274,11 @@ def test_the_docs_per_run_school_table_says_when_the_first_fish_bump_came():
               for line in lines if line.startswith('| ') and 'yaml' not in line
               and not line.startswith('| tank') and not line.startswith('|---')}
     assert firsts == {'small': '42 s', 'large': 'none', 'posts': '—'}
+    assert not any('depth level' in line for line in lines)
+    levelled = [{**run, 'fish_bumps': 0, 'first_fish_bump_s': None, 'meetings': 4,
+                 'closest_in_depth_m': 0.3, 'levels': [0.15, 0.85]}]
+    lines = task_blocks.block_school_levels({'school_levels.json': {'runs': levelled},
+                                             'provenance': {}})
+    row = next(line for line in lines if line.startswith('| small'))
+    assert row.split(' | ')[8] == '4 (0.30 m)'
+    assert 'Each fish on a depth level of its own (`--levels`): 0.15 and 0.85 m.' in lines

@@ -119,6 +119,22 @@ def test_evaluate_with_several_fish_runs_them_together_in_process(tmp_path):
     _check_school(tmp_path, done, 'in-process')
 
 
+def test_evaluate_puts_each_fish_on_its_own_level_and_refuses_levels_that_do_not_fit(tmp_path):
+    folder = _one_tank(tmp_path, 'small')
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '10',
+                     '--levels')
+    assert done.returncode in (0, 1), done.stdout + done.stderr
+    summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
+    (run,) = summary['runs']
+    assert run['levels'] == summary['levels'][0] and len(run['levels']) == 2
+    assert [f['start'][3] for f in run['fish']] == run['levels']
+    assert 'Each fish on a depth level of its own' in done.stdout
+    for args, said in ((('--fish', '4'), '4 fish need levels'), ((), 'needs --fish N > 1')):
+        refused = _evaluate(tmp_path / 'no', '--tanks', str(folder), '--levels', *args)
+        assert refused.returncode == 2 and said in refused.stderr, refused.stderr
+        assert not (tmp_path / 'no').exists()
+
+
 def _check_school(tmp_path, done, via):
     assert done.returncode in (0, 1), done.stdout + done.stderr
     summary = json.loads((tmp_path / 'out' / 'school.json').read_text())

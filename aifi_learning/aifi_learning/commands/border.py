@@ -171,6 +171,9 @@ def evaluate(args):
     sensors = config_overrides(SensorConfig, args.sensor, '--sensor')
     if args.fish > 1:
         return _evaluate_school(args, sensors)
+    if args.levels:
+        raise ValueError('--levels gives each of several fish a depth level of its own; it '
+                         'needs --fish N > 1')
     runs = []
     for seed in args.seeds or [args.seed]:
         runs += run(args.tanks or None, args.q_table or None, args.starts, seed,
@@ -205,7 +208,8 @@ def _evaluate_school(args, sensors):
     for seed in args.seeds or [args.seed]:
         for path in tank_files(args.tanks or None):
             run = run_school(str(path), args.fish, args.duration, seed, args.q_table or None,
-                             graph_school=_graph_school(args), sensors=sensors)
+                             graph_school=_graph_school(args), sensors=sensors,
+                             levels=args.levels)
             runs.append(run)
             print(f'{path.stem}, seed {seed}: {args.fish} fish, {args.duration:g} s: '
                   f'{run.fish_bumps} fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
@@ -270,6 +274,10 @@ def add_commands(subparsers):
                     help='fish in each tank; more than 1 runs them together (in-process, or '
                          'through the node graph with --via-ros) for --duration s and scores the '
                          'fish-to-fish bumps, by how the fish met (exit 1 if any)')
+    ev.add_argument('--levels', action='store_true',
+                    help='with --fish N: each fish on a depth level of its own, far enough '
+                         'apart that fish pass over one another (each planner_node\'s '
+                         'task.desired_depth; refused if the tank is too shallow for N)')
     ev.add_argument('--duration', type=float, default=300.0,
                     help='simulated s of each run with --fish N > 1')
     ev.add_argument('--sensor', action='append', default=[], metavar='NAME=VALUE',

@@ -54,6 +54,14 @@ class InProcessFish:
     def select(self, behaviour):
         self.arbiter.select(behaviour)
 
+    def set_desired_depth(self, depth):
+        """The coordination parameter keep_level.desired_depth, set as planner_node sets it
+        through behaviour_node's parameter service (its task set-up, or the vertical MDP)."""
+        keep_level = self.arbiter.params['keep_level']
+        if keep_level.desired_depth != depth:
+            self.arbiter.set_params(
+                {'keep_level': dataclasses.replace(keep_level, desired_depth=depth)})
+
     def run(self, seconds, on_tick=None):
         """Advance ``seconds`` of simulated time; ``on_tick(self)`` after every control tick."""
         end = self.sim.time + seconds - 1e-9

@@ -21,17 +21,23 @@ from aifi_learning.harness.in_process_fish import InProcessFish
 class InProcessSchool:
     """``starts``: one (x, y, yaw, depth) per fish, named ``aifi0``, ``aifi1``, ...; every fish
     deploys the table in ``q_table`` (a file); ``sensor_config``: the simulator's sensors
-    (default: its own)."""
+    (default: its own); ``levels``: one keep-level depth per fish, set before the first
+    tick as each planner_node's task set-up sets it (``task.desired_depth``), or None to
+    leave every fish at behaviour_node's own."""
 
     def __init__(self, tank, starts, q_table, seed=0, decision_period=1.0,
-                 behaviour_params=None, sensor_config=None):
+                 behaviour_params=None, sensor_config=None, levels=None):
+        if levels is not None and len(levels) != len(starts):
+            raise ValueError(f'{len(levels)} levels for {len(starts)} fish')
         setups = [FishSetup(f'aifi{i}', *start) for i, start in enumerate(starts)]
         self.sim = Simulator(tank=tank, fish=setups, seed=seed, sensor_config=sensor_config)
         self.decision_period = decision_period
         self.fish, self.planners = [], []
-        for setup in setups:
+        for i, setup in enumerate(setups):
             fish = InProcessFish(sim=self.sim, name=setup.name, seed=seed,
                                  behaviour_params=behaviour_params)
+            if levels is not None:
+                fish.set_desired_depth(float(levels[i]))
             learner, _ = load_q_table(q_table)
             planner = LevelPlanner(learner, learn=False)
             attach(planner, fish)

@@ -35,6 +35,12 @@ SOURCES = {
     'school_wide_ir.json': ran(
         'aifi evaluate --fish 3 --seeds 3 4 5 6 7 8 9 10 --duration 300 --sensor ir_field_of_view=0.9 --out runs/school-wide-ir',
         'runs/school-wide-ir/school.json'),
+    'school_levels.json': ran(
+        'aifi evaluate --fish 3 --levels --via-ros --duration 300 --out runs/school-levels',
+        'runs/school-levels/school.json'),
+    'school_levels_seeds.json': ran(
+        'aifi evaluate --fish 3 --levels --seeds 3 4 5 6 7 8 9 10 --duration 300 --out runs/school-levels-seeds',
+        'runs/school-levels-seeds/school.json'),
     'criterion.json': ran(
         'aifi learning-criterion --seeds 0 1 2 3 4 --trips 300 --out runs/criterion',
         'runs/criterion/criterion.json'),
@@ -170,22 +176,33 @@ def _school_over_seeds(results, name):
     if data is None:
         return [_missing(name)]
     from aifi_learning.experiments.scoring.school import (
-        CONTACT_KINDS, FIRST_BUMP_SPREAD, SIGHT_KINDS, first_bump_spread, first_bump_text)
+        CONTACT_KINDS, FIRST_BUMP_SPREAD, MEETINGS, SIGHT_KINDS, first_bump_spread,
+        first_bump_text, levels_text)
     rows = [(tank, t.get('runs'), t.get('with_bumps'),
              '—' if t.get('first_bumps_s') is None
              else ' / '.join(map(first_bump_text, first_bump_spread(t['first_bumps_s']))),
              t.get('fish_bumps'),
              ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS),
-             _sight(t.get('contact_sight')))
+             _sight(t.get('contact_sight')), _meetings(t))
             for tank, t in (data.get('per_tank') or {}).items()]
     lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump', FIRST_BUMP_SPREAD,
                     'fish-to-fish bumps', ' / '.join(CONTACT_KINDS),
-                    'seen before by ' + ' / '.join(SIGHT_KINDS)), rows)
+                    'seen before by ' + ' / '.join(SIGHT_KINDS), MEETINGS), rows)
     lines += ['', f'{data.get("fish_bumps")} fish-to-fish bumps ({data.get("via")}, seeds '
                   + ', '.join(str(s) for s in data.get('seeds', []))
-                  + _sensors_changed(data) + ').' + _sight_summary(data), '',
+                  + _sensors_changed(data) + ').' + _sight_summary(data)
+                  + levels_text(data.get('levels') or []), '',
               _source_line(name, results)]
     return lines
+
+
+def _meetings(entry):
+    """The meetings column of a run or a tank; a dash for a result written before they
+    were scored."""
+    from aifi_learning.experiments.scoring.school import meetings_text
+    if 'meetings' not in entry:
+        return '—'
+    return meetings_text(entry['meetings'], entry.get('closest_in_depth_m'))
 
 
 def _sight_summary(data):
@@ -228,13 +245,28 @@ def block_school_wide_ir(results):
     return _school_over_seeds(results, 'school_wide_ir.json')
 
 
+def block_school_levels_seeds(results):
+    """The same with each fish on a depth level of its own."""
+    return _school_over_seeds(results, 'school_levels_seeds.json')
+
+
 def block_school(results):
-    data = results.get('school.json')
+    """Several fish in each tank, one run each (the graph's draw)."""
+    return _school_runs(results, 'school.json')
+
+
+def block_school_levels(results):
+    """The same with each fish on a depth level of its own."""
+    return _school_runs(results, 'school_levels.json')
+
+
+def _school_runs(results, name):
+    data = results.get(name)
     if data is None:
-        return [_missing('school.json')]
+        return [_missing(name)]
     from pathlib import Path
-    from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, SIGHT_KINDS,
-                                                          first_bump_text)
+    from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, MEETINGS, SIGHT_KINDS,
+                                                          first_bump_text, levels_text)
     rows = []
     for r in data.get('runs', []):
         fish = r.get('fish') or []
@@ -246,15 +278,16 @@ def block_school(results):
                      '—' if kinds is None else ' / '.join(str(kinds.get(k, 0))
                                                          for k in CONTACT_KINDS),
                      _sight(r.get('contact_sight')),
-                     _f(r.get('closest_heads_m'), 2, ' m'),
+                     _f(r.get('closest_heads_m'), 2, ' m'), _meetings(r),
                      ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
                      ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
                      ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
     lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps', 'first fish-to-fish bump',
                     ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS),
-                    'closest heads', 'wall bumps, per fish',
+                    'closest heads', MEETINGS, 'wall bumps, per fish',
                     'obstacle bumps, per fish', 'first lap, per fish'), rows)
-    return lines + ['', _source_line('school.json', results)]
+    levels = levels_text([r.get('levels') for r in data.get('runs', [])]).strip()
+    return lines + (['', levels] if levels else []) + ['', _source_line(name, results)]
 
 
 _CRITERION_PARTS = (
@@ -302,4 +335,5 @@ BLOCKS = {'lap-seeds': block_lap_seeds, 'vertical-learning': block_vertical_lear
           'vertical-seeds': block_vertical_seeds, 'tank-matrix': block_tank_matrix,
           'school': block_school, 'criterion': block_criterion,
           'tank-matrix-seeds': block_tank_matrix_seeds, 'school-seeds': block_school_seeds,
-          'tank-matrix-wide-ir': block_tank_matrix_wide_ir, 'school-wide-ir': block_school_wide_ir}
+          'tank-matrix-wide-ir': block_tank_matrix_wide_ir, 'school-wide-ir': block_school_wide_ir,
+          'school-levels': block_school_levels, 'school-levels-seeds': block_school_levels_seeds}

@@ -49,8 +49,10 @@ def lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_param
 
 
 def school_via_ros(tank_file, starts, duration, seed, q_table, domain_id, decision_period,
-                   sim_parameters=None):
+                   sim_parameters=None, levels=None):
     """The school through the node graph: the simulator and each fish's camera track.
+    ``levels``: each fish's depth level, its planner_node's ``task.desired_depth`` (the task
+    set-up sets it on behaviour_node, and the school starts once it has), or None.
 
     Started as a border trip is
     (:class:`~aifi_learning.ros_clients.school_start.SchoolStartClient`: the world paused
@@ -76,19 +78,20 @@ def school_via_ros(tank_file, starts, duration, seed, q_table, domain_id, decisi
             'lockstep': True, 'paused': True, 'seed': int(seed), 'tank_file': str(tank_file),
             'fish_namespaces': ['/' + n for n in names],
             'start_poses': [float(v) for pose in starts for v in pose]})
-        for name in names:
+        for i, name in enumerate(names):
             graph.add(SwimPatternNode, namespace=name)
             graph.add(BehaviourNode, namespace=name, parameters={'seed': int(seed)})
             graph.add(PlannerNode, namespace=name, parameters={
                 'mode': 'deploy', 'q_table': str(q_table or SHIPPED_TABLE),
-                'decision_period': float(decision_period)})
+                'decision_period': float(decision_period),
+                **({} if levels is None else {'task.desired_depth': float(levels[i])})})
         probe = graph.node('school_recorder')
         for name in names:
             probe.create_subscription(
                 Odometry, f'/{name}/{topics.GROUND_TRUTH_ODOM}',
                 lambda m, name=name: tracks[name].append(convert.ground_truth_from_odom(m)),
                 ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
-        client = SchoolStartClient(probe, graph.executor, names)
+        client = SchoolStartClient(probe, graph.executor, names, depths=levels)
         client.wait_until_ready()
         t0 = client.start()
         graph.spin_until_sim_time(t0 + duration, timeout_sec=max(600.0, 10 * duration))

@@ -17,18 +17,25 @@ seeded with behaviour_node's ``seed``, as in-process) and ``cognitive/end_trip``
 decision at once, on t0, and the planner's ticks counted from t0); once every fish's
 first decision is on ``cognitive/state`` and ``behaviour/command``, ``paused`` false.
 Then the graph swims the in-process school decision for decision (tests/test_school.py).
+
+With ``depths`` (each fish on a level of its own, ``aifi evaluate --fish N --levels``) it
+first waits until each fish's planner_node's task set-up has landed: behaviour_node's
+``keep_level.desired_depth``, read through its ``get_parameters``, is the fish's level. In
+process the levels are set before the first tick; a world let go sooner would pull every
+fish toward behaviour_node's default depth for a while.
 """
 
 import time
 
-from rcl_interfaces.srv import SetParametersAtomically
+from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+from rclpy.parameter import parameter_value_to_python
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt8
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, coordination, ros_qos, topics
 from aifi_learning.ros_clients.border_trainer import (DEFAULT_TIMEOUT, BorderRosError,
-                                                      set_parameters, trigger,
+                                                      call_service, set_parameters, trigger,
                                                       wait_for_services)
 
 
@@ -38,10 +45,14 @@ def _prefix(namespace):
 
 class SchoolStartClient:
     """Starts the fish under ``namespaces`` of one ``sim_node`` (under ``sim_namespace``) on
-    the same tick, each with its first decision at t0 (module docstring)."""
+    the same tick, each with its first decision at t0 (module docstring); ``depths``: each
+    fish's level (m), in the order of ``namespaces``, or None."""
 
-    def __init__(self, node, executor, namespaces, sim_namespace='/', timeout=DEFAULT_TIMEOUT):
+    def __init__(self, node, executor, namespaces, sim_namespace='/', timeout=DEFAULT_TIMEOUT,
+                 depths=None):
         self.node, self.executor, self.timeout = node, executor, float(timeout)
+        if depths is not None and len(depths) != len(namespaces):
+            raise ValueError(f'{len(depths)} depths for {len(namespaces)} fish')
         sim = _prefix(sim_namespace)
         self.sim_params = node.create_client(SetParametersAtomically,
                                              sim + 'sim_node/set_parameters_atomically')
@@ -52,6 +63,9 @@ class SchoolStartClient:
                                                topics.SWIM_PATTERN_RESET_SERVICE)]
         self.end_trips = [node.create_client(Trigger, ns + topics.COGNITIVE_END_TRIP_SERVICE)
                           for ns in self.fish]
+        self.depths = {} if depths is None else {
+            node.create_client(GetParameters, ns + coordination.SOURCE_NODE + '/get_parameters'):
+            float(d) for ns, d in zip(self.fish, depths)}
         self.clock = None
         self.states = {ns: 0 for ns in self.fish}
         self.commands = {ns: 0 for ns in self.fish}
@@ -73,10 +87,27 @@ class SchoolStartClient:
         counts[ns] += 1
 
     def _clients(self):
-        return [self.sim_params, self.reset, *self.controller_resets, *self.end_trips]
+        return [self.sim_params, self.reset, *self.controller_resets, *self.end_trips,
+                *self.depths]
 
     def wait_until_ready(self):
+        """Every service there, and each fish's level set on its behaviour_node."""
         wait_for_services(self.executor, self._clients(), self.timeout)
+        for client, depth in self.depths.items():
+            deadline = time.monotonic() + self.timeout
+            while (held := self._desired_depth(client)) != depth:
+                if time.monotonic() > deadline:
+                    raise BorderRosError(
+                        f'{client.srv_name}: {coordination.DESIRED_DEPTH} is {held}, not the '
+                        f"task's {depth:g}, after {self.timeout:g} s (planner_node's task "
+                        'set-up did not land)')
+                self.executor.spin_once(timeout_sec=0.05)
+
+    def _desired_depth(self, client):
+        answer = call_service(self.executor, client,
+                              GetParameters.Request(names=[coordination.DESIRED_DEPTH]),
+                              f'get {coordination.DESIRED_DEPTH}', self.timeout)
+        return parameter_value_to_python(answer.values[0]) if answer.values else None
 
     def _trigger(self, client, what):
         return trigger(self.executor, client, what, self.timeout)

@@ -14,6 +14,15 @@ record: bumps by what was struck (walls, obstacles, other fish) and the first la
 the wall on the right; and each fish-to-fish bump by how the two met
 (:func:`contact_kind`), from the overhead camera at the moment of the bump, and by which of
 the two had seen the other coming on its IRs (:meth:`SchoolRun.contact_sight`).
+
+With ``levels`` (``--levels``) the school's task set-up gives each fish a depth of its own
+(:func:`school_levels`), sent as each planner_node's ``task.desired_depth``: the cognitive
+layer's coordination parameter keep_level.desired_depth (chapter 6.2, "changes the
+coordination parameters"), the chapter's "keep itself in a desired depth level" (6.5.2)
+with one level per fish. The levels lie further apart than a fish is tall plus both fish's
+keep-level dead bands, so fish whose paths cross in plan pass over one another
+(:meth:`SchoolRun.meetings`). They do not see one another then: an IR's beam is a line at
+its fish's depth.
 """
 
 import bisect
@@ -52,6 +61,7 @@ class SchoolRun:
     fish: List[SchoolFish]
     wall_s: float
     seed: Optional[int] = None     # of the simulator
+    levels: Optional[list] = None  # each fish's keep-level depth (m) with --levels
 
     def contacts(self):
         """Every fish-to-fish bump once, as (time, name, other, part, other_part) with
@@ -82,6 +92,27 @@ class SchoolRun:
                     gap = math.hypot(a[stamp].x - b[stamp].x, a[stamp].y - b[stamp].y)
                     closest = gap if closest is None else min(closest, gap)
         return closest
+
+    def meetings(self):
+        """``(meetings, closest_in_depth)``: how many times two fish's heads came within a
+        body length (``MEETING_M``) of each other in plan, the overhead camera's poses at the
+        same stamps, and the smallest depth gap (m) between two fish at any stamp while they
+        were that close (None if they never were). With fish on one level a meeting is
+        where they must steer clear; on levels apart it is where they pass over one
+        another."""
+        by_stamp = [{round(o.stamp, 6): o for o in f.track or []} for f in self.fish]
+        count, closest = 0, None
+        for i, a in enumerate(by_stamp):
+            for b in by_stamp[i + 1:]:
+                near = False
+                for stamp in sorted(a.keys() & b.keys()):
+                    was, p, q = near, a[stamp], b[stamp]
+                    near = math.hypot(p.x - q.x, p.y - q.y) < MEETING_M
+                    if near:
+                        count += not was
+                        gap = abs(p.depth - q.depth)
+                        closest = gap if closest is None else min(closest, gap)
+        return count, closest
 
     def contact_sight(self, warning=None):
         """The fish-to-fish bumps by how many of the two fish had seen the other coming: first
@@ -130,6 +161,9 @@ SIGHT_KINDS = ('both', 'one', 'neither')   # of the two fish, who had seen the o
 SIGHT_WARNING = 0.5
 # The column of first_bump_spread in the tables over seeds
 FIRST_BUMP_SPREAD = 'first fish-to-fish bump: earliest / in half the runs by'
+MEETING_M = 0.5   # heads closer than a body length in plan: the two fish meet
+# The column of meetings_text
+MEETINGS = 'met within a body length (closest in depth then)'
 SAME_WAY = math.radians(60)    # headings closer than this: the two swim the same way
 OPPOSITE = math.radians(120)   # headings further apart than this: they meet head-on
 
@@ -169,44 +203,81 @@ def first_bump_spread(first_bumps):
             times[half - 1] if half and len(times) >= half else None)
 
 
-def school_starts(tank, count):
-    """Open-water starts spread round the tank's middle, each heading a different way."""
+def level_gap():
+    """The least depth between two fish's levels (m): the tallest of a fish's shapes (the
+    caudal fin; the chapter gives Aifi's body as 20 cm high, section 6.1), which two fish's
+    shapes must clear together (half each), plus keep-level's dead band on either side for
+    each of the two."""
+    from aifi_behaviours.params import KeepLevelParams
+    from aifi_sim.config import FishConfig
+    fish = FishConfig()
+    return max(fish.head_height, *fish.link_heights) + 2 * KeepLevelParams().tolerance
+
+
+def school_levels(tank, count):
+    """One keep-level depth per fish (m, rounded to the cm), spread evenly from half a fish's
+    height plus the dead band below the surface to as far above the floor, within the
+    coordination parameter's range; ``ValueError`` naming the fish, the tank's depth and the
+    gap if two levels would be closer than :func:`level_gap`."""
+    from aifi_msgs_py.coordination import DESIRED_DEPTH_RANGE
+    gap = level_gap()
+    margin = gap / 2   # half the tallest shape plus one dead band
+    top = max(DESIRED_DEPTH_RANGE[0], margin)
+    bottom = min(DESIRED_DEPTH_RANGE[1], tank.depth - margin)
+    spacing = (bottom - top) / (count - 1) if count > 1 else math.inf
+    if spacing < gap:
+        room = 1 + max(0, int((bottom - top) / gap + 1e-9))
+        raise ValueError(f'levels: {count} fish need levels {gap:.2f} m apart; the tank, '
+                         f'{tank.depth:g} m deep, holds {room}')
+    if count == 1:
+        return [round((top + bottom) / 2, 2)]
+    return [round(top + i * spacing, 2) for i in range(count)]
+
+
+def school_starts(tank, count, levels=None):
+    """Open-water starts spread round the tank's middle, each heading a different way, at the
+    default depth or at each fish's level."""
+    from aifi_msgs_py.coordination import DESIRED_DEPTH_DEFAULT
     starts = []
     for i in range(count):
         a = 2 * math.pi * i / count
         x = tank.length / 2 + 0.25 * tank.length * math.cos(a)
         y = tank.width / 2 + 0.25 * tank.width * math.sin(a)
         starts.append((round(x, 3), round(y, 3), round(math.remainder(a + 2.0, 2 * math.pi), 3),
-                       0.5))
+                       DESIRED_DEPTH_DEFAULT if levels is None else levels[i]))
     return starts
 
 
 def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_id=None,
-               graph_school=None, sensors=None):
+               graph_school=None, sensors=None, levels=False):
     """``count`` fish for ``duration`` simulated s; returns a :class:`SchoolRun`.
 
     ``graph_school``: None, in-process; else the school through the node graph, run by
     ``graph_school(tank_file, starts, duration, seed, q_table, domain_id, decision_period,
-    sim_parameters)`` -> (the simulator, ``{fish name: camera track}``) on ROS domain
-    ``domain_id`` (default: a free one). ``sensors``: ``{name: value}`` of the simulator's
-    sensor settings on both paths, as :func:`~aifi_learning.experiments.scoring.lap.run_lap`
-    takes."""
+    sim_parameters, levels)`` -> (the simulator, ``{fish name: camera track}``) on ROS
+    domain ``domain_id`` (default: a free one). ``sensors``: ``{name: value}`` of the
+    simulator's sensor settings on both paths, as
+    :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes. ``levels``: each fish on
+    a depth level of its own (:func:`school_levels`; each starts there), or all at
+    behaviour_node's own."""
     if count < 2:
         raise ValueError(f'fish = {count}: a school needs at least 2')
     check_graph_runner(graph_school, 'graph_school')
     sensor_config, sim_parameters = sensor_settings(sensors)   # refused here, by name, if bad
     from aifi_cognitive.params import PlannerNodeParams
     tank = load_tank(tank_file)
-    starts = school_starts(tank, count)
+    depths = school_levels(tank, count) if levels else None   # refused here if they don't fit
+    starts = school_starts(tank, count, depths)
     period = PlannerNodeParams().decision_period   # planner_node's, on both paths
     started = time.perf_counter()
     if graph_school is not None:
         simulator, tracks = graph_school(tank_file, starts, duration, seed, q_table,
-                                         domain_id, period, sim_parameters)
+                                         domain_id, period, sim_parameters, depths)
     else:
         from aifi_learning.harness.in_process_school import InProcessSchool
         school = InProcessSchool(tank, starts, q_table or SHIPPED_TABLE, seed=int(seed),
-                                 decision_period=period, sensor_config=sensor_config)
+                                 decision_period=period, sensor_config=sensor_config,
+                                 levels=depths)
         school.run(duration)
         simulator, tracks = school.sim, school.tracks()
     fish = [SchoolFish(name=name, start=start, bump_kinds=simulator.bump_kinds(name),
@@ -214,16 +285,16 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
                        contacts=simulator.fish_contacts(name))
             for name, start in zip(tracks, starts)]
     return SchoolRun(tank=str(tank_file), duration=duration, fish=fish,
-                     wall_s=time.perf_counter() - started, seed=int(seed))
+                     wall_s=time.perf_counter() - started, seed=int(seed), levels=depths)
 
 
 def school_table(runs):
     """Markdown: per tank, the fish-to-fish bumps and each fish's other bumps and lap."""
     lines = ['| tank | fish | simulated s | fish-to-fish bumps | first fish-to-fish bump | '
              'from behind / head-on / side | seen before by both / one / neither | '
-             'closest heads | wall bumps (per fish) | obstacle bumps (per fish) | '
-             'first lap (per fish) |',
-             '|---|---|---|---|---|---|---|---|---|---|---|']
+             'closest heads | ' + MEETINGS + ' | wall bumps (per fish) | '
+             'obstacle bumps (per fish) | first lap (per fish) |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in runs:
         laps = ' / '.join('—' if f.lap_s is None else f'{f.lap_s:.0f} s' for f in r.fish)
         kinds, sight = r.contact_kinds(), r.contact_sight()
@@ -232,9 +303,27 @@ def school_table(runs):
                      + ' / '.join(str(kinds[k]) for k in CONTACT_KINDS) + ' | '
                      + ' / '.join(str(sight[k]) for k in SIGHT_KINDS) + ' | '
                      + _f(r.closest_heads(), 2, ' m') + ' | '
+                     + meetings_text(*r.meetings()) + ' | '
                      + ' / '.join(str(f.bump_kinds['wall']) for f in r.fish) + ' | '
                      + ' / '.join(str(f.bump_kinds['obstacle']) for f in r.fish) + f' | {laps} |')
-    return '\n'.join(lines) + '\n'
+    levels = levels_text([r.levels for r in runs]).strip()
+    return '\n'.join(lines + (['', levels] if levels else [])) + '\n'
+
+
+def meetings_text(count, closest_in_depth):
+    """The :data:`MEETINGS` column: '12 (0.29 m)', or '0' if the fish never met."""
+    return f'{count} ({closest_in_depth:.2f} m)' if count else '0'
+
+
+def levels_text(levels):
+    """' Each fish on a depth level of its own: 0.15, 0.50 and 0.85 m.' for runs with
+    ``--levels`` (each run's ``levels``, None without), else nothing."""
+    chosen = sorted({tuple(lv) for lv in levels if lv})
+    if not chosen:
+        return ''
+    return (' Each fish on a depth level of its own (`--levels`): '
+            + '; '.join(', '.join(f'{d:.2f}' for d in lv[:-1]) + f' and {lv[-1]:.2f} m'
+                        for lv in chosen) + '.')
 
 
 def first_bump_text(t):
@@ -245,13 +334,20 @@ def first_bump_text(t):
 def school_per_tank(runs):
     """``{tank: {'runs', 'fish_bumps', 'with_bumps', 'first_bumps_s', 'contact_kinds',
     'contact_sight'}}`` over every run of each tank (several seeds); ``first_bumps_s``: each
-    run's first fish-to-fish bump (s, None for none), in the order of the runs."""
+    run's first fish-to-fish bump (s, None for none), in the order of the runs;
+    ``meetings`` and ``closest_in_depth_m``: :meth:`SchoolRun.meetings` summed and least."""
     tanks = {}
     for r in runs:
         entry = tanks.setdefault(Path(r.tank).stem, {
             'runs': 0, 'fish_bumps': 0, 'with_bumps': 0, 'first_bumps_s': [],
             'contact_kinds': {kind: 0 for kind in CONTACT_KINDS},
-            'contact_sight': {kind: 0 for kind in SIGHT_KINDS}})
+            'contact_sight': {kind: 0 for kind in SIGHT_KINDS},
+            'meetings': 0, 'closest_in_depth_m': None})
+        met, closest = r.meetings()
+        entry['meetings'] += met
+        if closest is not None:
+            least = entry['closest_in_depth_m']
+            entry['closest_in_depth_m'] = closest if least is None else min(least, closest)
         entry['runs'] += 1
         entry['fish_bumps'] += r.fish_bumps
         entry['with_bumps'] += r.fish_bumps > 0
@@ -269,15 +365,18 @@ def school_seeds_table(runs):
     seeds = sorted({r.seed for r in runs if r.seed is not None})
     lines = ['| tank | runs | runs with a fish-to-fish bump | ' + FIRST_BUMP_SPREAD + ' | '
              'fish-to-fish bumps | ' + ' / '.join(CONTACT_KINDS) + ' | seen before by '
-             + ' / '.join(SIGHT_KINDS) + ' |', '|---|---|---|---|---|---|---|']
+             + ' / '.join(SIGHT_KINDS) + ' | ' + MEETINGS + ' |',
+             '|---|---|---|---|---|---|---|---|']
     for tank, t in school_per_tank(runs).items():
         lines.append(f'| {tank} | {t["runs"]} | {t["with_bumps"]} | '
                      + ' / '.join(map(first_bump_text, first_bump_spread(t['first_bumps_s'])))
                      + f' | {t["fish_bumps"]} | '
                      + ' / '.join(str(t['contact_kinds'][k]) for k in CONTACT_KINDS) + ' | '
-                     + ' / '.join(str(t['contact_sight'][k]) for k in SIGHT_KINDS) + ' |')
+                     + ' / '.join(str(t['contact_sight'][k]) for k in SIGHT_KINDS) + ' | '
+                     + meetings_text(t['meetings'], t['closest_in_depth_m']) + ' |')
     lines += ['', f'{sum(r.fish_bumps for r in runs)} fish-to-fish bumps in {len(runs)} runs '
-                  f'(seeds {", ".join(map(str, seeds))}).']
+                  f'(seeds {", ".join(map(str, seeds))}).'
+                  + levels_text([r.levels for r in runs])]
     return '\n'.join(lines) + '\n'
 
 
@@ -292,11 +391,15 @@ def write_school(runs, out, via='in-process', sensors=None):
                          'contact_kinds': r.contact_kinds(),
                          'contact_sight': r.contact_sight(),
                          'closest_heads_m': r.closest_heads(), 'wall_s': r.wall_s,
+                         'levels': r.levels,
+                         **dict(zip(('meetings', 'closest_in_depth_m'), r.meetings())),
                          'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
                'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
                'sensors': dict(sensors or {}), 'sight_warning_s': SIGHT_WARNING,
                'seeds': sorted({r.seed for r in runs if r.seed is not None}),
+               # each different set of levels once (one per tank depth); [] without --levels
+               'levels': [list(lv) for lv in sorted({tuple(r.levels) for r in runs if r.levels})],
                'per_tank': school_per_tank(runs)}
     files.atomic_write(out / 'school.json', json.dumps(summary, indent=1) + '\n')
     several = len(summary['seeds']) > 1

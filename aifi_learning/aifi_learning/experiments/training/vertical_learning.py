@@ -126,7 +126,7 @@ def run_vertical_trip(level, vertical, config, trip=0):
     for _ in range(config.steps):
         fish.select(LevelAction(level.decide().action).behaviour.value)
         step = vertical.decide()
-        set_keep_level_depth(fish.arbiter, step.set_point)
+        fish.set_desired_depth(step.set_point)
         if step.reward is not None:
             rewards.append(step.reward)
         states.append(step.state)
@@ -139,14 +139,6 @@ def run_vertical_trip(level, vertical, config, trip=0):
     track = [(t.stamp, t.x, t.y, t.depth) for t in fish.trace.truth]
     return VerticalTrip(trip=trip, states=states, actions=actions, rewards=rewards,
                         strikes=fish.sim.bumps(fish.name), track=track)
-
-
-def set_keep_level_depth(arbiter, depth):
-    """The coordination parameter keep_level.desired_depth, in-process (what behaviour_node's
-    parameter service changes)."""
-    keep_level = arbiter.params['keep_level']
-    if keep_level.desired_depth != depth:
-        arbiter.set_params({'keep_level': dataclasses.replace(keep_level, desired_depth=depth)})
 
 
 def new_vertical_planner(config, learn=True, learner=None):
