@@ -242,6 +242,12 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     assert '| large | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 0 |' in lines
     assert any(line.endswith('Each fish on a depth level of its own (`--levels`): 0.15, 0.50 '
                              'and 0.85 m.') for line in lines)
+    none = {**met, 'fish_bumps': 0, 'per_tank': {'small': {
+        **met['per_tank']['small'], 'fish_bumps': 0,
+        'contact_sight': {'both': 0, 'one': 0, 'neither': 0}}}}
+    lines = task_blocks.block_school_seeds({'school_seeds.json': none, 'provenance': {}})
+    assert any(line.startswith('0 fish-to-fish bumps') for line in lines)
+    assert not any('Of them' in line for line in lines)
     before = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                              if k != 'first_bumps_s'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': before, 'provenance': {}})

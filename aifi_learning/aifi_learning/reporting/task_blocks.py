@@ -214,6 +214,8 @@ def _sight_summary(data):
         return ''
     from aifi_learning.experiments.scoring.school import SIGHT_KINDS
     total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks) for k in SIGHT_KINDS}
+    if not any(total.values()):   # no bump: nothing to say of them
+        return ''
     return (f' Of them, {total["both"]} came after both fish had seen the other coming (on an '
             f'IR at least {warning:g} s before), {total["one"]} after one had, and '
             f'{total["neither"]} after neither had.')

@@ -17,7 +17,7 @@ the two had seen the other coming on its IRs (:meth:`SchoolRun.contact_sight`).
 
 With ``levels`` (``--levels``) the school's task set-up gives each fish a depth of its own
 (:func:`school_levels`), sent as each planner_node's ``task.desired_depth``: the cognitive
-layer's coordination parameter keep_level.desired_depth (chapter 6.2, "changes the
+layer's coordination parameter keep_level.desired_depth (chapter 6.1, "changes the
 coordination parameters"), the chapter's "keep itself in a desired depth level" (6.5.2)
 with one level per fish. The levels lie further apart than a fish is tall plus both fish's
 keep-level dead bands, so fish whose paths cross in plan pass over one another
@@ -205,7 +205,7 @@ def first_bump_spread(first_bumps):
 
 def level_gap():
     """The least depth between two fish's levels (m): the tallest of a fish's shapes (the
-    caudal fin; the chapter gives Aifi's body as 20 cm high, section 6.1), which two fish's
+    caudal fin; the chapter gives Aifi's body as 20 cm high, section 6.2), which two fish's
     shapes must clear together (half each), plus keep-level's dead band on either side for
     each of the two."""
     from aifi_behaviours.params import KeepLevelParams
