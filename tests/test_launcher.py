@@ -282,7 +282,7 @@ def test_help_lists_the_options():
     result = _launcher('--help')
     assert result.returncode == 0, result.stderr
     for option in ('--namespace', '--fish', '--tank', '--params-file', '--duration',
-                   '--realtime', '--seed', '--composed', '--record', '--start'):
+                   '--realtime', '--seed', '--composed', '--record', '--start', '--levels'):
         assert option in result.stdout
 
 
@@ -292,6 +292,10 @@ def test_help_lists_the_options():
     (['--duration', '-3'], r'--duration must be a positive number of simulated seconds, not -3'),
     (['--params-file', '/no/such/params.yaml'], r'--params-file /no/such/params\.yaml: cannot read'),
     (['--start', '9', '9', '0', '0.5'], r'--start 9 9 0 0\.5: not inside the 3 x 2 x 1 m tank'),
+    (['--levels'], r'--levels gives each of several fish a depth level of its own; it needs '
+                   r'--fish N > 1'),
+    (['--fish', '4', '--levels'], r'--levels: 4 fish need levels 0\.30 m apart; the tank, 1 m '
+                                  r'deep, holds 3'),
 ])
 def test_a_bad_option_is_named_and_nothing_starts(args, says, tmp_path):
     logs = tmp_path / 'logs'
@@ -393,6 +397,28 @@ def test_every_node_gets_the_params_file_then_the_launchers_settings():
     planner = specs[3].ros_args()
     assert planner[:2] == ['-r', '__ns:=/aifi0'] and 'q_table:=/tmp/table.json' in planner
     assert 'mode:=deploy' in planner and 'seed:=5' in planner
+
+
+def test_levels_start_each_fish_on_its_own_level_and_tell_its_planner_the_task_depth():
+    import argparse
+    from aifi_learning.experiments.scoring.school import school_levels
+    from aifi_learning.launch.config import config_from_args, graph_specs
+    from aifi_learning.launch.launcher import add_arguments
+    from aifi_sim.tank import load_tank
+    parse = add_arguments(argparse.ArgumentParser()).parse_args
+    config = config_from_args(parse(['--fish', '3', '--levels', '--log-dir', '/tmp/x']))
+    levels = school_levels(load_tank(None), 3)
+    assert config.levels == levels and [pose[3] for pose in config.starts] == levels
+    planners = [s for s in graph_specs(config) if s.name == 'planner_node']
+    assert [p.parameters['task.desired_depth'] for p in planners] == levels
+    assert f'task.desired_depth:={levels[0]!r}' in planners[0].ros_args()
+    plain = config_from_args(parse(['--fish', '3', '--log-dir', '/tmp/x']))
+    assert plain.levels is None
+    assert not any('task.desired_depth' in s.parameters for s in graph_specs(plain))
+    given = config_from_args(parse(['--fish', '2', '--levels', '--log-dir', '/tmp/x',
+                                    '--start', '1', '1', '0', '0.5', '--start', '2', '1', '0', '0.5']))
+    assert [pose[3] for pose in given.starts] == [0.5, 0.5]   # the user's starts stand
+    assert given.levels == school_levels(load_tank(None), 2)
 
 
 def test_a_params_file_reaches_every_node_and_the_launchers_settings_win(tmp_path, launch,

@@ -119,6 +119,7 @@ class LaunchConfig:
     planner_mode: str = 'deploy'
     q_table: str = ''
     starts: list = None
+    levels: list = None            # each fish's depth level (--levels), else None
     log_dir: str = ''
     startup_timeout: float = DEFAULT_STARTUP_TIMEOUT
     quiet: bool = False
@@ -147,12 +148,13 @@ def graph_specs(config):
                                              for name in READY_PUBLISHERS]
     specs = [NodeSpec('sim_node', config.sim_namespace, sim_parameters,
                       fish=tuple(config.namespaces))]
-    for ns in config.namespaces:
+    for i, ns in enumerate(config.namespaces):
         specs.append(NodeSpec('swim_pattern_node', ns, fish=(ns,)))
         specs.append(NodeSpec('behaviour_node', ns, {'seed': config.seed}, fish=(ns,)))
-        specs.append(NodeSpec('planner_node', ns, {
-            'mode': config.planner_mode, 'q_table': config.q_table, 'seed': config.seed,
-        }, fish=(ns,)))
+        planner = {'mode': config.planner_mode, 'q_table': config.q_table, 'seed': config.seed}
+        if config.levels is not None:   # the planner's task set-up sets it on behaviour_node
+            planner['task.desired_depth'] = float(config.levels[i])
+        specs.append(NodeSpec('planner_node', ns, planner, fish=(ns,)))
     if config.record:
         # Every topic (its topics parameter unset), stamped with simulated time; started with
         # the controllers, up once it has subscribed to /clock and every fish's topics.
@@ -229,6 +231,9 @@ def config_from_args(args):
                                   f'({loaded.source})')
     elif args.fish > 1:
         starts = default_starts(args.fish, size)
+    levels = _levels(args, loaded)
+    if levels is not None and not args.start:   # each fish starts on its level
+        starts = [pose[:3] + (level,) for pose, level in zip(starts, levels)]
     q_table = args.q_table or (str(SHIPPED_Q_TABLE) if args.planner_mode == 'deploy' else '')
     if q_table:
         q_table = str(Path(q_table).expanduser().resolve())
@@ -248,9 +253,24 @@ def config_from_args(args):
         namespaces=namespaces, sim_namespace=namespace if args.fish == 1 else '/',
         tank=tank, tank_size=size, params_file=params_file, duration=float(args.duration),
         realtime=args.realtime, seed=args.seed, composed=args.composed, record=record,
-        planner_mode=args.planner_mode, q_table=q_table, starts=starts,
+        planner_mode=args.planner_mode, q_table=q_table, starts=starts, levels=levels,
         log_dir=args.log_dir or default_log_dir(), startup_timeout=args.startup_timeout,
         quiet=args.quiet)
+
+
+def _levels(args, tank):
+    """Each fish's depth level with ``--levels`` (as ``aifi evaluate --fish N --levels``
+    gives them, :func:`~aifi_learning.experiments.scoring.school.school_levels`), else None."""
+    if not getattr(args, 'levels', False):
+        return None
+    if args.fish < 2:
+        raise LaunchError('--levels gives each of several fish a depth level of its own; it '
+                          'needs --fish N > 1')
+    from aifi_learning.experiments.scoring.school import school_levels
+    try:
+        return school_levels(tank, args.fish)
+    except ValueError as exc:
+        raise LaunchError(f'--{exc}') from None
 
 
 def _check_params_file(path):

@@ -290,6 +290,10 @@ def add_arguments(parser):
                              'prefix: <ns>0, <ns>1, ...')
     parser.add_argument('--fish', type=int, default=1, metavar='N',
                         help='fish side by side in one tank (default 1)')
+    parser.add_argument('--levels', action='store_true',
+                        help='with --fish N: each fish on a depth level of its own (its '
+                             "planner_node's task.desired_depth), far enough apart that fish "
+                             'pass over one another; refused if the tank is too shallow for N')
     parser.add_argument('--tank', default='', metavar='FILE',
                         help="tank YAML file, or a shipped tank's name (border_obstacle, "
                              'cruise_lane); default: the built-in 3 x 2 x 1 m tank')
