@@ -331,6 +331,27 @@ def test_fish_at_depths_apart_pass_over_one_another_unseen():
     assert sim.entry('west').sensors.first_saw('east', sim.time) is None
 
 
+def test_a_fish_sinking_onto_another_bumps_it_when_their_outlines_meet_in_depth():
+    """One fish lies across another 0.4 m above it, overlapping in plan (apart in depth:
+    no contact) and sinks. The bump comes when the two heads' heights (0.20 m each) first
+    overlap, once; a begin that rejected the pair would have let it sink through unfelt
+    until the two parted in plan."""
+    sim = Simulator(tank=tank_from_dict({}), seed=1, fish=[
+        FishSetup('below', x=1.5, y=1.0, yaw=0.0, depth=0.6),
+        FishSetup('above', x=1.5, y=1.03, yaw=math.pi / 2, depth=0.2)])
+    sim.set_buoyancy('above', 1.0)
+    reach = FishConfig().head_height
+    gaps = []
+    while sim.time < 8.0 and not sim.fish_contacts('above'):
+        sim.advance(0.01)
+        gaps.append(sim.ground_truth('below').depth - sim.ground_truth('above').depth)
+    assert sim.fish_contacts('above'), 'the sinking fish never bumped the one below'
+    assert gaps[0] > reach + 0.1 and reach - 0.02 < gaps[-1] <= reach
+    first = sim.fish_contacts('above')[0]
+    assert first.other == 'below' and first.part == 0 and first.other_part == 0
+    assert [c.other for c in sim.fish_contacts('below')] == ['above']
+
+
 @pytest.mark.parametrize('depth, reads', [(0.5, 0.04), (0.2, 0.2)])
 def test_a_fish_across_the_beam_hides_what_is_behind_it_only_at_the_beams_depth(depth, reads):
     """A fish lying across the front IR's beam 0.04-0.16 m ahead, a post 0.2 m ahead: at the

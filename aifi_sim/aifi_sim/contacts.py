@@ -7,7 +7,9 @@ collide and what the fish's record counts: a *bump* for the head and the
 rigid tail links, a *fin touch* for the caudal fin. A fish passes over a
 submerged obstacle whose top is below its underside, and over or under
 another fish whose outline does not reach its depth (each shape spans its
-own height about its fish's depth); docs/physics.md says what is left out.
+own height about its fish's depth). Coming together in depth while two
+shapes overlap in plan is a bump as a contact in plan is; docs/physics.md
+says what is left out (the vertical model does not stop a fish on another).
 """
 
 import dataclasses
@@ -51,12 +53,11 @@ class ContactRules:
     def install(self, space):
         for kind in (WALL_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE):
             space.on_collision(FISH_COLLISION_TYPE, kind, begin=self._on_bump)
-        begin, pre_solve = self._passable(self._fish_apart)
-        space.on_collision(FISH_COLLISION_TYPE, FISH_COLLISION_TYPE,
-                           begin=begin, pre_solve=pre_solve)
-        begin, pre_solve = self._passable(self._fish_passes_over)
-        space.on_collision(FISH_COLLISION_TYPE, SUBMERGED_COLLISION_TYPE,
-                           begin=begin, pre_solve=pre_solve)
+        for other, apart in ((FISH_COLLISION_TYPE, self._fish_apart),
+                             (SUBMERGED_COLLISION_TYPE, self._fish_passes_over)):
+            begin, pre_solve, separate = self._passable(apart)
+            space.on_collision(FISH_COLLISION_TYPE, other, begin=begin, pre_solve=pre_solve,
+                               separate=separate)
 
     def _fish_passes_over(self, arbiter):
         """Whether the fish of this contact has its underside above the submerged shape's top."""
@@ -78,22 +79,38 @@ class ContactRules:
         return abs(a.depth - b.depth) >= reach
 
     def _passable(self, apart):
-        """The begin and pre_solve handlers of a contact that one shape may pass over or
-        under (``apart(arbiter)``, at each step): a contact that begins apart neither
-        collides nor counts; one that comes apart while the shapes overlap in plan (a
-        fish rising clear) stops colliding. One that comes together while they overlap
-        in plan (sinking onto it) is pushed apart in plan but counts no bump: it began
-        apart."""
+        """The begin, pre_solve and separate handlers of a contact that one shape may pass
+        over or under (``apart(arbiter)``, asked at every step of the contact): while the
+        shapes are apart in depth they do not collide; a contact that begins together in
+        depth is a bump, and so is one that comes together while the shapes overlap in plan
+        (a fish sinking or rising onto the other). One that comes apart (a fish rising
+        clear) stops colliding. Begin never rejects the contact: chipmunk would then ignore
+        the pair until it separates in plan, and a fish could sink straight through
+        another."""
+        held_apart = set()   # shape pairs in contact in plan and, when last asked, apart
+
+        def pair(arbiter):
+            first, second = arbiter.shapes
+            return frozenset((id(first), id(second)))
+
         def begin(arbiter, space, data):
             if apart(arbiter):
-                arbiter.process_collision = False
+                held_apart.add(pair(arbiter))
             else:
                 self._on_bump(arbiter, space, data)
 
         def pre_solve(arbiter, space, data):
+            key = pair(arbiter)
             if apart(arbiter):
-                arbiter.process_collision = False
-        return begin, pre_solve
+                arbiter.process_collision = False   # this step only
+                held_apart.add(key)
+            elif key in held_apart:
+                held_apart.discard(key)
+                self._on_bump(arbiter, space, data)
+
+        def separate(arbiter, space, data):
+            held_apart.discard(pair(arbiter))
+        return begin, pre_solve, separate
 
     def _on_bump(self, arbiter, space, data):
         """Count a contact: a *bump* for the head and the rigid tail links, a *fin touch*
