@@ -270,6 +270,28 @@ def test_two_fish_in_one_tank_do_not_hear_each_other_and_see_each_other(launch, 
     assert status == 0 and left == [] and took < STOP_S, (status, left, took, run.text())
 
 
+
+def test_another_node_named_sim_node_on_the_domain_does_not_hide_the_launched_one(
+        launch, probe, ros_context):
+    """The graph cache answers a query by node name with the first node of that full name it
+    holds, in any participant: a stranger named /sim_node (here the test's own, never spun,
+    as a test's node whose constructor raised stays until it is collected) hid the launched
+    sim_node's ``ground_truth/odom`` publishers whenever its participant came first. By
+    topic, each publisher is on its own node: the graph comes up all the same."""
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    from aifi_msgs_py import ros_qos, topics
+    stranger = rclpy.create_node('sim_node', context=ros_context)
+    try:
+        stranger.create_publisher(Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
+        run = launch('--fish', '2')
+        run.wait_up()
+        status, took, left = stop_with_sigint(run)
+        assert status == 0 and left == [] and took < STOP_S, (status, left, took, run.text())
+    finally:
+        stranger.destroy_node()
+
 # -- options ------------------------------------------------------------------------------------------
 
 def _launcher(*args, timeout=30.0):

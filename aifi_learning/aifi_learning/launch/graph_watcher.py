@@ -4,6 +4,17 @@
 node of the launch has (bring-up is ordered on them: sim_node paused, the
 controllers up, then ``paused`` false through sim_node's parameter service) and
 follows ``/clock`` for ``--duration`` and the real-time factor it reports.
+
+Two views of the graph say which node has an endpoint, and they can disagree. By node
+name (``get_publisher_names_and_types_by_node``) the rmw graph cache takes the FIRST node
+of that name and namespace it holds, in any participant: another node of the same full
+name on the domain (one left over by an earlier run, or a test's node whose constructor
+raised and which is not destroyed yet) hides the launched node's endpoints. By topic
+(``get_publishers_info_by_topic``) each endpoint is named with the node of its own
+participant. So an endpoint counts as there when either view has it on ``spec``'s node;
+a disagreement is reported once. And a node seen up stays up: its endpoints are created
+once and never destroyed, so the graph needs to be up only once (a node that dies is the
+supervisor's to see, not the graph's).
 """
 
 import time
@@ -14,13 +25,16 @@ class GraphWatcher:
     """The launcher's eye on the graph: an rclpy node on ``executor`` (its own, or the
     composed graph's) that checks what each node serves and follows ``/clock``."""
 
-    def __init__(self, node, executor):
+    def __init__(self, node, executor, say=None):
         from rosgraph_msgs.msg import Clock
 
         from aifi_msgs_py import ros_qos, topics
         self.node, self.executor = node, executor
+        self.say = say             # say(text): where a disagreement of the views is reported
         self.clock = None          # latest /clock (s)
         self._clients = {}
+        self._up = set()           # (name, namespace) of the nodes seen up: they stay up
+        self._reported = set()     # the disagreements already reported
 
         self._waiting = None       # (simulated end, wall deadline, Future) of spin_until_clock
 
@@ -63,7 +77,8 @@ class GraphWatcher:
         return self._clients[name]
 
     def _topics(self, spec, kind='publisher'):
-        """The topics ``spec``'s node publishes (or subscribes to); None: no such node yet."""
+        """The topics ``spec``'s node publishes (or subscribes to) by node name; None: no such
+        node yet."""
         from rclpy.impl.implementation_singleton import rclpy_implementation
         by_node = (self.node.get_publisher_names_and_types_by_node if kind == 'publisher' else
                    self.node.get_subscriber_names_and_types_by_node)
@@ -73,10 +88,48 @@ class GraphWatcher:
             return None
         return {name for name, _ in pairs}
 
+    def _on_topic(self, spec, topic, kind):
+        """Whether, by topic, ``topic`` has a publisher (subscription) of ``spec``'s node."""
+        endpoints = (self.node.get_publishers_info_by_topic if kind == 'publisher' else
+                     self.node.get_subscriptions_info_by_topic)(topic)
+        return any(e.node_name == spec.name and e.node_namespace == _ns(spec.namespace)
+                   for e in endpoints)
+
+    def _lacking(self, spec, kind, wanted, by_node):
+        """``'<kind> <topic>'`` of each of ``wanted`` that neither view has on ``spec``'s node;
+        one the by-node view lacks but the by-topic view has is reported."""
+        gone, hidden = [], []
+        for topic in wanted:
+            if topic in by_node:
+                continue
+            if self._on_topic(spec, topic, kind):
+                hidden.append(topic)
+            else:
+                gone.append(f'{kind} {topic}')
+        if hidden:
+            self._report_hidden(spec, kind, hidden)
+        return gone
+
+    def _report_hidden(self, spec, kind, topics):
+        key = (spec.label, kind, tuple(topics))
+        if self.say is None or key in self._reported:
+            return
+        self._reported.add(key)
+        full = (_ns(spec.namespace), spec.name)
+        same = sum(1 for name, ns in self.node.get_node_names_and_namespaces()
+                   if (ns, name) == full)
+        self.say(f'graph views disagree on {spec.label}: by topic it has {kind} '
+                 f'{", ".join(topics)}, by node name not; {same} node(s) named '
+                 f'{_join(spec.namespace, spec.name)} on the graph')
+
     def missing(self, spec):
-        """What of ``spec``'s node is not on the graph yet (empty when it is up)."""
+        """What of ``spec``'s node is not on the graph yet (empty when it is up, and from then
+        on)."""
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import Trigger
+        key = (spec.name, _ns(spec.namespace))
+        if key in self._up:
+            return []
         published = self._topics(spec)
         if published is None:
             return [f'node {_join(spec.namespace, spec.name)}']
@@ -87,14 +140,16 @@ class GraphWatcher:
         else:
             wanted = [_join(spec.namespace, t) for t in READY_PUBLISHERS.get(spec.name, ())]
             services = []
-        gone = [f'publisher {t}' for t in wanted if t not in published]
+        gone = self._lacking(spec, 'publisher', wanted, published)
         if spec.name in READY_SUBSCRIPTIONS:
             subscribed = self._topics(spec, 'subscription') or set()
-            gone += [f'subscription {t}' for t in sorted({
+            gone += self._lacking(spec, 'subscription', sorted({
                 t if t.startswith('/') else _join(ns, t)
-                for t in READY_SUBSCRIPTIONS[spec.name] for ns in spec.fish}) if t not in subscribed]
+                for t in READY_SUBSCRIPTIONS[spec.name] for ns in spec.fish}), subscribed)
         gone += [f'service {name}' for srv, name in services
                  if not self._client(srv, name).service_is_ready()]
+        if not gone:
+            self._up.add(key)
         return gone
 
     def wait_until_up(self, specs, timeout, check=lambda: None, report=None, every=10.0):

@@ -23,9 +23,9 @@ seen on the graph, the controllers start, and once each has its publishers up
 (``swim_pattern/active``, ``behaviour/active``, ``cognitive/state``, ...) the
 launcher sets ``paused`` false through sim_node's parameter service: simulated
 time starts at 0 with the whole graph listening. A small rclpy node of the
-launcher's (``aifi_launcher``) watches the graph (publishers by node, services)
-and ``/clock`` (for ``--duration``, in simulated seconds, and the real-time
-factor it reports).
+launcher's (``aifi_launcher``) watches the graph (publishers by node and by
+topic, services) and ``/clock`` (for ``--duration``, in simulated seconds, and
+the real-time factor it reports).
 
 Shutdown: Ctrl-C (SIGINT, or SIGTERM, to the launcher), or the end of
 ``--duration``, sends SIGINT to every node process (sim_node first, a recorder once
@@ -175,7 +175,7 @@ def run_processes(config, stop, say=_say, echo=_echo):
     node = rclpy.create_node('aifi_launcher', context=context)
     executor = make_executor('events', context=context)
     executor.add_node(node)
-    watcher = GraphWatcher(node, executor)
+    watcher = GraphWatcher(node, executor, say=say)
     status = 0
     running = False   # simulated time was started
 
@@ -238,7 +238,7 @@ def run_composed(config, stop, say=_say):
     started = time.monotonic()
     status = 0
     with ComposedGraph() as graph:
-        watcher = GraphWatcher(graph.node('aifi_launcher'), graph.executor)
+        watcher = GraphWatcher(graph.node('aifi_launcher'), graph.executor, say=say)
         try:
             for spec in specs:
                 args = ['--ros-args'] + spec.ros_args(config.params_file, namespace=False)
