@@ -8,12 +8,14 @@
   subprocesses inherit it, unless the user set ``ROS_DOMAIN_ID`` already. Test
   runs side by side on one machine then do not hear each other.
 * ``ros_context``: a fresh ``rclpy.context.Context`` per test, as in rclpy's
-  own tests. Tests that use it are marked ``ros`` automatically.
+  own tests. Tests that use it are marked ``ros`` automatically. After its shutdown the
+  garbage is collected, so that no node of the test outlives it on the session's domain.
 * ``full_main_job``: the full main job (``aifi report``), started in the background as
   soon as the tests are collected if a selected test is marked ``full_main_job``, so that
   the suite runs while it does; the marked tests run last (see ``main_job_run.py``).
 """
 
+import gc
 import os
 import sys
 from pathlib import Path
@@ -56,7 +58,14 @@ def ros_domain_id():
 
 @pytest.fixture
 def ros_context(ros_domain_id):
-    """A fresh, initialised ``rclpy.context.Context``, shut down after the test."""
+    """A fresh, initialised ``rclpy.context.Context``, shut down after the test.
+
+    Then the garbage is collected. The context's DDS participant stays on the domain, shut
+    down or not, while a node of it is not destroyed; a node the test could not destroy (its
+    constructor raised, in ``pytest.raises``) is held in a cycle by its own traceback until
+    Python next collects it, maybe minutes later. A /sim_node left so on the session's domain
+    hid a later launch's sim_node from the launcher's by-name graph queries (the two fish of
+    tests/test_launcher.py failed so in about one full run in four)."""
     rclpy = pytest.importorskip('rclpy')
     from rclpy.context import Context
 
@@ -69,6 +78,7 @@ def ros_context(ros_domain_id):
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+        gc.collect()
 
 
 @pytest.fixture
