@@ -147,7 +147,12 @@ def _check_school(tmp_path, done, via):
     assert (felt + 1) // 2 <= run['fish_bumps'] <= felt
     assert sum(run['contact_kinds'].values()) == run['fish_bumps']
     assert done.returncode == (1 if summary['fish_bumps'] else 0)
-    assert '| large | 2 | 20 |' in done.stdout
+    assert '| large | 2 | 20 s |' in done.stdout
+    # the command's own table is the docs block's, drawn from the same summary
+    from aifi_learning.reporting import task_blocks
+    table = (tmp_path / 'out' / 'school.md').read_text().splitlines()
+    block = task_blocks.block_school({'school.json': summary, 'provenance': {}})
+    assert table and block[:len(table)] == table and block[len(table)] == ''
 
 
 def test_evaluate_over_several_seeds_runs_each_once_a_seed_and_counts_per_tank(tmp_path):

@@ -24,3 +24,11 @@ def _table(header, rows):
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
     return lines
+
+
+def sensors_changed(summary):
+    """' with the simulator's `name` = value, ...' for a result's changed sensor settings
+    (its ``sensors``), else nothing."""
+    sensors = summary.get('sensors') or {}
+    return (' with the simulator\'s ' + ', '.join(f'`{k}` = {v:g}' for k, v in sensors.items())
+            if sensors else '')

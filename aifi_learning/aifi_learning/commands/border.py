@@ -201,8 +201,8 @@ def learning_criterion(args):
 
 
 def _evaluate_school(args, sensors):
-    from aifi_learning.experiments.scoring.school import (run_school, school_seeds_table,
-                                                          school_table, write_school)
+    from aifi_learning.experiments.scoring.school import run_school
+    from aifi_learning.experiments.scoring.school_tables import table, write_school
     from aifi_learning.experiments.scoring.tank_matrix import tank_files
     runs = []
     for seed in args.seeds or [args.seed]:
@@ -214,7 +214,7 @@ def _evaluate_school(args, sensors):
             print(f'{path.stem}, seed {seed}: {args.fish} fish, {args.duration:g} s: '
                   f'{run.fish_bumps} fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
     summary = write_school(runs, args.out, 'ros' if args.via_ros else 'in-process', sensors)
-    print((school_seeds_table(runs) if args.seeds else school_table(runs)), end='')
+    print('\n'.join(table(summary)))
     print(f'wrote school.json and school.md in {args.out}')
     return 0 if summary['fish_bumps'] == 0 else 1
 

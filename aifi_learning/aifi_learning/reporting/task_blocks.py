@@ -4,7 +4,7 @@ learning criterion over seeds. Each a
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
-from aifi_learning.markdown import _f, _table
+from aifi_learning.markdown import _f, _table, sensors_changed
 from aifi_learning.reporting.format import provenance, ran
 
 SOURCES = {
@@ -154,7 +154,7 @@ def _matrix_over_seeds(results, name):
     failed = (data.get('total') or 0) - (data.get('passed') or 0)
     lines += ['', f'{failed} of {data.get("total")} runs ({data.get("via")}, seeds '
                   + ', '.join(str(s) for s in data.get('seeds', []))
-                  + f'{_sensors_changed(data)}) failed: a '
+                  + f'{sensors_changed(data)}) failed: a '
                   'bump, or no lap.', '', _source_line(name, results)]
     return lines
 
@@ -175,66 +175,8 @@ def _school_over_seeds(results, name):
     data = results.get(name)
     if data is None:
         return [_missing(name)]
-    from aifi_learning.experiments.scoring.school import (
-        CONTACT_KINDS, FIRST_BUMP_SPREAD, MEETINGS, SIGHT_KINDS, first_bump_spread,
-        first_bump_text, levels_text)
-    rows = [(tank, t.get('runs'), t.get('with_bumps'),
-             '—' if t.get('first_bumps_s') is None
-             else ' / '.join(map(first_bump_text, first_bump_spread(t['first_bumps_s']))),
-             t.get('fish_bumps'),
-             ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS),
-             _sight(t.get('contact_sight')), _meetings(t))
-            for tank, t in (data.get('per_tank') or {}).items()]
-    lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump', FIRST_BUMP_SPREAD,
-                    'fish-to-fish bumps', ' / '.join(CONTACT_KINDS),
-                    'seen before by ' + ' / '.join(SIGHT_KINDS), MEETINGS), rows)
-    lines += ['', f'{data.get("fish_bumps")} fish-to-fish bumps ({data.get("via")}, seeds '
-                  + ', '.join(str(s) for s in data.get('seeds', []))
-                  + _sensors_changed(data) + ').' + _sight_summary(data)
-                  + levels_text(data.get('levels') or []), '',
-              _source_line(name, results)]
-    return lines
-
-
-def _meetings(entry):
-    """The meetings column of a run or a tank; a dash for a result written before they
-    were scored."""
-    from aifi_learning.experiments.scoring.school import meetings_text
-    if 'meetings' not in entry:
-        return '—'
-    return meetings_text(entry['meetings'], entry.get('closest_in_depth_m'))
-
-
-def _sight_summary(data):
-    """' Of them, N came after both fish had seen ...' over every tank of a school result;
-    nothing for a result written before the sight was scored."""
-    tanks = (data.get('per_tank') or {}).values()
-    warning = data.get('sight_warning_s')
-    if not tanks or warning is None or any(t.get('contact_sight') is None for t in tanks):
-        return ''
-    from aifi_learning.experiments.scoring.school import SIGHT_KINDS
-    total = {k: sum(t['contact_sight'].get(k, 0) for t in tanks) for k in SIGHT_KINDS}
-    if not any(total.values()):   # no bump: nothing to say of them
-        return ''
-    return (f' Of them, {total["both"]} came after both fish had seen the other coming (on an '
-            f'IR at least {warning:g} s before), {total["one"]} after one had, and '
-            f'{total["neither"]} after neither had.')
-
-
-def _sight(counts):
-    """'both / one / neither' of a school result's ``contact_sight``; a dash for a result
-    written before it was scored."""
-    from aifi_learning.experiments.scoring.school import SIGHT_KINDS
-    if counts is None:
-        return '—'
-    return ' / '.join(str(counts.get(k, 0)) for k in SIGHT_KINDS)
-
-
-def _sensors_changed(data):
-    """' with the simulator's `name` = value, ...' for a result's changed sensor settings."""
-    sensors = data.get('sensors') or {}
-    return (' with the simulator\'s ' + ', '.join(f'`{k}` = {v:g}' for k, v in sensors.items())
-            if sensors else '')
+    from aifi_learning.experiments.scoring.school_tables import seeds_table
+    return seeds_table(data) + ['', _source_line(name, results)]
 
 
 def block_school_seeds(results):
@@ -263,33 +205,12 @@ def block_school_levels(results):
 
 
 def _school_runs(results, name):
+    """Several fish, one run in each tank, from the result file ``name``."""
     data = results.get(name)
     if data is None:
         return [_missing(name)]
-    from pathlib import Path
-    from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, MEETINGS, SIGHT_KINDS,
-                                                          first_bump_text, levels_text)
-    rows = []
-    for r in data.get('runs', []):
-        fish = r.get('fish') or []
-        kinds = r.get('contact_kinds')
-        rows.append((Path(r.get('tank', '')).stem, len(fish), _f(r.get('duration'), 0, ' s'),
-                     r.get('fish_bumps'),
-                     # a result written before the first bump was scored has no such key
-                     first_bump_text(r['first_fish_bump_s']) if 'first_fish_bump_s' in r else '—',
-                     '—' if kinds is None else ' / '.join(str(kinds.get(k, 0))
-                                                         for k in CONTACT_KINDS),
-                     _sight(r.get('contact_sight')),
-                     _f(r.get('closest_heads_m'), 2, ' m'), _meetings(r),
-                     ' / '.join(str(f['bump_kinds']['wall']) for f in fish),
-                     ' / '.join(str(f['bump_kinds']['obstacle']) for f in fish),
-                     ' / '.join(_f(f.get('lap_s'), 0, ' s') for f in fish)))
-    lines = _table(('tank', 'fish', 'simulated', 'fish-to-fish bumps', 'first fish-to-fish bump',
-                    ' / '.join(CONTACT_KINDS), 'seen before by ' + ' / '.join(SIGHT_KINDS),
-                    'closest heads', MEETINGS, 'wall bumps, per fish',
-                    'obstacle bumps, per fish', 'first lap, per fish'), rows)
-    levels = levels_text([r.get('levels') for r in data.get('runs', [])]).strip()
-    return lines + (['', levels] if levels else []) + ['', _source_line(name, results)]
+    from aifi_learning.experiments.scoring.school_tables import runs_table
+    return runs_table(data) + ['', _source_line(name, results)]
 
 
 _CRITERION_PARTS = (

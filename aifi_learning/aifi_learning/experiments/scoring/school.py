@@ -28,20 +28,17 @@ its fish's depth.
 import bisect
 import collections
 import dataclasses
-import json
 import math
 import time
 from pathlib import Path
 from typing import List, Optional
 
-from aifi_msgs_py import files
 from aifi_msgs_py.angles import wrap
 
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.scoring.evaluation import border_lap
 from aifi_learning.experiments.scoring.lap import (SHIPPED_TABLE, check_graph_runner,
                                                    sensor_settings)
-from aifi_learning.markdown import _f
 
 
 @dataclasses.dataclass
@@ -288,49 +285,6 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
                      wall_s=time.perf_counter() - started, seed=int(seed), levels=depths)
 
 
-def school_table(runs):
-    """Markdown: per tank, the fish-to-fish bumps and each fish's other bumps and lap."""
-    lines = ['| tank | fish | simulated s | fish-to-fish bumps | first fish-to-fish bump | '
-             'from behind / head-on / side | seen before by both / one / neither | '
-             'closest heads | ' + MEETINGS + ' | wall bumps (per fish) | '
-             'obstacle bumps (per fish) | first lap (per fish) |',
-             '|---|---|---|---|---|---|---|---|---|---|---|---|']
-    for r in runs:
-        laps = ' / '.join('—' if f.lap_s is None else f'{f.lap_s:.0f} s' for f in r.fish)
-        kinds, sight = r.contact_kinds(), r.contact_sight()
-        lines.append(f'| {Path(r.tank).stem} | {len(r.fish)} | {r.duration:g} | {r.fish_bumps} | '
-                     + first_bump_text(r.first_fish_bump()) + ' | '
-                     + ' / '.join(str(kinds[k]) for k in CONTACT_KINDS) + ' | '
-                     + ' / '.join(str(sight[k]) for k in SIGHT_KINDS) + ' | '
-                     + _f(r.closest_heads(), 2, ' m') + ' | '
-                     + meetings_text(*r.meetings()) + ' | '
-                     + ' / '.join(str(f.bump_kinds['wall']) for f in r.fish) + ' | '
-                     + ' / '.join(str(f.bump_kinds['obstacle']) for f in r.fish) + f' | {laps} |')
-    levels = levels_text([r.levels for r in runs]).strip()
-    return '\n'.join(lines + (['', levels] if levels else [])) + '\n'
-
-
-def meetings_text(count, closest_in_depth):
-    """The :data:`MEETINGS` column: '12 (0.29 m)', or '0' if the fish never met."""
-    return f'{count} ({closest_in_depth:.2f} m)' if count else '0'
-
-
-def levels_text(levels):
-    """' Each fish on a depth level of its own: 0.15, 0.50 and 0.85 m.' for runs with
-    ``--levels`` (each run's ``levels``, None without), else nothing."""
-    chosen = sorted({tuple(lv) for lv in levels if lv})
-    if not chosen:
-        return ''
-    return (' Each fish on a depth level of its own (`--levels`): '
-            + '; '.join(', '.join(f'{d:.2f}' for d in lv[:-1]) + f' and {lv[-1]:.2f} m'
-                        for lv in chosen) + '.')
-
-
-def first_bump_text(t):
-    """A first fish-to-fish bump's time for a table: 'none' for a run without one."""
-    return 'none' if t is None else _f(t, 0, ' s')
-
-
 def school_per_tank(runs):
     """``{tank: {'runs', 'fish_bumps', 'with_bumps', 'first_bumps_s', 'contact_kinds',
     'contact_sight'}}`` over every run of each tank (several seeds); ``first_bumps_s``: each
@@ -357,52 +311,3 @@ def school_per_tank(runs):
         for kind, n in r.contact_sight().items():
             entry['contact_sight'][kind] += n
     return tanks
-
-
-def school_seeds_table(runs):
-    """Markdown: per tank over several seeds, the runs with a fish-to-fish bump and the
-    bumps by how the fish met."""
-    seeds = sorted({r.seed for r in runs if r.seed is not None})
-    lines = ['| tank | runs | runs with a fish-to-fish bump | ' + FIRST_BUMP_SPREAD + ' | '
-             'fish-to-fish bumps | ' + ' / '.join(CONTACT_KINDS) + ' | seen before by '
-             + ' / '.join(SIGHT_KINDS) + ' | ' + MEETINGS + ' |',
-             '|---|---|---|---|---|---|---|---|']
-    for tank, t in school_per_tank(runs).items():
-        lines.append(f'| {tank} | {t["runs"]} | {t["with_bumps"]} | '
-                     + ' / '.join(map(first_bump_text, first_bump_spread(t['first_bumps_s'])))
-                     + f' | {t["fish_bumps"]} | '
-                     + ' / '.join(str(t['contact_kinds'][k]) for k in CONTACT_KINDS) + ' | '
-                     + ' / '.join(str(t['contact_sight'][k]) for k in SIGHT_KINDS) + ' | '
-                     + meetings_text(t['meetings'], t['closest_in_depth_m']) + ' |')
-    lines += ['', f'{sum(r.fish_bumps for r in runs)} fish-to-fish bumps in {len(runs)} runs '
-                  f'(seeds {", ".join(map(str, seeds))}).'
-                  + levels_text([r.levels for r in runs])]
-    return '\n'.join(lines) + '\n'
-
-
-def write_school(runs, out, via='in-process', sensors=None):
-    """school.json and school.md in ``out``; ``via``: 'ros' or 'in-process'; ``sensors``:
-    the sensor settings the runs changed, recorded as ``sensors``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    summary = {'runs': [{'tank': r.tank, 'seed': r.seed, 'duration': r.duration,
-                         'fish_bumps': r.fish_bumps,
-                         'first_fish_bump_s': r.first_fish_bump(),
-                         'contact_kinds': r.contact_kinds(),
-                         'contact_sight': r.contact_sight(),
-                         'closest_heads_m': r.closest_heads(), 'wall_s': r.wall_s,
-                         'levels': r.levels,
-                         **dict(zip(('meetings', 'closest_in_depth_m'), r.meetings())),
-                         'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
-                                   'lap_s': f.lap_s} for f in r.fish]} for r in runs],
-               'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
-               'sensors': dict(sensors or {}), 'sight_warning_s': SIGHT_WARNING,
-               'seeds': sorted({r.seed for r in runs if r.seed is not None}),
-               # each different set of levels once (one per tank depth); [] without --levels
-               'levels': [list(lv) for lv in sorted({tuple(r.levels) for r in runs if r.levels})],
-               'per_tank': school_per_tank(runs)}
-    files.atomic_write(out / 'school.json', json.dumps(summary, indent=1) + '\n')
-    several = len(summary['seeds']) > 1
-    files.atomic_write(out / 'school.md', school_seeds_table(runs) if several
-                       else school_table(runs))
-    return summary

@@ -18,7 +18,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 from aifi_msgs_py import files
 from aifi_sim.tank import MATRIX_DIR, load_tank
