@@ -56,6 +56,10 @@ def test_evaluate_writes_its_table_and_figure_and_exits_by_the_verdict(tmp_path)
     assert run['lap_s'] is not None and run['wall_found_s'] is not None
     assert summary['via'] == 'in-process' and summary['command'].startswith('aifi evaluate')
     assert '| small |' in done.stdout and (tmp_path / 'out' / 'evaluation_tracks.png').stat().st_size
+    table = (tmp_path / 'out' / 'evaluation.md').read_text().splitlines()
+    from aifi_learning.reporting import task_blocks
+    block = task_blocks.block_tank_matrix({'evaluation.json': summary, 'provenance': {}})
+    assert table and block[:len(table)] == table and block[len(table)] == ''
     # a planner that only wanders (a zero table: greedy WD everywhere) laps nowhere: the
     # run fails and so does the command
     from aifi_cognitive.q_learning import QLearner, save_q_table
@@ -169,7 +173,13 @@ def test_evaluate_over_several_seeds_runs_each_once_a_seed_and_counts_per_tank(t
     assert small['runs'] == 4
     assert small['failed'] == sum(not r['passed'] for r in summary['runs'])
     assert sum(small['bump_kinds'].values()) == sum(r['bumps'] for r in summary['runs'])
-    assert f'{small["failed"]} of 4 runs failed (seeds 1, 2)' in done.stdout
+    assert f'{small["failed"]} of 4 runs (in-process, seeds 1, 2) failed' in done.stdout
+    # the command's own table is the docs block's, drawn from the same summary
+    from aifi_learning.reporting import task_blocks
+    table = (tmp_path / 'out' / 'evaluation.md').read_text().splitlines()
+    block = task_blocks.block_tank_matrix_seeds({'evaluation_seeds.json': summary,
+                                                 'provenance': {}})
+    assert table and block[:len(table)] == table and block[len(table)] == ''
     assert done.returncode == (0 if small['failed'] == 0 else 1)
     # one seed is one draw: seed 1's runs are those of --seed 1
     alone = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '2', '--laps', '1',

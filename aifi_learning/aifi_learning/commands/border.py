@@ -165,8 +165,8 @@ def learn_vertical(args):
 def evaluate(args):
     import shlex
     import sys
-    from aifi_learning.experiments.scoring.tank_matrix import (evaluate as run, seeds_table,
-                                                               table, write_evaluation)
+    from aifi_learning.experiments.scoring.tank_matrix import (evaluate as run, table,
+                                                               write_evaluation)
     from aifi_sim.config import SensorConfig
     sensors = config_overrides(SensorConfig, args.sensor, '--sensor')
     if args.fish > 1:
@@ -182,7 +182,7 @@ def evaluate(args):
         if sys.argv[1:2] == ['evaluate'] else 'aifi evaluate'
     summary, png = write_evaluation(runs, args.out, args.tanks or None,
                                     'ros' if args.via_ros else 'in-process', command, sensors)
-    print((seeds_table(runs) if args.seeds else table(runs)), end='')
+    print('\n'.join(table(summary)))
     print(f'wrote evaluation.json, evaluation.csv, evaluation.md and {png.name} in {args.out}')
     return 0 if summary['passed'] == summary['total'] else 1
 

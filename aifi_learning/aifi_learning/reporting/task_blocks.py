@@ -4,7 +4,7 @@ learning criterion over seeds. Each a
 function of the committed results -> Markdown lines, as :mod:`aifi_learning.reporting.blocks`.
 """
 
-from aifi_learning.markdown import _f, _table, sensors_changed
+from aifi_learning.markdown import _f, _table
 from aifi_learning.reporting.format import provenance, ran
 
 SOURCES = {
@@ -118,24 +118,8 @@ def block_tank_matrix(results):
     data = results.get('evaluation.json')
     if data is None:
         return [_missing('evaluation.json')]
-    rows = []
-    for r in data.get('runs', []):
-        k = r.get('bump_kinds') or {}
-        start = r.get('start') or [None] * 3
-        rows.append((r.get('tank'), f'({_f(start[0], 2)}, {_f(start[1], 2)}, {_f(start[2], 1)})',
-                     _f(r.get('wall_found_s'), 1, ' s'), _f(r.get('lap_s'), 1, ' s'),
-                     f'{r.get("bumps")} ({k.get("wall", 0)}/{k.get("obstacle", 0)}/'
-                     f'{k.get("fish", 0)})', _f(r.get('rms_position'), 3, ' m'),
-                     _f(r.get('rms_heading'), 3, ' rad'), _f(r.get('closest_obstacle_m'), 2, ' m'),
-                     'yes' if r.get('passed') else '**no**'))
-    lines = _table(('tank', 'start (x, y, yaw)', 'wall found', 'first lap',
-                    'bumps (wall/obstacle/fish)', 'RMS position', 'RMS heading',
-                    'closest obstacle', 'lap, no bump'), rows)
-    lines += ['', f'{data.get("passed")} of {data.get("total")} runs ({data.get("via")}) completed '
-                  'a lap without a bump; tanks where every run did: '
-                  + (', '.join(data.get('tanks_passed') or []) or 'none') + '.',
-              '', _source_line('evaluation.json', results)]
-    return lines
+    from aifi_learning.experiments.scoring.tank_matrix import runs_table
+    return runs_table(data) + ['', _source_line('evaluation.json', results)]
 
 
 def _matrix_over_seeds(results, name):
@@ -144,19 +128,8 @@ def _matrix_over_seeds(results, name):
     data = results.get(name)
     if data is None:
         return [_missing(name)]
-    rows = []
-    for tank, t in (data.get('per_tank') or {}).items():
-        k = t.get('bump_kinds') or {}
-        rows.append((tank, t.get('runs'), t.get('failed'), t.get('no_lap'),
-                     f'{sum(k.values())} ({k.get("wall", 0)}/{k.get("obstacle", 0)}/'
-                     f'{k.get("fish", 0)})'))
-    lines = _table(('tank', 'runs', 'failed', 'no lap', 'bumps (wall/obstacle/fish)'), rows)
-    failed = (data.get('total') or 0) - (data.get('passed') or 0)
-    lines += ['', f'{failed} of {data.get("total")} runs ({data.get("via")}, seeds '
-                  + ', '.join(str(s) for s in data.get('seeds', []))
-                  + f'{sensors_changed(data)}) failed: a '
-                  'bump, or no lap.', '', _source_line(name, results)]
-    return lines
+    from aifi_learning.experiments.scoring.tank_matrix import seeds_table
+    return seeds_table(data) + ['', _source_line(name, results)]
 
 
 def block_tank_matrix_seeds(results):

@@ -23,6 +23,7 @@ from typing import Optional
 from aifi_msgs_py import files
 from aifi_sim.tank import MATRIX_DIR, load_tank
 from aifi_learning.experiments.scoring.lap import run_lap
+from aifi_learning.markdown import _f, _table, sensors_changed
 
 CRUISE_SPEED = 0.25   # m/s, about follow-wall's (docs/results.md), for the run's length
 
@@ -108,10 +109,6 @@ def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2
     return runs
 
 
-def _f(value, digits=1, unit=''):
-    return '—' if value is None or not math.isfinite(value) else f'{value:.{digits}f}{unit}'
-
-
 def _line(run):
     kinds = ', '.join(f'{k} {n}' for k, n in run.bump_kinds.items() if n) or 'none'
     return (f'{run.tank:>18} from ({run.start[0]:.2f}, {run.start[1]:.2f}): wall '
@@ -120,22 +117,31 @@ def _line(run):
             f' {"PASS" if run.passed else "FAIL"}')
 
 
-def table(runs):
-    """The Markdown table of the runs, one row each."""
-    lines = ['| tank | start (x, y, yaw) | wall found | lap | bumps (wall/obstacle/fish) | '
-             'RMS position | RMS heading | closest obstacle | passed |',
-             '|---|---|---|---|---|---|---|---|---|']
-    for r in runs:
-        k = r.bump_kinds
-        lines.append(
-            f'| {r.tank} | ({r.start[0]:.2f}, {r.start[1]:.2f}, {r.start[2]:.1f}) | '
-            f'{_f(r.wall_found_s, 1, " s")} | {_f(r.lap_s, 1, " s")} | {r.bumps} '
-            f'({k.get("wall", 0)}/{k.get("obstacle", 0)}/{k.get("fish", 0)}) | '
-            f'{_f(r.rms_position, 3, " m")} | {_f(r.rms_heading, 3, " rad")} | '
-            f'{_f(r.closest_obstacle_m, 2, " m")} | {"yes" if r.passed else "**no**"} |')
-    passed = sum(r.passed for r in runs)
-    lines += ['', f'{passed} of {len(runs)} runs completed a lap without a bump.']
-    return '\n'.join(lines) + '\n'
+def table(summary):
+    """The table an evaluation summary is read in: over seeds if it has several, else a row
+    a run. The command's evaluation.md and the docs blocks are these tables."""
+    return seeds_table(summary) if len(summary.get('seeds') or []) > 1 else runs_table(summary)
+
+
+def runs_table(summary):
+    """Markdown lines: a row a run; under it, how many laps were bump-free and where."""
+    rows = []
+    for r in summary.get('runs', []):
+        k = r.get('bump_kinds') or {}
+        start = r.get('start') or [None] * 3
+        rows.append((r.get('tank'), f'({_f(start[0], 2)}, {_f(start[1], 2)}, {_f(start[2], 1)})',
+                     _f(r.get('wall_found_s'), 1, ' s'), _f(r.get('lap_s'), 1, ' s'),
+                     f'{r.get("bumps")} ({k.get("wall", 0)}/{k.get("obstacle", 0)}/'
+                     f'{k.get("fish", 0)})', _f(r.get('rms_position'), 3, ' m'),
+                     _f(r.get('rms_heading'), 3, ' rad'), _f(r.get('closest_obstacle_m'), 2, ' m'),
+                     'yes' if r.get('passed') else '**no**'))
+    lines = _table(('tank', 'start (x, y, yaw)', 'wall found', 'first lap',
+                    'bumps (wall/obstacle/fish)', 'RMS position', 'RMS heading',
+                    'closest obstacle', 'lap, no bump'), rows)
+    return lines + ['', f'{summary.get("passed")} of {summary.get("total")} runs '
+                        f'({summary.get("via")}) completed a lap without a bump; tanks where '
+                        'every run did: ' + (', '.join(summary.get('tanks_passed') or [])
+                                             or 'none') + '.']
 
 
 def per_tank(runs):
@@ -153,19 +159,21 @@ def per_tank(runs):
     return tanks
 
 
-def seeds_table(runs):
-    """The Markdown table of runs over several seeds: per tank, the runs that failed (a
-    bump or no lap) and the bumps by what was struck."""
-    seeds = sorted({r.seed for r in runs if r.seed is not None})
-    lines = ['| tank | runs | failed | no lap | bumps (wall/obstacle/fish) |',
-             '|---|---|---|---|---|']
-    for tank, t in per_tank(runs).items():
-        k = t['bump_kinds']
-        lines.append(f'| {tank} | {t["runs"]} | {t["failed"]} | {t["no_lap"]} | '
-                     f'{sum(k.values())} ({k["wall"]}/{k["obstacle"]}/{k["fish"]}) |')
-    failed = sum(not r.passed for r in runs)
-    lines += ['', f'{failed} of {len(runs)} runs failed (seeds {", ".join(map(str, seeds))}).']
-    return '\n'.join(lines) + '\n'
+def seeds_table(summary):
+    """Markdown lines over several seeds: a row a tank, the runs that failed (a bump or no
+    lap) and the bumps by what was struck; under it the total and the sensor settings the
+    runs changed, if any."""
+    rows = []
+    for tank, t in (summary.get('per_tank') or {}).items():
+        k = t.get('bump_kinds') or {}
+        rows.append((tank, t.get('runs'), t.get('failed'), t.get('no_lap'),
+                     f'{sum(k.values())} ({k.get("wall", 0)}/{k.get("obstacle", 0)}/'
+                     f'{k.get("fish", 0)})'))
+    lines = _table(('tank', 'runs', 'failed', 'no lap', 'bumps (wall/obstacle/fish)'), rows)
+    failed = (summary.get('total') or 0) - (summary.get('passed') or 0)
+    return lines + ['', f'{failed} of {summary.get("total")} runs ({summary.get("via")}, seeds '
+                        + ', '.join(str(s) for s in summary.get('seeds', []))
+                        + f'{sensors_changed(summary)}) failed: a bump, or no lap.']
 
 
 def write_evaluation(runs, out, folder=None, via='in-process', command=None, sensors=None):
@@ -192,7 +200,7 @@ def write_evaluation(runs, out, folder=None, via='in-process', command=None, sen
          r.bump_kinds.get('obstacle', 0), r.bump_kinds.get('fish', 0), r.rms_position,
          r.rms_heading, r.closest_obstacle_m, r.passed) for r in runs])
     several = len(summary['seeds']) > 1
-    files.atomic_write(out / 'evaluation.md', seeds_table(runs) if several else table(runs))
+    files.atomic_write(out / 'evaluation.md', '\n'.join(table(summary)) + '\n')
     # (over several seeds the figure shows the first seed's runs: one panel, one track a start)
     drawn = [r for r in runs if r.seed == summary['seeds'][0]] if several else runs
     png = tracks_figure(drawn, folder, out / 'evaluation_tracks.png')
