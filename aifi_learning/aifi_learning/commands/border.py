@@ -165,8 +165,8 @@ def learn_vertical(args):
 def evaluate(args):
     import shlex
     import sys
-    from aifi_learning.experiments.scoring.tank_matrix import (evaluate as run, seeds_table,
-                                                               table, write_evaluation)
+    from aifi_learning.experiments.scoring.tank_matrix import (evaluate as run, table,
+                                                               write_evaluation)
     from aifi_sim.config import SensorConfig
     sensors = config_overrides(SensorConfig, args.sensor, '--sensor')
     if args.fish > 1:
@@ -182,7 +182,7 @@ def evaluate(args):
         if sys.argv[1:2] == ['evaluate'] else 'aifi evaluate'
     summary, png = write_evaluation(runs, args.out, args.tanks or None,
                                     'ros' if args.via_ros else 'in-process', command, sensors)
-    print((seeds_table(runs) if args.seeds else table(runs)), end='')
+    print('\n'.join(table(summary)))
     print(f'wrote evaluation.json, evaluation.csv, evaluation.md and {png.name} in {args.out}')
     return 0 if summary['passed'] == summary['total'] else 1
 
@@ -201,8 +201,8 @@ def learning_criterion(args):
 
 
 def _evaluate_school(args, sensors):
-    from aifi_learning.experiments.scoring.school import (run_school, school_seeds_table,
-                                                          school_table, write_school)
+    from aifi_learning.experiments.scoring.school import run_school
+    from aifi_learning.experiments.scoring.school_tables import table, write_school
     from aifi_learning.experiments.scoring.tank_matrix import tank_files
     runs = []
     for seed in args.seeds or [args.seed]:
@@ -214,7 +214,7 @@ def _evaluate_school(args, sensors):
             print(f'{path.stem}, seed {seed}: {args.fish} fish, {args.duration:g} s: '
                   f'{run.fish_bumps} fish-to-fish bumps ({run.wall_s:.0f} s wall time)')
     summary = write_school(runs, args.out, 'ros' if args.via_ros else 'in-process', sensors)
-    print((school_seeds_table(runs) if args.seeds else school_table(runs)), end='')
+    print('\n'.join(table(summary)))
     print(f'wrote school.json and school.md in {args.out}')
     return 0 if summary['fish_bumps'] == 0 else 1
 
