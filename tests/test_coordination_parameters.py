@@ -8,6 +8,8 @@ spins them on one executor built with it (rclpy's own test style); a parameter i
 through the owner's ``set_parameters`` service, as ``ros2 param set`` does.
 """
 
+import time
+
 import pytest
 from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import SetParameters
@@ -184,11 +186,30 @@ def test_a_source_out_of_the_range_is_ignored_and_an_empty_source_follows_none(g
     assert lone.planner.events.config.appointed_distance == APPOINTED_DISTANCE_DEFAULT
 
 
-@pytest.mark.parametrize('node_class', [PlannerNode, SimNode])
-def test_a_bad_coordination_source_stops_the_node_naming_it(ros_context, node_class):
-    with pytest.raises(ParameterValueError, match="coordination_source: 'a b' is not a node name"):
-        node_class(context=ros_context, parameter_overrides=[
-            Parameter('coordination_source', value='a b')])
+@pytest.mark.parametrize('node_class, name', [(PlannerNode, 'planner_node'),
+                                              (SimNode, 'sim_node')])
+def test_a_bad_coordination_source_stops_the_node_naming_it(ros_context, node_class, name):
+    """... and the half-built node leaves the graph at once, while the error (which holds it
+    in a cycle until Python collects it) is still about: left there, it hid a launched node
+    of the same name from queries by node name (CHANGELOG, session 21)."""
+    import gc
+    import rclpy
+    probe = rclpy.create_node('probe', namespace='/coord_probe', context=ros_context)
+    gc.disable()   # a collection would destroy a leaked node too
+    try:
+        with pytest.raises(ParameterValueError,
+                           match="coordination_source: 'a b' is not a node name") as failed:
+            node_class(context=ros_context, parameter_overrides=[
+                Parameter('coordination_source', value='a b')])
+        deadline = time.monotonic() + 5.0
+        while (name, '/') in probe.get_node_names_and_namespaces() and \
+                time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert (name, '/') not in probe.get_node_names_and_namespaces()
+        assert failed.traceback   # the error, and all it holds, still about
+    finally:
+        gc.enable()
+        probe.destroy_node()
 
 
 def test_coordination_source_is_read_only(graph):

@@ -36,7 +36,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, serve_setting_groups
-from aifi_msgs_py.ros_runtime import warn_undecodable
+from aifi_msgs_py.ros_runtime import destroyed_if_it_fails, warn_undecodable
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import NODE_GROUPS, PARAMETER_GROUPS
@@ -46,6 +46,7 @@ REPUBLISH_PERIOD = 1.0
 
 class BehaviourNode(Node):
 
+    @destroyed_if_it_fails
     def __init__(self, **kwargs):
         super().__init__('behaviour_node', **kwargs)
         default_to_sim_time(self)

@@ -80,7 +80,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import cdr, ros_qos, topics
 from aifi_msgs_py.enums import LevelAction
-from aifi_msgs_py.ros_runtime import warn_undecodable
+from aifi_msgs_py.ros_runtime import destroyed_if_it_fails, warn_undecodable
 from aifi_msgs_py.ros_ticks import ControlTicks
 from aifi_msgs_py.ros_params import ParameterValueError, default_to_sim_time, serve_setting_groups
 from aifi_msgs_py.ros_remote_params import (RemoteParameterSetter, RemoteParameters,
@@ -103,6 +103,7 @@ class PlannerNode(Node):
     FOLLOWED = FOLLOWED
     NOT_DECLARED = NOT_DECLARED
 
+    @destroyed_if_it_fails
     def __init__(self, **kwargs):
         super().__init__('planner_node', **kwargs)
         default_to_sim_time(self)

@@ -16,6 +16,7 @@ with status 1, without a traceback.
 """
 
 import argparse
+import functools
 import os
 import re
 import signal
@@ -25,6 +26,7 @@ import time
 from pathlib import Path
 
 import rclpy
+import rclpy.node
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -34,6 +36,26 @@ from aifi_msgs_py.topics import DELIVERY_WAIT_S
 
 EXECUTORS = ('events', 'single')
 _EVERY_NODES_TOPICS = ('/rosout', '/parameter_events')
+
+
+def destroyed_if_it_fails(init):
+    """For a node's ``__init__``: if it raises after ``Node.__init__`` has run (a parameter
+    refused, a data file that cannot be read), the node is destroyed before the error goes
+    on (by rclpy's ``Node.destroy_node``: the node's own override would tear down what
+    was never built). Otherwise the half-built node stays on the graph, under its name, until Python
+    collects it: the traceback holds it, in a cycle, maybe for minutes. Another node of that
+    full name hides this one from queries by node name (the rmw graph cache answers with the
+    first it holds), and a launcher waiting for it waits on."""
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        try:
+            init(self, *args, **kwargs)
+        except BaseException:
+            if getattr(self, 'handle', None) is not None:   # Node.__init__ ran
+                # rclpy's own: a node's override tears down what its __init__ did not build
+                rclpy.node.Node.destroy_node(self)
+            raise
+    return __init__
 
 
 def make_executor(kind='events', context=None):

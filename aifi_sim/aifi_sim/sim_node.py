@@ -56,6 +56,7 @@ from aifi_msgs_py import convert, coordination, ros_qos, topics
 from aifi_msgs_py.ros_params import (ParameterValueError, check_setting_groups,
                                      declare_settings, read_setting_groups)
 from aifi_msgs_py.ros_remote_params import RemoteParameters, resolve_node_name
+from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
 from aifi_msgs_py.settings import check_value
 from aifi_sim.lockstep_gate import LockstepGate
 from aifi_sim.markers import TankMarkers
@@ -125,6 +126,7 @@ class _FishPort:
 
 class SimNode(Node):
 
+    @destroyed_if_it_fails
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
         for group, cls in SIM_NODE_GROUPS.items():

@@ -52,6 +52,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_params import default_to_sim_time, load_params_file, serve_setting_groups
+from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
 from aifi_msgs_py.ros_ticks import LISTENING, ControlTicks
 from aifi_swim_patterns.generator import SwimOutput, SwimPatternGenerator
 from aifi_swim_patterns.params import NODE_GROUPS, PARAMETER_GROUPS
@@ -73,6 +74,7 @@ def hand_tuned_parameters():
 
 class SwimPatternNode(Node):
 
+    @destroyed_if_it_fails
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         default_to_sim_time(self)

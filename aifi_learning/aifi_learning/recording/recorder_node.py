@@ -114,6 +114,7 @@ from rosbags.interfaces import (
 )
 
 from aifi_msgs_py.ros_params import declare_settings, read_setting_groups, refuse_undeclared
+from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
 from aifi_msgs_py.ros_ticks import take_over_time_source
 from aifi_msgs_py.settings import option, setting
 
@@ -184,6 +185,7 @@ PARAMETER_GROUPS = {'': BagRecorderParams}
 class BagRecorderNode(Node):
     """Records the graph's topics into a rosbag2 bag (MCAP); see the module docstring."""
 
+    @destroyed_if_it_fails
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)
         for group, cls in PARAMETER_GROUPS.items():
