@@ -81,14 +81,15 @@ class SchoolRun:
         """The closest any two fish's heads came (m): the overhead camera's poses at the
         same stamps; None without two tracks. Beyond the IR's 0.40 m plus a body length
         (0.5 m) the fish never saw each other: no contact there says nothing of avoiding."""
+        gaps = [math.hypot(p.x - q.x, p.y - q.y) for pair in self._pairs() for p, q in pair]
+        return min(gaps) if gaps else None
+
+    def _pairs(self):
+        """For each two fish, their camera poses at the stamps both have, in time order."""
         by_stamp = [{round(o.stamp, 6): o for o in f.track or []} for f in self.fish]
-        closest = None
         for i, a in enumerate(by_stamp):
             for b in by_stamp[i + 1:]:
-                for stamp in a.keys() & b.keys():
-                    gap = math.hypot(a[stamp].x - b[stamp].x, a[stamp].y - b[stamp].y)
-                    closest = gap if closest is None else min(closest, gap)
-        return closest
+                yield [(a[stamp], b[stamp]) for stamp in sorted(a.keys() & b.keys())]
 
     def meetings(self):
         """``(meetings, closest_in_depth)``: how many times two fish's heads came within a
@@ -97,18 +98,15 @@ class SchoolRun:
         were that close (None if they never were). With fish on one level a meeting is
         where they must steer clear; on levels apart it is where they pass over one
         another."""
-        by_stamp = [{round(o.stamp, 6): o for o in f.track or []} for f in self.fish]
         count, closest = 0, None
-        for i, a in enumerate(by_stamp):
-            for b in by_stamp[i + 1:]:
-                near = False
-                for stamp in sorted(a.keys() & b.keys()):
-                    was, p, q = near, a[stamp], b[stamp]
-                    near = math.hypot(p.x - q.x, p.y - q.y) < MEETING_M
-                    if near:
-                        count += not was
-                        gap = abs(p.depth - q.depth)
-                        closest = gap if closest is None else min(closest, gap)
+        for pair in self._pairs():
+            near = False
+            for p, q in pair:
+                was, near = near, math.hypot(p.x - q.x, p.y - q.y) < MEETING_M
+                if near:
+                    count += not was
+                    gap = abs(p.depth - q.depth)
+                    closest = gap if closest is None else min(closest, gap)
         return count, closest
 
     def contact_sight(self, warning=None):
