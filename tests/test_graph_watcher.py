@@ -180,3 +180,29 @@ def test_a_node_seen_up_stays_up_and_one_never_up_is_still_waited_for():
     graph.publishers.clear()
     assert watcher.missing(sim) == []
     assert watcher.missing(tail) == ['node /aifi0/swim_pattern_node']
+
+
+def test_a_refused_pause_is_an_error_of_its_own_naming_the_node_and_its_reason():
+    """A sim_node that refuses ``paused`` (the one that answered may be another of that
+    name on the domain) ends the launch with a message naming it, not a traceback: the
+    launcher catches this error by its class."""
+    from concurrent.futures import Future
+    answer = types.SimpleNamespace(results=[types.SimpleNamespace(
+        successful=False, reason='paused: lockstep waits for /aifi9')])
+
+    class Client:
+        def call_async(self, request):
+            assert [p.name for p in request.parameters] == ['paused']
+            done = Future()
+            done.set_result(answer)
+            return done
+    watcher = GraphWatcher.__new__(GraphWatcher)
+    watcher._clients = {'/sim_node/set_parameters': Client()}
+    watcher.executor = _Executor([0.0])
+    from aifi_learning.launch.config import NodeSpec
+    with pytest.raises(graph_watcher.Refused,
+                       match=r'/sim_node/set_parameters refused paused := False: paused: '
+                             r'lockstep waits for /aifi9'):
+        watcher.set_paused(NodeSpec('sim_node', '/'), False)
+    answer.results[0].successful = True
+    watcher.set_paused(NodeSpec('sim_node', '/'), False)   # accepted: no error

@@ -21,6 +21,11 @@ import time
 
 from aifi_learning.launch.config import READY_PUBLISHERS, READY_SUBSCRIPTIONS, _join, _ns
 
+class Refused(RuntimeError):
+    """A node refused a parameter the launcher set (another node of its name on the domain
+    may have answered)."""
+
+
 class GraphWatcher:
     """The launcher's eye on the graph: an rclpy node on ``executor`` (its own, or the
     composed graph's) that checks what each node serves and follows ``/clock``."""
@@ -190,7 +195,7 @@ class GraphWatcher:
             self.executor.spin_once(timeout_sec=0.05)
         result = future.result().results[0]
         if not result.successful:
-            raise RuntimeError(f'{name} refused paused := {paused}: {result.reason}')
+            raise Refused(f'{name} refused paused := {paused}: {result.reason}')
 
 
 def _missing_text(missing):

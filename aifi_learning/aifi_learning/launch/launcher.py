@@ -87,7 +87,7 @@ from aifi_msgs_py.env import confine_dds
 
 from aifi_learning.launch.config import (DEFAULT_STARTUP_TIMEOUT, PLANNER_MODES, PROG, RECORDER,
                                          RECORDER_MODULE, config_from_args, graph_specs)
-from aifi_learning.launch.graph_watcher import GraphWatcher
+from aifi_learning.launch.graph_watcher import GraphWatcher, Refused
 from aifi_learning.launch.node_output import captured_output
 from aifi_learning.launch.supervisor import NodeDied, Supervisor, describe_exit
 
@@ -204,6 +204,9 @@ def run_processes(config, stop, say=_say, echo=_echo):
     except TimeoutError as exc:
         say(f'the graph did not come up: {exc}')
         status = 1
+    except Refused as exc:
+        say(f'the graph did not start: {exc}')
+        status = 1
     except (Stopped, KeyboardInterrupt):
         stop.reason = stop.reason or 'interrupted'
     finally:
@@ -255,6 +258,9 @@ def run_composed(config, stop, say=_say):
             _run_loop(watcher, config, stop, lambda: None, say)
         except TimeoutError as exc:
             say(f'the graph did not come up: {exc}')
+            status = 1
+        except Refused as exc:
+            say(f'the graph did not start: {exc}')
             status = 1
         except (Stopped, KeyboardInterrupt):
             say(f'{stop.reason or "interrupted"}: stopping')
