@@ -100,12 +100,11 @@ class ContactRules:
                 self._on_bump(arbiter, space, data)
 
         def pre_solve(arbiter, space, data):
-            key = pair(arbiter)
             if apart(arbiter):
                 arbiter.process_collision = False   # this step only
-                held_apart.add(key)
-            elif key in held_apart:
-                held_apart.discard(key)
+                held_apart.add(pair(arbiter))
+            elif held_apart and pair(arbiter) in held_apart:   # no key built while none is held
+                held_apart.discard(pair(arbiter))
                 self._on_bump(arbiter, space, data)
 
         def separate(arbiter, space, data):

@@ -261,7 +261,7 @@ def config_from_args(args):
 def _levels(args, tank):
     """Each fish's depth level with ``--levels`` (as ``aifi evaluate --fish N --levels``
     gives them, :func:`~aifi_learning.experiments.scoring.school.school_levels`), else None."""
-    if not getattr(args, 'levels', False):
+    if not args.levels:
         return None
     if args.fish < 2:
         raise LaunchError('--levels gives each of several fish a depth level of its own; it '
