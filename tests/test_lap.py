@@ -162,6 +162,9 @@ def test_lap_seeds_counts_the_laps_that_bump_seed_by_seed(tmp_path, capsys, monk
     assert f'{data["bumped"]} of 2 laps bump' in printed
     assert [r['seed'] for r in data['runs']] == [3, 4]
     assert data['swim_parameters'] == turn and data['total'] == 2
+    # the shipped table and tank by their place in the repository, not this machine's path
+    assert data['q_table'] == 'aifi_cognitive/aifi_cognitive/data/border_q_table.json'
+    assert data['tank'] == 'aifi_sim/aifi_sim/tanks/border_obstacle.yaml'
     assert data['bumped'] == sum(1 for r in data['runs'] if r['bumps'] > 0)
     for r in data['runs']:
         alone = run_lap(duration=25.0, seed=r['seed'], swim_parameters=turn)

@@ -55,6 +55,7 @@ def test_evaluate_writes_its_table_and_figure_and_exits_by_the_verdict(tmp_path)
     assert run['tank'] == 'small' and run['passed'] and run['bumps'] == 0
     assert run['lap_s'] is not None and run['wall_found_s'] is not None
     assert summary['via'] == 'in-process' and summary['command'].startswith('aifi evaluate')
+    assert summary['folder'] == str(folder)   # the user's own folder, as given
     assert '| small |' in done.stdout and (tmp_path / 'out' / 'evaluation_tracks.png').stat().st_size
     table = (tmp_path / 'out' / 'evaluation.md').read_text().splitlines()
     from aifi_learning.reporting import task_blocks

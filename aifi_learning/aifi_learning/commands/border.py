@@ -83,6 +83,7 @@ def lap_seeds(args):
     import shlex
     import sys
     from aifi_msgs_py.files import atomic_write
+    from aifi_learning.experiments.recorded_paths import recorded_path
     from aifi_learning.experiments.scoring.lap import (OBSTACLE_TANK, SHIPPED_TABLE,
                                                        laps_over_seeds, learned_turn)
     from aifi_sim.tank import load_tank, resolve_tank_file
@@ -103,10 +104,11 @@ def lap_seeds(args):
     print(f'{bumped} of {len(runs)} laps bump')
     summary = {'command': shlex.join(['aifi'] + sys.argv[1:]) if sys.argv[1:2] == ['lap-seeds']
                else 'aifi lap-seeds',
-               'q_table': str(args.q_table or SHIPPED_TABLE), 'tank': tank_file,
+               'q_table': recorded_path(args.q_table or SHIPPED_TABLE),
+               'tank': recorded_path(tank_file),
                'start': list(args.start), 'duration': args.duration,
                'via': 'ros' if args.via_ros else 'in-process',
-               'swim_from': args.swim_from or None, 'swim_parameters': turn,
+               'swim_from': recorded_path(args.swim_from or None), 'swim_parameters': turn,
                'runs': runs, 'bumped': bumped, 'total': len(runs)}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

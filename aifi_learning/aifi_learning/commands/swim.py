@@ -144,6 +144,7 @@ def explore_sharp_turn(args):
 
 def demo(args):
     """A scripted tail beat through ``sim_node`` (composed, lockstep): plot + summary."""
+    from aifi_learning.experiments.recorded_paths import recorded_path
     from aifi_learning.launch.composed_graph import run_tail_beat
     from aifi_learning.plots import swim_summary
     from aifi_sim.tank import load_tank, resolve_tank_file
@@ -157,7 +158,7 @@ def demo(args):
                                    tank_file=tank_file, start_pose=args.start)
     summary = swim_summary.summarise(odometry)
     summary.update({'wall_s': wall, 'real_time_factor': args.duration / wall, 'seed': args.seed,
-                    'tail_beat': beat, 'tank': tank.source})
+                    'tail_beat': beat, 'tank': recorded_path(tank.source)})
     out = Path(args.out)
     png = swim_summary.plot_trajectory(odometry, out / 'trajectory.png', tank=tank,
                                        title=f'Aifi, {args.frequency:g} Hz tail beat, '

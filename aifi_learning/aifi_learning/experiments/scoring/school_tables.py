@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from aifi_msgs_py import files
+from aifi_learning.experiments.recorded_paths import recorded_path
 from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, FIRST_BUMP_SPREAD,
                                                       MEETINGS, SIGHT_KINDS, SIGHT_WARNING,
                                                       first_bump_spread, school_per_tank)
@@ -26,7 +27,7 @@ def write_school(runs, out, via='in-process', sensors=None, swim_from=None,
     ``swim_from`` (None: the hand-tuned defaults), recorded as both. Returns the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {'runs': [{'tank': r.tank, 'seed': r.seed, 'duration': r.duration,
+    summary = {'runs': [{'tank': recorded_path(r.tank), 'seed': r.seed, 'duration': r.duration,
                          'fish_bumps': r.fish_bumps,
                          'first_fish_bump_s': r.first_fish_bump(),
                          'contact_kinds': r.contact_kinds(),
@@ -38,7 +39,7 @@ def write_school(runs, out, via='in-process', sensors=None, swim_from=None,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
                'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
                'sensors': dict(sensors or {}), 'sight_warning_s': SIGHT_WARNING,
-               'swim_from': None if swim_from is None else str(swim_from),
+               'swim_from': recorded_path(swim_from),
                'swim_parameters': dict(swim_parameters or {}),
                'seeds': sorted({r.seed for r in runs if r.seed is not None}),
                # each different set of levels once (one per tank depth); [] without --levels

@@ -22,6 +22,8 @@ from typing import Optional
 
 from aifi_msgs_py import files
 from aifi_sim.tank import MATRIX_DIR, load_tank
+
+from aifi_learning.experiments.recorded_paths import recorded_path
 from aifi_learning.experiments.scoring.bump_context import context_summary, context_table
 from aifi_learning.experiments.scoring.lap import run_lap
 from aifi_learning.markdown import _f, _table, settings_changed
@@ -227,9 +229,9 @@ def write_evaluation(runs, out, folder=None, via='in-process', command=None, sen
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = [r.row() for r in runs]
-    summary = {'command': command, 'via': via, 'folder': str(folder or MATRIX_DIR),
+    summary = {'command': command, 'via': via, 'folder': recorded_path(folder or MATRIX_DIR),
                'sensors': dict(sensors or {}),
-               'swim_from': None if swim_from is None else str(swim_from),
+               'swim_from': recorded_path(swim_from),
                'swim_parameters': dict(swim_parameters or {}),
                'runs': rows, 'passed': sum(r.passed for r in runs), 'total': len(runs),
                'tanks_passed': sorted({r.tank for r in runs} - {r.tank for r in runs
