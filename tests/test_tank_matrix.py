@@ -1,6 +1,7 @@
 """``aifi evaluate`` (issue 14 item 4): a deployed planner over a folder of tank files."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -40,10 +41,10 @@ def _one_tank(tmp_path, name):
     return folder
 
 
-def _evaluate(tmp_path, *args):
+def _evaluate(tmp_path, *args, env=None):
     return subprocess.run([sys.executable, '-m', 'aifi_learning.cli', 'evaluate',
                            '--out', str(tmp_path / 'out'), *args],
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=env)
 
 
 def test_evaluate_writes_its_table_and_figure_and_exits_by_the_verdict(tmp_path):
@@ -305,7 +306,8 @@ def test_evaluate_over_several_seeds_runs_each_once_a_seed_and_counts_per_tank(t
 
 def test_evaluate_on_several_workers_runs_the_same_runs(tmp_path):
     """``--workers 2``: the in-process runs (and schools) on two processes, the same runs,
-    bump for bump, in the same order; through the graph it is refused, naming it."""
+    bump for bump, in the same order. Through the graph on the one domain ROS_DOMAIN_ID
+    names (as this test session sets it), it is refused, naming it."""
     folder = _one_tank(tmp_path, 'small')
     results = {}
     for workers in ('1', '2'):
@@ -326,9 +328,42 @@ def test_evaluate_on_several_workers_runs_the_same_runs(tmp_path):
     assert [r['seed'] for r in results['2'][1]] == [3, 4]
     for extra in ((), ('--fish', '2')):
         done = _evaluate(tmp_path / 'graph', '--tanks', str(folder), '--via-ros',
-                         '--workers', '2', *extra)
-        assert done.returncode == 2 and 'workers = 2' in done.stderr, done.stderr
+                         '--workers', '2', *extra, env={**os.environ, 'ROS_DOMAIN_ID': '7'})
+        assert done.returncode == 2 and 'ROS_DOMAIN_ID = 7' in done.stderr, done.stderr
         assert not (tmp_path / 'graph').exists()
+
+
+@pytest.mark.ros
+def test_graphs_side_by_side_swim_the_in_process_runs(tmp_path):
+    """``--via-ros --workers 2`` with ROS_DOMAIN_ID unset: two lockstep graphs at once, each
+    on a free domain of its own, swim the in-process runs bump for bump, in order. (On one
+    domain they would hear each other's /clock.) The current's draws bump."""
+    folder = _one_tank(tmp_path, 'current_along')
+    args = ('--tanks', str(folder), '--starts', '4', '--laps', '0.3', '--seeds', '1')
+    alone = _evaluate(tmp_path / 'alone', *args)
+    assert alone.returncode in (0, 1), alone.stderr
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    both = _evaluate(tmp_path / 'both', *args, '--via-ros', '--workers', '2', env=env)
+    assert both.returncode == alone.returncode, both.stderr
+
+    def scored(which):
+        runs = json.loads((tmp_path / which / 'out' / 'evaluation.json').read_text())['runs']
+        return [(r['start'], r['bumps'], r['bump_kinds'], r['lap_s'], r['wall_found_s'],
+                 r['bump_context'], round(r['rms_position'], 9)) for r in runs]
+
+    assert scored('both') == scored('alone')
+    assert sum(run[1] for run in scored('alone')) > 0
+    school = ('--tanks', str(folder), '--fish', '2', '--duration', '12', '--seeds', '3', '4')
+    alone = _evaluate(tmp_path / 'school_alone', *school)
+    both = _evaluate(tmp_path / 'school_both', *school, '--via-ros', '--workers', '2', env=env)
+    assert both.returncode == alone.returncode, both.stderr
+
+    def schools(which):
+        runs = json.loads((tmp_path / which / 'out' / 'school.json').read_text())['runs']
+        return [{k: v for k, v in r.items() if k != 'wall_s'} for r in runs]
+
+    assert schools('school_both') == schools('school_alone')
+    assert [r['seed'] for r in schools('school_both')] == [3, 4]
 
 
 def test_the_school_over_several_seeds_adds_up_per_tank(tmp_path):

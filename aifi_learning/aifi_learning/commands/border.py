@@ -171,6 +171,9 @@ def evaluate(args):
     from aifi_learning.experiments.scoring.lap import learned_turn
     sensors = config_overrides(SensorConfig, args.sensor, '--sensor')
     turn = learned_turn(args.swim_from) if args.swim_from else {}   # refused here if bad
+    if args.via_ros:
+        from aifi_learning.launch.domains import check_side_by_side
+        check_side_by_side(args.workers)
     if args.fish > 1:
         return _evaluate_school(args, sensors, turn)
     if args.levels:
@@ -302,8 +305,9 @@ def _add_evaluate(subparsers):
                          'repeatable (default: none, the simulator\'s own)')
     add_swim_from_option(ev, who='every fish swims')
     ev.add_argument('--workers', type=positive_whole_number, default=1,
-                    help='in-process runs (or schools) on this many processes, the same runs '
-                         'run for run; through the graph (--via-ros) they go one at a time')
+                    help='runs (or schools) on this many processes, the same runs run for '
+                         'run; with --via-ros, this many graphs at once, each on a ROS domain '
+                         'of its own')
     ev.add_argument('--out', default='runs/evaluation', help='output folder')
 
 

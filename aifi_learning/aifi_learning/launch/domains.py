@@ -42,3 +42,14 @@ def own_domain(domain_id=None):
             failure = exc
     if failure is not None:
         raise failure
+
+
+def check_side_by_side(graphs):
+    """Refuse ``graphs`` > 1 graphs at once on the domain ``ROS_DOMAIN_ID`` names: on one
+    domain they hear each other's ``/clock``. Unset, each takes a free domain of its own."""
+    preset = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if graphs > 1 and preset:
+        raise ValueError(f'ROS_DOMAIN_ID = {preset} puts all {graphs} graphs on one domain, '
+                         "where they hear each other's /clock and wreck each other's runs: "
+                         'unset it (each graph then takes a free domain of its own) or run '
+                         'one graph at a time (--workers 1)')

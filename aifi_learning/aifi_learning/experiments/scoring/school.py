@@ -287,13 +287,10 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
 def run_schools(tank_files, count, duration, seeds, workers=1, progress=print, **options):
     """:func:`run_school` in every tank of ``tank_files`` once per seed of ``seeds``; returns
     the runs, seed by seed, tank by tank. ``options``: :func:`run_school`'s (``q_table``,
-    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``). ``workers``: in-process
-    schools on that many processes (each a seeded simulation of its own: the same runs);
-    through the graph (``graph_school``) one at a time, as
+    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``). ``workers``: the
+    schools on that many processes, in-process or through the graph (``graph_school``, each
+    graph on a ROS domain of its own), the same runs, as
     :func:`~aifi_learning.experiments.scoring.tank_matrix.evaluate` runs them."""
-    if workers > 1 and options.get('graph_school') is not None:
-        raise ValueError(f'workers = {workers}: schools through the node graph go one at a '
-                         'time; several workers are for in-process runs')
     jobs = [(str(path), count, duration, seed, options) for seed in seeds for path in tank_files]
     if workers <= 1:
         return [_reported(run, count, progress) for run in map(_school_run, jobs)]

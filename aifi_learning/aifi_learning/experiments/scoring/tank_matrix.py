@@ -15,6 +15,7 @@ A tank passes when every one of its runs completes a lap without a bump.
 """
 
 import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -95,13 +96,11 @@ def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2
     ``seed`` alone); returns the runs, seed by seed, tank by tank. ``graph_lap`` (None:
     in-process), ``sensors`` (the simulator's sensor settings for every run, ``{name:
     value}``) and ``swim_parameters`` (swim_pattern_node's, e.g. a learned sharp turn): as
-    :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them. ``workers``:
-    in-process runs on that many processes; each run is a seeded simulation of its own, so
-    the runs are the same run for run. Through the graph the runs go one at a time (several
-    graphs at once, each on a ROS domain of its own, are not parallelised here)."""
-    if workers > 1 and graph_lap is not None:
-        raise ValueError(f'workers = {workers}: runs through the node graph go one at a time; '
-                         'several workers are for in-process runs')
+    :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them. ``workers``: the
+    runs on that many processes, in-process or through the graph (each graph on a ROS
+    domain of its own, as every graph runner takes a free one); each run is a seeded
+    simulation of its own, and a lockstep graph swims the in-process run, so the runs are
+    the same run for run whatever ``workers`` is (tests/test_tank_matrix.py)."""
     jobs = []
     for each in (seed,) if seeds is None else seeds:
         for path in tank_files(folder):
@@ -109,13 +108,13 @@ def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2
             duration = run_duration(tank, laps)
             jobs += [(q_table, str(path), start, duration, each, sensors, swim_parameters)
                      for start in starts_for(tank, starts)]
-    if graph_lap is not None or workers <= 1:
-        done = (_matrix_run(job, graph_lap) for job in jobs)
-        return [_reported(run, progress) for run in done]
+    one = functools.partial(_matrix_run, graph_lap=graph_lap)   # (a graph runner pickles)
+    if workers <= 1:
+        return [_reported(run, progress) for run in map(one, jobs)]
     from aifi_learning.experiments.worker_pool import WorkerPool
     pool = WorkerPool(workers)
     try:
-        return [_reported(run, progress) for run in pool.imap(_matrix_run, jobs)]
+        return [_reported(run, progress) for run in pool.imap(one, jobs)]
     finally:
         pool.close()
 
