@@ -147,6 +147,21 @@ def test_ground_truth_odometry_round_trip_uses_body_frame_twist():
         assert getattr(back, field) == pytest.approx(getattr(g, field), abs=1e-9), field
 
 
+def test_a_bump_survives_the_round_trip_through_its_marker_and_a_stranger_is_refused():
+    bump = readings.Bump(stamp=12.345, part=2, struck='obstacle', x=1.5, y=0.25, depth=0.4)
+    msg = convert.bump_to_marker(bump, 7)
+    assert (msg.ns, msg.id, msg.text, msg.header.frame_id) == \
+        ('bump', 7, 'tail link 2: obstacle', 'tank')
+    assert msg.pose.position.z == pytest.approx(-0.4)
+    assert convert.bump_from_marker(msg) == bump
+    msg.text = 'fin: wall'
+    with pytest.raises(ValueError, match="ground_truth/bumps: text 'fin: wall'"):
+        convert.bump_from_marker(msg)
+    msg.ns = 'tank'
+    with pytest.raises(ValueError, match="namespace 'tank'"):
+        convert.bump_from_marker(msg)
+
+
 def test_malformed_commands_are_refused_with_the_reason():
     ok = convert.tail_command_from_msg(convert.tail_command_to_msg([0.1, 0.2, 0.3]))
     assert ok.angles == (0.1, 0.2, 0.3)

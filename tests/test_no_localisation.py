@@ -17,7 +17,8 @@ import pytest
 from aifi_msgs_py import topics
 
 CONTROLLER_PACKAGES = ('aifi_swim_patterns', 'aifi_behaviours', 'aifi_cognitive')
-FORBIDDEN_NAMES = {'GROUND_TRUTH_ODOM', 'GroundTruth', 'ground_truth_from_odom'}
+FORBIDDEN_NAMES = {'GROUND_TRUTH_ODOM', 'GroundTruth', 'ground_truth_from_odom',
+                   'GROUND_TRUTH_BUMPS', 'bump_from_marker'}
 
 
 def violations(source, filename='<source>'):
@@ -46,6 +47,7 @@ def test_the_checker_catches_a_planted_violation():
     assert violations("sub = node.create_subscription(Odometry, 'ground_truth/odom', cb, 10)")
     assert violations('from aifi_msgs_py.topics import GROUND_TRUTH_ODOM')
     assert violations('t = topics.GROUND_TRUTH_ODOM')
+    assert violations('bump = convert.bump_from_marker(msg)')
     assert not violations("sub = node.create_subscription(Range, 'ir/front', cb, 10)")
 
 
@@ -71,11 +73,13 @@ def _controller_node_classes():
 
 @pytest.mark.ros
 def test_no_controller_node_subscribes_to_ground_truth(ros_context):
-    forbidden = topics.GROUND_TRUTH_ODOM
+    forbidden = topics.CONTROLLER_FORBIDDEN_TOPICS
+    assert topics.GROUND_TRUTH_ODOM in forbidden and topics.GROUND_TRUTH_BUMPS in forbidden
     for cls in _controller_node_classes():
         node = cls(context=ros_context, namespace='aifi')
         try:
             subscribed = {s.topic_name for s in node.subscriptions}
-            assert not any(t.endswith(forbidden) for t in subscribed), (cls, subscribed)
+            assert not any(t.endswith(f) for t in subscribed for f in forbidden), \
+                (cls, subscribed)
         finally:
             node.destroy_node()

@@ -131,6 +131,7 @@ RATES = {'/aifi/imu': 50, '/aifi/joint_states': 50, '/aifi/ir/front': 20, '/aifi
 TYPES = {'/aifi/imu': 'sensor_msgs/msg/Imu', '/clock': 'rosgraph_msgs/msg/Clock',
          '/aifi/ground_truth/odom': 'nav_msgs/msg/Odometry',
          '/aifi/markers': 'visualization_msgs/msg/MarkerArray',
+         '/aifi/ground_truth/bumps': 'visualization_msgs/msg/Marker',   # (none: no bump)
          '/aifi/ir/front': 'sensor_msgs/msg/Range', '/aifi/ir/left': 'sensor_msgs/msg/Range',
          '/aifi/ir/right': 'sensor_msgs/msg/Range', '/aifi/ir/down': 'sensor_msgs/msg/Range',
          '/aifi/pressure': 'sensor_msgs/msg/FluidPressure',
@@ -248,6 +249,35 @@ def test_a_topic_that_appears_later_is_recorded(tmp_path, ros_domain_id):
         assert graph.spin_until(lambda: recorder.counts.get('/late_news') == 5, 10.0)
     _, messages, _ = read_back(out)
     assert [m.data for _, m in messages['/late_news']] == [f'news {i}' for i in range(5)]
+
+
+def test_a_recordings_bumps_are_read_back_and_drawn_from_the_bag_alone(tmp_path, ros_domain_id):
+    """``ground_truth/bumps`` in a bag: :func:`bag_view.read_bumps` gives the simulator's bump
+    record back from the recording alone, and the top view draws them."""
+    from aifi_learning.recording.bag_view import read_bumps, render
+    from aifi_sim.sim_node import SimNode
+    from aifi_sim.tail_beat_node import TailBeatNode
+    out = tmp_path / 'bumps'
+    with ComposedGraph(domain_id=ros_domain_id) as graph:
+        # facing the west wall, 0.21 m off it, swimming: it strikes within a second
+        sim = graph.add(SimNode, namespace='aifi', parameters={
+            'lockstep': True, 'paused': True, 'seed': 5,
+            'start_poses': [0.35, 1.0, math.pi, 0.5]})
+        graph.add(TailBeatNode, namespace='aifi', sim_time=True)
+        recorder = graph.add(BagRecorderNode, sim_time=True, parameters={'output': str(out)})
+        assert graph.spin_until(
+            lambda: {'/aifi/ground_truth/bumps', '/aifi/markers'} <= recorder.recorded_topics,
+            10.0)
+        sim.set_parameters([Parameter('paused', value=False)])
+        graph.spin_until_sim_time(3.0, timeout_sec=60.0)
+        record = sim.sim.bump_record('aifi')
+        assert record
+        assert graph.spin_until(
+            lambda: recorder.counts.get('/aifi/ground_truth/bumps') == len(record), 10.0)
+    bumps = read_bumps(out)
+    assert [(round(b.stamp, 6), b.part, b.struck) for b in bumps] == \
+        [(round(t, 6), part, struck) for t, part, struck in record]
+    assert render(out, tmp_path / 'view.png').stat().st_size > 0
 
 
 def test_messages_still_queued_when_the_recorder_stops_are_written(tmp_path, ros_domain_id):

@@ -12,7 +12,7 @@ from rcl_interfaces.srv import SetParametersAtomically
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from aifi_learning.launch.composed_graph import ComposedGraph
 from rostest_utils import double_parameter, string_parameter
@@ -263,3 +263,29 @@ def test_a_camera_reader_matched_late_is_sent_the_frames_it_missed(graph):
         ros_qos.for_topic(topics.GROUND_TRUTH_ODOM))
     assert graph.spin_until(lambda: len([s for s in stamps if s <= 1.0]) >= 24, 10.0), stamps[:5]
     assert min(stamps) <= 0.05   # from the first frame on
+
+
+def test_every_bump_is_published_where_and_when_it_happened_also_to_a_late_reader(graph):
+    """``ground_truth/bumps``: a marker a bump, numbered from 0, saying which part struck
+    what, when, and where the part was: the simulator's bump record one for one. A reader
+    that joins after the bumps is sent them all (the topic keeps them)."""
+    # facing the west wall, the nose 0.21 m from it, swimming: it strikes within a second
+    sim = swim_graph(graph, {'start_poses': [0.35, 1.0, math.pi, 0.5]})
+    probe = graph.node('bump_probe')
+    heard = []
+    qos = ros_qos.for_topic(topics.GROUND_TRUTH_BUMPS)
+    probe.create_subscription(Marker, '/aifi/' + topics.GROUND_TRUTH_BUMPS, heard.append, qos)
+    graph.spin_until_sim_time(4.0)
+    record = sim.sim.bump_record('aifi')
+    assert record and any(struck == 'wall' for _, _, struck in record)
+    assert graph.spin_until(lambda: len(heard) == len(record), 10.0), (len(heard), len(record))
+    bumps = [convert.bump_from_marker(m) for m in heard]
+    assert [m.id for m in heard] == list(range(len(record)))
+    assert [(round(b.stamp, 6), b.part, b.struck) for b in bumps] == \
+        [(round(t, 6), part, struck) for t, part, struck in record]
+    assert all(b.x < 0.35 and abs(b.y - 1.0) < 0.2 and b.depth > 0 for b in bumps)
+    late = []
+    graph.node('late_bump_probe').create_subscription(
+        Marker, '/aifi/' + topics.GROUND_TRUTH_BUMPS, late.append, qos)
+    assert graph.spin_until(lambda: len(late) >= len(record), 10.0), (len(late), len(record))
+    assert [m.id for m in late[:len(record)]] == list(range(len(record)))

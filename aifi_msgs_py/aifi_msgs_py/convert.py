@@ -18,6 +18,10 @@ topic                      message and fields used
 ``battery``                sensor_msgs/BatteryState: voltage (V), current (A, negative
                            while discharging, per the message's definition), percentage
 ``ground_truth/odom``      nav_msgs/Odometry in frame ``tank``: pose z = -depth
+``ground_truth/bumps``     visualization_msgs/Marker, one a bump, frame ``tank``: ns
+                           ``bump``, ``id`` its number in the run, a red sphere where
+                           the part was, ``text`` ``'<part>: <struck>'`` (``head:
+                           wall``), ``header.stamp`` when (:func:`bump_to_marker`)
 ``tail_controller/commands``  std_msgs/Float64MultiArray: three joint targets (rad)
 ``buoyancy/command``       std_msgs/Float64: pump fill fraction in [-1, 1]
                            (+1 full: heavier, sinks; -1 empty: lighter, rises)
@@ -42,6 +46,7 @@ from geometry_msgs.msg import Quaternion
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
 from std_msgs.msg import Float64, Float64MultiArray
+from visualization_msgs.msg import Marker
 
 from aifi_msgs_py import readings, topics
 
@@ -211,6 +216,40 @@ def ground_truth_from_odom(msg):
         depth=-p.position.z, yaw=yaw, pitch=pitch,
         vx=c * t.linear.x - s * t.linear.y, vy=s * t.linear.x + c * t.linear.y,
         vz=-t.linear.z, yaw_rate=t.angular.z)
+
+
+BUMP_NAMESPACE = 'bump'
+
+
+def bump_to_marker(bump, number, frame_id='tank', msg=None):
+    """A :class:`~aifi_msgs_py.readings.Bump` as the ``ground_truth/bumps`` marker; ``number``
+    (its ``id``) counts the fish's bumps from 0, so a viewer keeps every one."""
+    msg = Marker() if msg is None else msg
+    set_time(msg.header.stamp, bump.stamp)
+    msg.header.frame_id = frame_id
+    msg.ns, msg.id, msg.type, msg.action = BUMP_NAMESPACE, int(number), Marker.SPHERE, Marker.ADD
+    msg.pose.position.x, msg.pose.position.y = float(bump.x), float(bump.y)
+    msg.pose.position.z = -float(bump.depth)
+    msg.pose.orientation.w = 1.0
+    msg.scale.x = msg.scale.y = msg.scale.z = 0.05
+    msg.color.r, msg.color.g, msg.color.b, msg.color.a = 0.9, 0.1, 0.1, 1.0
+    msg.text = readings.bump_text(bump.part, bump.struck)
+    return msg
+
+
+def bump_from_marker(msg):
+    """A ``ground_truth/bumps`` marker -> :class:`~aifi_msgs_py.readings.Bump`; ``ValueError``
+    naming what is wrong if it is not one (another namespace, an unknown part or kind)."""
+    if msg.ns != BUMP_NAMESPACE:
+        raise ValueError(f'{topics.GROUND_TRUTH_BUMPS}: a marker of namespace {msg.ns!r}, not '
+                         f'{BUMP_NAMESPACE!r}')
+    try:
+        part, struck = readings.parse_bump_text(msg.text)
+    except ValueError as exc:
+        raise ValueError(f'{topics.GROUND_TRUTH_BUMPS}: text {exc}') from None
+    p = msg.pose.position
+    return readings.Bump(stamp=time_to_stamp(msg.header.stamp), part=part, struck=struck,
+                         x=p.x, y=p.y, depth=-p.z)
 
 
 def tail_command_to_msg(angles):

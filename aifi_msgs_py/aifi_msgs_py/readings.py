@@ -121,6 +121,38 @@ class GroundTruth:
         return math.hypot(self.vx, self.vy)
 
 
+# What struck (a bump's ``part``: the simulator's shape index) and what it struck.
+BUMP_PARTS = ('head', 'tail link 1', 'tail link 2')
+BUMP_KINDS = ('wall', 'obstacle', 'fish')
+
+
+def bump_text(part, struck):
+    """How a bump names what struck what: ``'head: wall'`` (``part`` an index of BUMP_PARTS)."""
+    return f'{BUMP_PARTS[part]}: {struck}'
+
+
+def parse_bump_text(text):
+    """(part index, struck) of a :func:`bump_text`; ``ValueError`` naming it if not one."""
+    part, _, struck = str(text).partition(': ')
+    if part not in BUMP_PARTS or struck not in BUMP_KINDS:
+        raise ValueError(f'{text!r} is not "<part>: <struck>" with a part of {BUMP_PARTS} and '
+                         f'a kind of {BUMP_KINDS}')
+    return BUMP_PARTS.index(part), struck
+
+
+@_record
+class Bump:
+    """A bump: a rigid part of the fish struck something (the simulator's contact record,
+    evaluation only, as the overhead camera is)."""
+
+    stamp: float    # when (simulated s)
+    part: int       # which part struck, an index of BUMP_PARTS (0 the head)
+    struck: str     # one of BUMP_KINDS
+    x: float        # where that part was at the end of the bump's control tick (m, tank)
+    y: float
+    depth: float
+
+
 @_record
 class TailCommand:
     """Three tail-joint angle targets (rad), ros2_control forward-command style."""

@@ -30,6 +30,9 @@ PRESSURE = 'pressure'
 JOINT_STATES = 'joint_states'
 BATTERY = 'battery'
 GROUND_TRUTH_ODOM = 'ground_truth/odom'  # the overhead camera: evaluation only
+# visualization_msgs/Marker, one a bump (aifi_msgs_py.convert.bump_to_marker): the
+# simulator's contacts, evaluation only as the camera is. Added to the contract's list.
+GROUND_TRUTH_BUMPS = 'ground_truth/bumps'
 MARKERS = 'markers'
 CLOCK = '/clock'
 
@@ -116,6 +119,9 @@ COMMAND_QOS = QosSpec(depth=10)
 STATUS_QOS = QosSpec(depth=10)
 CLOCK_QOS = QosSpec(depth=10)
 MARKER_QOS = QosSpec(depth=1, transient_local=True)
+# Every bump of a run for a recorder or a viewer that joins late (a school bumps hundreds
+# of times in five minutes).
+BUMP_QOS = QosSpec(depth=1000, transient_local=True)
 # The latest answer of each controller is all the simulator needs, also when it joins late;
 # depth 10, not 1: a KEEP_LAST reader keeps that many samples of ALL its writers together.
 LOCKSTEP_QOS = QosSpec(depth=10, transient_local=True)
@@ -124,7 +130,8 @@ LOCKSTEP_QOS = QosSpec(depth=10, transient_local=True)
 TOPIC_QOS = {
     IR_FRONT: SENSOR_QOS, IR_LEFT: SENSOR_QOS, IR_RIGHT: SENSOR_QOS, IR_DOWN: SENSOR_QOS,
     IMU: SENSOR_QOS, PRESSURE: SENSOR_QOS, JOINT_STATES: SENSOR_QOS, BATTERY: SENSOR_QOS,
-    GROUND_TRUTH_ODOM: CAMERA_QOS, MARKERS: MARKER_QOS, CLOCK: CLOCK_QOS,
+    GROUND_TRUTH_ODOM: CAMERA_QOS, GROUND_TRUTH_BUMPS: BUMP_QOS, MARKERS: MARKER_QOS,
+    CLOCK: CLOCK_QOS,
     TAIL_COMMANDS: COMMAND_QOS, BUOYANCY_COMMAND: COMMAND_QOS, COG_COMMAND: COMMAND_QOS,
     SWIM_PATTERN_COMMAND: COMMAND_QOS, SWIM_PATTERN_ACTIVE: STATUS_QOS,
     SWIM_PATTERN_DONE: STATUS_QOS, BEHAVIOUR_COMMAND: COMMAND_QOS,
@@ -135,4 +142,4 @@ TOPIC_QOS = {
 }
 
 # Topics a controller (swim-pattern, behaviour, cognitive code) may subscribe to.
-CONTROLLER_FORBIDDEN_TOPICS = (GROUND_TRUTH_ODOM,)
+CONTROLLER_FORBIDDEN_TOPICS = (GROUND_TRUTH_ODOM, GROUND_TRUTH_BUMPS)

@@ -7,7 +7,8 @@ publishes, under that fish's namespace, ``ir/front|left|right|down``,
 ``imu``, ``pressure``, ``joint_states``, ``battery``, ``ground_truth/odom``
 and ``markers``, each at its sensor's rate (a topic with no subscriber is not
 converted nor published: every reading is drawn all the same, so the noise
-streams and the run do not depend on who listens), and subscribes to
+streams and the run do not depend on who listens), and ``ground_truth/bumps``,
+a marker a bump at the end of its tick (evaluation only, as the camera), and subscribes to
 ``tail_controller/commands``, ``buoyancy/command`` and ``cog/command``. It
 publishes ``/clock`` and serves ``reset`` (std_srvs/Trigger). The border task's
 desired path it draws in the markers (Figure 6.5's dashed line) follows the fish's
@@ -50,9 +51,9 @@ from sensor_msgs.msg import BatteryState, FluidPressure, Imu, JointState, Range
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64, Float64MultiArray, Header
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
-from aifi_msgs_py import convert, coordination, ros_qos, topics
+from aifi_msgs_py import convert, coordination, readings, ros_qos, topics
 from aifi_msgs_py.ros_params import (ParameterValueError, check_setting_groups,
                                      declare_settings, read_setting_groups)
 from aifi_msgs_py.ros_remote_params import RemoteParameters, resolve_node_name
@@ -104,6 +105,9 @@ class _FishPort:
         self.markers = node.create_publisher(
             MarkerArray, prefix + topics.MARKERS, ros_qos.for_topic(topics.MARKERS))
         self.marker_source = None  # built from the simulator at the first publish
+        self.bumps = node.create_publisher(Marker, prefix + topics.GROUND_TRUTH_BUMPS,
+                                           ros_qos.for_topic(topics.GROUND_TRUTH_BUMPS))
+        self.bumps_of = (None, 0)  # (the simulator, how many of its bumps are published)
         # what the drawn desired path follows from the fish's behaviour_node (the defaults
         # until it is heard; see SimNode._follow)
         self.coordination = {name: default for name, (default, _) in _FOLLOWED.items()}
@@ -349,6 +353,7 @@ class SimNode(Node):
                 # its topic keeps a history for late readers (_KEPT).
                 if kind in _KEPT or publishers[kind].get_subscription_count():
                     publishers[kind].publish(self._to_msg(port, kind, reading))
+            self._publish_bumps(port)
         tick = self.sim.tick // self.steps_per_tick
         if self._last_marker_tick is None or tick - self._last_marker_tick >= self.marker_every:
             self._last_marker_tick = tick
@@ -364,6 +369,22 @@ class SimNode(Node):
         self.gate.start_tick(stamp.sec * 1_000_000_000 + stamp.nanosec, time.monotonic(),
                              at_start=self.sim.tick == 0)
         self.clock_pub.publish(self._clock_msg)
+
+    def _publish_bumps(self, port):
+        """The fish's bumps of the tick just run, each a marker (a reset's new world counts
+        from 0); published whoever listens, since the topic keeps them for late readers."""
+        sim, sent = port.bumps_of
+        if sim is not self.sim:
+            sim, sent = self.sim, 0
+        new = self.sim.bump_record(port.name, since=sent)
+        if new:
+            fish, poses = self.sim.fish(port.name), self.sim.link_poses(port.name)
+            for number, (t, part, struck) in enumerate(new, sent):
+                x, y = poses[part][:2]
+                port.bumps.publish(convert.bump_to_marker(
+                    readings.Bump(stamp=t, part=part, struck=struck, x=x, y=y,
+                                  depth=fish.depth), number))
+        port.bumps_of = (sim, sent + len(new))
 
     @staticmethod
     def _to_msg(port, kind, reading):

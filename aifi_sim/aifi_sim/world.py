@@ -406,10 +406,11 @@ class Simulator:
         obstacle)."""
         return dict(self.entry(name).bump_kinds)
 
-    def bump_record(self, name='aifi'):
+    def bump_record(self, name='aifi', since=0):
         """Every bump so far as (time, shape, struck): shape 0 the head, 1 and 2 the rigid tail
-        links; struck as :meth:`bump_kinds` counts it ('wall', 'obstacle', 'fish')."""
-        return list(self.entry(name).bump_record)
+        links; struck as :meth:`bump_kinds` counts it ('wall', 'obstacle', 'fish'). ``since``:
+        only those after the first ``since`` (a publisher's new ones)."""
+        return self.entry(name).bump_record[since:]
 
     def fish_contacts(self, name='aifi'):
         """Every bump of ``name`` with another fish, as :class:`FishContact` (each contact is

@@ -2,9 +2,10 @@
 ``ground_truth/odom``, rendered with matplotlib from the bag alone.
 
 It reads the rosbag2 with ``rosbags`` (no ROS needed), takes the last ``markers`` array
-(tank walls, obstacles, the fish's links, the desired path) and the whole camera track,
-and draws them in the ``tank`` frame: the image the README shows is made this way from the
-main job's recording of the lap, since this machine has no display for RViz.
+(tank walls, obstacles, the fish's links, the desired path), the whole camera track and
+every bump (``ground_truth/bumps``), and draws them in the ``tank`` frame: the image the
+README shows is made this way from the main job's recording of the lap, since this machine
+has no display for RViz.
 """
 
 import math
@@ -36,6 +37,31 @@ def read_view(bag, namespace='/aifi'):
                 t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 track.append((t, p.x, p.y, yaw))
     return markers, track
+
+
+def read_bumps(bag, namespace='/aifi'):
+    """Every bump ``bag`` recorded on ``ground_truth/bumps``, as
+    :class:`~aifi_msgs_py.readings.Bump` s in the order published; [] if it recorded none.
+    A marker that is not a bump is refused, naming the bag and the marker."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from aifi_msgs_py.readings import Bump, parse_bump_text
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    topic = f'{namespace.rstrip("/")}/ground_truth/bumps'
+    bumps = []
+    with Reader(Path(bag)) as reader:
+        wanted = [c for c in reader.connections if c.topic == topic]
+        for connection, _, raw in reader.messages(connections=wanted):
+            m = typestore.deserialize_cdr(raw, connection.msgtype)
+            try:
+                part, struck = parse_bump_text(m.text)
+            except ValueError as exc:
+                raise ValueError(f'{bag}: {topic} marker {m.id}: {exc}') from None
+            p = m.pose.position
+            bumps.append(Bump(stamp=m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                              part=part, struck=struck, x=p.x, y=p.y, depth=-p.z))
+    return bumps
 
 
 def _yaw(q):
@@ -79,6 +105,10 @@ def render(bag, path_png, namespace='/aifi', title=None, arrows_every=3.0):
                 ax.arrow(x, y, 0.12 * math.cos(yaw), 0.12 * math.sin(yaw), width=0.008,
                          color='0.2', length_includes_head=True)
                 next_arrow = t + arrows_every
+    bumps = read_bumps(bag, namespace)
+    if bumps:
+        ax.plot([b.x for b in bumps], [b.y for b in bumps], 'x', color=(0.9, 0.1, 0.1), ms=7,
+                mew=2, zorder=4, label=f'{len(bumps)} bumps (ground_truth/bumps)')
     ax.plot([], [], color=(0.1, 0.8, 0.3), label='desired path (markers)')
     ax.set_aspect('equal')
     ax.set_xlabel('x (m, frame tank)')
