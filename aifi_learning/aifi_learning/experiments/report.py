@@ -279,7 +279,7 @@ def summary_table(summary):
         total = sum(t['messages'] for t in topics.values())
         lines += ['', f'Recording of the lap: `{Path(lap["recording"]).name}/` (rosbag2, MCAP), '
                   f'{len(topics)} topics, {total} messages; `{RECORDING_VIEW}` draws its '
-                  'markers and camera track.']
+                  'markers, camera track and bumps.']
     lines += ['', 'Figures: ' + ', '.join(f'`{f}.png`' for f in FIGURES) + ' (data in the '
               'matching `.csv`).', '']
     return '\n'.join(lines)
