@@ -29,7 +29,8 @@ def lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_param
     :func:`~aifi_learning.experiments.scoring.bump_context.bump_contexts`) is read, as the bumps
     are, off the nodes composed in this process: the simulator's bump record and the
     decisions of behaviour_node's arbiter (its ``observers``), timed from the trip's start.
-    A graph in other processes would need a topic for it."""
+    A graph in other processes publishes its bumps (``ground_truth/bumps``) but not its
+    decisions with a stamp, so a recording of one gives the bumps without this context."""
     from aifi_learning.launch.composed_graph import ComposedGraph
     from aifi_learning.launch.domains import own_domain
 
