@@ -141,5 +141,5 @@ TOPIC_QOS = {
     LOCKSTEP_ANSWER: LOCKSTEP_QOS,
 }
 
-# Topics a controller (swim-pattern, behaviour, cognitive code) may subscribe to.
+# Topics no controller (swim-pattern, behaviour, cognitive code) may subscribe to: ground truth.
 CONTROLLER_FORBIDDEN_TOPICS = (GROUND_TRUTH_ODOM, GROUND_TRUTH_BUMPS)
