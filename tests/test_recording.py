@@ -251,7 +251,8 @@ def test_a_topic_that_appears_later_is_recorded(tmp_path, ros_domain_id):
     assert [m.data for _, m in messages['/late_news']] == [f'news {i}' for i in range(5)]
 
 
-def test_a_recordings_bumps_are_read_back_and_drawn_from_the_bag_alone(tmp_path, ros_domain_id):
+def test_a_recordings_bumps_are_read_back_and_drawn_from_the_bag_alone(tmp_path, ros_domain_id,
+                                                                       capfd):
     """``ground_truth/bumps`` in a bag: :func:`bag_view.read_bumps` gives the simulator's bump
     record back from the recording alone, and the top view draws them."""
     from aifi_learning.recording.bag_view import read_bumps, render
@@ -278,6 +279,18 @@ def test_a_recordings_bumps_are_read_back_and_drawn_from_the_bag_alone(tmp_path,
     assert [(round(b.stamp, 6), b.part, b.struck) for b in bumps] == \
         [(round(t, 6), part, struck) for t, part, struck in record]
     assert render(out, tmp_path / 'view.png').stat().st_size > 0
+    # aifi view: the same drawn beside the bag, and the bumps listed
+    from aifi_learning.cli import main as aifi
+    assert aifi(['view', str(out)]) == 0
+    printed = capfd.readouterr().out.splitlines()
+    assert printed[-1] == f'{len(record)} bumps of /aifi in {out}; wrote {out}_view.png'
+    assert sum(': wall' in line for line in printed[:-1]) == \
+        sum(struck == 'wall' for *_, struck in record)
+    assert (tmp_path / 'bumps_view.png').stat().st_size > 0
+    # not a bag: refused, naming it, nothing written
+    assert aifi(['view', str(tmp_path), '--out', str(tmp_path / 'x.png')]) == 2
+    assert 'not a rosbag2 directory' in capfd.readouterr().err
+    assert not (tmp_path / 'x.png').exists()
 
 
 def test_messages_still_queued_when_the_recorder_stops_are_written(tmp_path, ros_domain_id):

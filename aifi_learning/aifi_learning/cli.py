@@ -23,7 +23,7 @@ COMMAND_MODULES = (
     'aifi_learning.commands.border',        # learn-border, lap
     'aifi_learning.commands.follow_wall',   # tune-follow-wall
     'aifi_learning.commands.physics',       # physics
-    'aifi_learning.commands.tools',         # params-files, bench, gym-cma, docs
+    'aifi_learning.commands.tools',         # params-files, bench, view, gym-cma, docs
 )
 
 # Commands whose module parses its own options (listed in --help by commands.tools).

@@ -1,4 +1,5 @@
-"""``aifi params-files``, ``aifi bench`` and ``aifi gym-cma``: the tools around the graph."""
+"""``aifi params-files``, ``aifi bench``, ``aifi view`` and ``aifi gym-cma``: the tools around
+the graph."""
 
 import sys
 
@@ -26,6 +27,25 @@ def bench(args):
 
 
 
+def view(args):
+    """A recording's top view (markers, camera track, bumps) as a PNG, and its bumps listed."""
+    from pathlib import Path
+
+    from aifi_msgs_py.readings import bump_text
+    from aifi_learning.recording.bag_view import read_bumps, render
+    bag = Path(args.bag)
+    if not (bag / 'metadata.yaml').is_file():
+        raise ValueError(f'{bag} is not a rosbag2 directory (no metadata.yaml in it)')
+    out = Path(args.out) if args.out else bag.with_name(f'{bag.name}_view.png')
+    bumps = read_bumps(bag, args.namespace)
+    render(bag, out, args.namespace)
+    for b in bumps:
+        print(f'{b.stamp:9.2f} s  {bump_text(b.part, b.struck):<22} at ({b.x:.2f}, {b.y:.2f}) m, '
+              f'depth {b.depth:.2f} m')
+    print(f'{len(bumps)} bumps of {args.namespace} in {bag}; wrote {out}')
+    return 0
+
+
 def add_commands(subparsers):
     parser = add_command(subparsers, 'params-files',
                          "check (or --write) every node's --params-file YAML against its "
@@ -47,6 +67,15 @@ def add_commands(subparsers):
     parser.add_argument('--no-learning', action='store_true',
                         help='skip the in-process learning runs (Q-learning 300 trips, the '
                              'sharp-turn protocol)')
+    parser = add_command(subparsers, 'view',
+                         "a recording's top view without a display (the last markers, the "
+                         'camera track and every bump, as RViz would show them) and its bumps '
+                         'listed: aifi launch --record BAG, then aifi view BAG', view)
+    parser.add_argument('bag', metavar='BAG', help='a rosbag2 directory (aifi launch --record)')
+    parser.add_argument('--namespace', default='/aifi',
+                        help="the fish whose topics are drawn (a school's fish: /aifi0, ...)")
+    parser.add_argument('--out', default='', metavar='PNG',
+                        help='the image to write (default: BAG_view.png beside BAG)')
     # These two parse their own options (aifi_learning.cli.PASS_THROUGH); listed here for --help.
     for name, text in (('gym-cma', 'CMA-ES (the cma package) on the Gymnasium environment '
                                    'aifi/SharpTurn-v0 (aifi gym-cma --help)'),
