@@ -32,13 +32,14 @@ def view(args):
     from pathlib import Path
 
     from aifi_msgs_py.readings import bump_text
-    from aifi_learning.recording.bag_view import read_bumps, render
+    from aifi_learning.recording.bag_view import read_view, render
     bag = Path(args.bag)
     if not (bag / 'metadata.yaml').is_file():
         raise ValueError(f'{bag} is not a rosbag2 directory (no metadata.yaml in it)')
     out = Path(args.out) if args.out else bag.with_name(f'{bag.name}_view.png')
-    bumps = read_bumps(bag, args.namespace)
-    render(bag, out, args.namespace)
+    view = read_view(bag, args.namespace)
+    render(bag, out, args.namespace, view=view)
+    bumps = view[2]
     for b in bumps:
         print(f'{b.stamp:9.2f} s  {bump_text(b.part, b.struck):<22} at ({b.x:.2f}, {b.y:.2f}) m, '
               f'depth {b.depth:.2f} m')

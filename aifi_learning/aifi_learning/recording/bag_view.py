@@ -15,68 +15,75 @@ LINE_STRIP, LINE_LIST, CUBE, CYLINDER = 4, 5, 1, 3   # visualization_msgs/Marker
 
 
 def read_view(bag, namespace='/aifi'):
-    """``(markers, track)`` from ``bag``: the last MarkerArray's markers (deserialised
-    rosbags objects) and the camera track as ``[(t, x, y, yaw)]``."""
-    from rosbags.rosbag2 import Reader
+    """``(markers, track, bumps)`` from ``bag``, read in one pass: the last MarkerArray's
+    markers (deserialised rosbags objects), the camera track as ``[(t, x, y, yaw)]`` and
+    the bumps as :func:`read_bumps` gives them."""
     from rosbags.typesys import Stores, get_typestore
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    markers_topic = f'{namespace.rstrip("/")}/markers'
-    odom_topic = f'{namespace.rstrip("/")}/ground_truth/odom'
-    markers, track = None, []
-    with Reader(Path(bag)) as reader:
-        wanted = [c for c in reader.connections if c.topic in (markers_topic, odom_topic)]
-        if not any(c.topic == markers_topic for c in wanted):
-            raise ValueError(f'{bag} has no {markers_topic} messages')
-        for connection, _, raw in reader.messages(connections=wanted):
-            msg = typestore.deserialize_cdr(raw, connection.msgtype)
-            if connection.topic == markers_topic:
-                markers = msg.markers
-            else:
-                p, q = msg.pose.pose.position, msg.pose.pose.orientation
-                yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-                t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                track.append((t, p.x, p.y, yaw))
-    return markers, track
+    prefix = namespace.rstrip('/')
+    markers_topic, odom_topic = f'{prefix}/markers', f'{prefix}/ground_truth/odom'
+    markers, track, bumps = None, [], []
+    for topic, msg in _messages(bag, typestore,
+                                (markers_topic, odom_topic, f'{prefix}/ground_truth/bumps'),
+                                required=markers_topic):
+        if topic == markers_topic:
+            markers = msg.markers
+        elif topic == odom_topic:
+            p = msg.pose.pose.position
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            track.append((t, p.x, p.y, _yaw(msg.pose.pose.orientation)))
+        else:
+            bumps.append(_bump(bag, topic, msg))
+    return markers, track, bumps
 
 
 def read_bumps(bag, namespace='/aifi'):
     """Every bump ``bag`` recorded on ``ground_truth/bumps``, as
     :class:`~aifi_msgs_py.readings.Bump` s in the order published; [] if it recorded none.
     A marker that is not a bump is refused, naming the bag and the marker."""
-    from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
-
-    from aifi_msgs_py.readings import Bump, parse_bump_text
-    typestore = get_typestore(Stores.ROS2_JAZZY)
     topic = f'{namespace.rstrip("/")}/ground_truth/bumps'
-    bumps = []
+    return [_bump(bag, topic, msg) for _, msg in
+            _messages(bag, get_typestore(Stores.ROS2_JAZZY), (topic,))]
+
+
+def _messages(bag, typestore, topics, required=None):
+    """``(topic, deserialised message)`` of ``topics`` in ``bag``, in the bag's order;
+    ``ValueError`` naming the bag if it has no ``required`` topic."""
+    from rosbags.rosbag2 import Reader
     with Reader(Path(bag)) as reader:
-        wanted = [c for c in reader.connections if c.topic == topic]
+        wanted = [c for c in reader.connections if c.topic in topics]
+        if required is not None and not any(c.topic == required for c in wanted):
+            raise ValueError(f'{bag} has no {required} messages')
         for connection, _, raw in reader.messages(connections=wanted):
-            m = typestore.deserialize_cdr(raw, connection.msgtype)
-            try:
-                part, struck = parse_bump_text(m.text)
-            except ValueError as exc:
-                raise ValueError(f'{bag}: {topic} marker {m.id}: {exc}') from None
-            p = m.pose.position
-            bumps.append(Bump(stamp=m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
-                              part=part, struck=struck, x=p.x, y=p.y, depth=-p.z))
-    return bumps
+            yield connection.topic, typestore.deserialize_cdr(raw, connection.msgtype)
+
+
+def _bump(bag, topic, m):
+    from aifi_msgs_py.readings import Bump, parse_bump_text
+    try:
+        part, struck = parse_bump_text(m.text)
+    except ValueError as exc:
+        raise ValueError(f'{bag}: {topic} marker {m.id}: {exc}') from None
+    p = m.pose.position
+    return Bump(stamp=m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, part=part,
+                struck=struck, x=p.x, y=p.y, depth=-p.z)
 
 
 def _yaw(q):
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
 
 
-def render(bag, path_png, namespace='/aifi', title=None, arrows_every=3.0):
-    """Draw ``bag``'s top view to ``path_png`` (atomically); returns the path."""
+def render(bag, path_png, namespace='/aifi', title=None, arrows_every=3.0, view=None):
+    """Draw ``bag``'s top view to ``path_png`` (atomically); returns the path. ``view``: what
+    :func:`read_view` gives, if the caller has read it already."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.patches as patches
     import matplotlib.pyplot as plt
 
     from aifi_learning.plots.figures import save_figure
-    markers, track = read_view(bag, namespace)
+    markers, track, bumps = view or read_view(bag, namespace)
     fig, ax = plt.subplots(figsize=(7.5, 5.4))
     for m in markers:
         colour = (m.color.r, m.color.g, m.color.b)
@@ -105,7 +112,6 @@ def render(bag, path_png, namespace='/aifi', title=None, arrows_every=3.0):
                 ax.arrow(x, y, 0.12 * math.cos(yaw), 0.12 * math.sin(yaw), width=0.008,
                          color='0.2', length_includes_head=True)
                 next_arrow = t + arrows_every
-    bumps = read_bumps(bag, namespace)
     if bumps:
         ax.plot([b.x for b in bumps], [b.y for b in bumps], 'x', color=(0.9, 0.1, 0.1), ms=7,
                 mew=2, zorder=4, label=f'{len(bumps)} bumps (ground_truth/bumps)')
