@@ -375,16 +375,17 @@ class SimNode(Node):
         from 0); published whoever listens, since the topic keeps them for late readers."""
         sim, sent = port.bumps_of
         if sim is not self.sim:
-            sim, sent = self.sim, 0
+            sent = 0
         new = self.sim.bump_record(port.name, since=sent)
-        if new:
-            fish, poses = self.sim.fish(port.name), self.sim.link_poses(port.name)
-            for number, (t, part, struck) in enumerate(new, sent):
-                x, y = poses[part][:2]
-                port.bumps.publish(convert.bump_to_marker(
-                    readings.Bump(stamp=t, part=part, struck=struck, x=x, y=y,
-                                  depth=fish.depth), number))
-        port.bumps_of = (sim, sent + len(new))
+        if not new and sim is self.sim:
+            return   # the usual tick: nothing new, nothing to keep
+        fish, poses = self.sim.fish(port.name), self.sim.link_poses(port.name)
+        for number, (t, part, struck) in enumerate(new, sent):
+            x, y = poses[part][:2]
+            port.bumps.publish(convert.bump_to_marker(
+                readings.Bump(stamp=t, part=part, struck=struck, x=x, y=y, depth=fish.depth),
+                number))
+        port.bumps_of = (self.sim, sent + len(new))
 
     @staticmethod
     def _to_msg(port, kind, reading):

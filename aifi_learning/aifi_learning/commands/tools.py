@@ -37,9 +37,8 @@ def view(args):
     if not (bag / 'metadata.yaml').is_file():
         raise ValueError(f'{bag} is not a rosbag2 directory (no metadata.yaml in it)')
     out = Path(args.out) if args.out else bag.with_name(f'{bag.name}_view.png')
-    view = read_view(bag, args.namespace)
-    render(bag, out, args.namespace, view=view)
-    bumps = view[2]
+    markers, track, bumps = read_view(bag, args.namespace)
+    render(bag, out, args.namespace, view=(markers, track, bumps))
     for b in bumps:
         print(f'{b.stamp:9.2f} s  {bump_text(b.part, b.struck):<22} at ({b.x:.2f}, {b.y:.2f}) m, '
               f'depth {b.depth:.2f} m')
