@@ -446,13 +446,16 @@ def test_follow_wall_holds_its_distance_in_a_current_onto_the_wall_with_a_wrong_
     0.25 rad wrong (as after a corner turned by an estimate the current had bent): the swing
     bound alone (trim_rate 0) holds the fish's heading too near the wrong direction and it
     is pushed in toward the wall (measured: 0.17-0.18 m on average, seeds 2-4, against the
-    appointed 0.30); with the trim it holds the appointed distance."""
+    appointed 0.30); with the trim it holds the appointed distance. (The tank's walls not
+    known, snap_to_walls off: known, the first straight swim rounds the wrong direction
+    back onto the tank wall, tests/test_tank_walls.py.)"""
     tank = tank_from_dict({'tank': {'length': 15.0, 'width': 2.0, 'depth': 1.0},
                            'current': [0.0, -0.05]})
 
     def mean_distance(trim_rate):
         params = default_params()
-        params['follow_wall'] = dataclasses.replace(params['follow_wall'], trim_rate=trim_rate)
+        params['follow_wall'] = dataclasses.replace(params['follow_wall'], trim_rate=trim_rate,
+                                                    snap_to_walls=False)
         appointed = params['follow_wall'].appointed_distance
         fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=appointed + SHOULDER, yaw=0.0),
                              seed=2, behaviour_params=params)

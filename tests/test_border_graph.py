@@ -87,8 +87,8 @@ def _deployed_with_trace(graph):
 def test_behaviour_node_says_which_manoeuvre_the_reflex_runs(ros_domain_id):
     """``behaviour/manoeuvre`` carries the reflex's manoeuvre under way by name (``''`` for
     none) whenever it changes: the same sequence as the arbiter's own decisions, read off it
-    by an observer. From open water the fish meets a wall, turns from it, then turns at the
-    corners of the wall it follows."""
+    by an observer. From open water the fish finds a wall, then turns at the corners of the
+    wall it follows."""
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         fish, trace = _deployed_with_trace(graph)
         said = []
@@ -102,8 +102,7 @@ def test_behaviour_node_says_which_manoeuvre_the_reflex_runs(ros_domain_id):
     heard, decided = changes(said), changes([m or '' for *_, m in trace.active])
     # (the last tick's message may still be on its way when the run stops)
     assert heard == decided[:len(heard)] and len(heard) >= len(decided) - 1, (heard, decided)
-    assert {'turn from a wall met in open water', 'corner turn'} <= set(heard)
-    assert '' in heard
+    assert 'corner turn' in heard and '' in heard
 
 
 @pytest.mark.ros

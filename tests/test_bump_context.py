@@ -1,6 +1,8 @@
 """What the fish was doing at each bump (aifi_learning.experiments.scoring.bump_context) and
 the reflex's manoeuvre it is read from (AvoidObstacle.manoeuvre, Decision.manoeuvre)."""
 
+import dataclasses
+
 import pytest
 
 from aifi_behaviours import obstacle_reflex
@@ -45,15 +47,22 @@ def test_a_wall_met_in_open_water_and_a_post_lost_early_are_told_apart():
     assert reflex.manoeuvre == obstacle_reflex.NARROW_TURN
 
 
-def test_the_arbiter_hands_the_manoeuvre_on_only_while_the_reflex_has_the_tail():
-    arbiter = Arbiter()
+@pytest.mark.parametrize('snap_to_walls, manoeuvre', [
+    (False, obstacle_reflex.OPEN_WATER_TURN),   # no wall known yet
+    (True, obstacle_reflex.CORNER_TURN)])       # the wall on the right is a tank wall, known
+def test_the_arbiter_hands_the_manoeuvre_on_only_while_the_reflex_has_the_tail(
+        snap_to_walls, manoeuvre):
+    params = default_params()
+    params['follow_wall'] = dataclasses.replace(params['follow_wall'],
+                                                snap_to_walls=snap_to_walls)
+    arbiter = Arbiter(params)
     arbiter.select('follow_wall')
     arbiter.perception = _seen(0.0, 0.4, 0.0)
     assert arbiter.decide(0.0).manoeuvre is None                  # follow-wall has it
     arbiter.perception = _seen(0.1, 0.3, 0.0)
     decision = arbiter.decide(0.1)
     assert decision.tail is P.CRUISE_TURN_LEFT
-    assert decision.manoeuvre == obstacle_reflex.OPEN_WATER_TURN       # no wall known yet
+    assert decision.manoeuvre == manoeuvre
 
 
 def test_bumps_less_than_a_second_apart_are_one_episode():

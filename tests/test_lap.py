@@ -85,14 +85,14 @@ def test_the_lap_through_the_graph_is_the_in_process_lap(ros_domain_id):
 
 @pytest.mark.ros
 @pytest.mark.parametrize('tank, start, duration', [
-    ('current_along', (1.5, 1.0, -1.2, 0.5), 40.0), ('posts', (2.0, 1.25, -1.2, 0.5), 48.0)])
+    ('small', (0.7, 0.42, -2.6, 0.5), 25.0), ('posts', (2.8, 0.875, 0.6, 0.5), 22.0)])
 def test_the_lap_through_the_graph_says_what_the_fish_was_doing_at_each_bump(
         ros_domain_id, tank, start, duration):
     """The bump context (what had the tail at each bump episode, and for an obstacle when
     the fish had first seen it) is read off what the graph publishes
     (``ground_truth/bumps``, ``behaviour/decision``), timed from the trip's start: the same
-    as the in-process lap's, bump for bump. The draw in the current bumps three times,
-    under three different phases; the one past the posts strikes a post it had seen."""
+    as the in-process lap's, bump for bump. The draw in the small tank bumps under two
+    different phases; the one past the posts strikes a post it had seen."""
     from aifi_learning.ros_clients.graph_runs import lap_via_ros
     from aifi_sim.tank import MATRIX_DIR
     lap = dict(tank_file=str(MATRIX_DIR / f'{tank}.yaml'), start=start, duration=duration,

@@ -20,6 +20,7 @@ import random
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
+from aifi_behaviours.tank_walls import nearest_wall, wall_bearing
 
 
 class FollowWall:
@@ -70,6 +71,17 @@ class FollowWall:
     the loss, and within ``search_after`` s of the last sight; past that it
     swims straight on as above. (A tight turn, or no bound, pointed the fish
     into the wall it looked for: more bumps over the tank matrix.)
+
+    The wall's direction, when the tank's walls are known to run at
+    ``wall_bearing`` plus multiples of 90 deg (``snap_to_walls``), is the
+    nearest of those four to the compass at first sight, and known from then
+    on (:mod:`aifi_behaviours.tank_walls`). Otherwise the compass at first
+    sight stands for it until ``settle_time`` s of straight swimming let the
+    right IR's rate tell the course from the heading; met at an angle, or in a
+    current that crabs the fish, both are off by tens of degrees, and the
+    swing bound then holds the fish to the wrong direction (over four starts
+    and eight seeds of the tank matrix, in-process, the rounded direction
+    left about a sixth fewer runs with a bump: CHANGELOG, session 28).
     """
 
     def __init__(self):
@@ -115,8 +127,11 @@ class FollowWall:
             return self._searching(seen, p)
         self.lost_heading = None
         if self.wall is None and not self.oblique:
-            # First sight: taken as parallel until straight swimming lets the IR rate tell.
-            self.wall, self.known, self.learnt, self.since = heading, False, 0.0, now
+            # First sight: the nearest of the tank's walls, or taken as parallel until
+            # straight swimming lets the IR rate tell.
+            bearing = wall_bearing(p)
+            self.wall, self.known = nearest_wall(heading, bearing), bearing is not None
+            self.learnt, self.since = 0.0, now
         rate = seen.rate('right')
         pattern = self._steering(seen, now, now - previous, heading, rate, p)
         if pattern is not P.CRUISE_STRAIGHT:
@@ -177,11 +192,14 @@ class FollowWall:
     def _measure_wall(self, dt, heading, rate, p):
         """Straight long enough for the crab to die out and the head to weathervane onto the
         course: the heading less the course angle the right IR's ``rate`` shows is the wall's
-        direction, blended into the estimate over ``course_window``."""
+        direction, blended into the estimate over ``course_window``, and rounded to the
+        nearest of the tank's walls if they are known (a wall met at an angle, its direction
+        unknown until now; one already on a tank wall stays there)."""
         seen_wall = wrap(heading - math.asin(max(-1.0, min(1.0, rate / p.speed))))
         if self.wall is None:
             self.wall, self.oblique = seen_wall, False
         self.wall = wrap(self.wall + min(1.0, dt / p.course_window) * wrap(seen_wall - self.wall))
+        self.wall = nearest_wall(self.wall, wall_bearing(p))
         self.learnt += dt
         self.known = self.known or self.learnt >= p.course_window
 

@@ -19,6 +19,7 @@ from typing import Optional
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
+from aifi_behaviours.tank_walls import QUARTER_TURN, nearest_wall
 
 
 def avoid_obstacle(seen, p, sides=('left', 'right')):
@@ -121,6 +122,13 @@ class AvoidObstacle:
        selected behaviour has the tail at once: no slide to wait for, and a
        flat wall met near the IR's range leaves the view as soon as a post.
 
+    With the tank's walls known (``bearing``, see
+    :mod:`aifi_behaviours.tank_walls`) a wall met from open water is no
+    longer of unknown direction: the wall ahead is the tank wall nearest
+    square to the compass (within ``square_within``), and a turn left from
+    it is turned and held as at a corner, to the tank wall a quarter turn
+    round from the compass.
+
     ``course`` says afterwards which way the wall to follow runs, and
     ``oblique`` that it is unknown (for follow-wall). Very close ahead
     (``sharp_distance``) the turn is a sharp turn, which the swim-pattern
@@ -145,20 +153,24 @@ class AvoidObstacle:
     @property
     def manoeuvre(self):
         """What the reflex is doing with the tail, by name (:data:`MANOEUVRES`), or None:
-        a turn with the next wall's direction known (an inside corner; or, the fish pointing
-        more than ``same_wall_angle`` into the wall it follows, back along that wall: both
-        are :data:`CORNER_TURN`), from a wall met in open water, past a narrow obstacle
+        a turn with the next wall's direction known from the one followed (an inside corner;
+        or, the fish pointing more than ``same_wall_angle`` into the wall it follows, back
+        along that wall: both are :data:`CORNER_TURN`), from a wall met in open water (its
+        direction known or not), past a narrow obstacle
         (one lost from view early, whatever the turn began as), or the heading held after
         one."""
         if self.turn is not None:
             if self.turn.narrow:
                 return NARROW_TURN
-            return CORNER_TURN if self.turn.wall is not None else OPEN_WATER_TURN
+            known = self.turn.wall is not None and self.turn.followed is not None
+            return CORNER_TURN if known else OPEN_WATER_TURN
         return HOLD if self.hold is not None else None
 
-    def __call__(self, seen, now, p, course=None, sides=('left', 'right')):
+    def __call__(self, seen, now, p, course=None, sides=('left', 'right'), bearing=None):
         """``course``: the direction of the wall being followed, if known. ``sides``: the
-        side walls it veers off (see :func:`avoid_obstacle`)."""
+        side walls it veers off (see :func:`avoid_obstacle`). ``bearing``: the compass
+        bearing of the tank's walls, if known (:func:`~aifi_behaviours.tank_walls.
+        wall_bearing`)."""
         if self.turn is not None:
             pattern = self._turning(seen, now, p)
             if pattern is not None:
@@ -184,18 +196,33 @@ class AvoidObstacle:
         if wanted in (P.CRUISE_TURN_LEFT, P.CRUISE_TURN_RIGHT):
             side = 1.0 if wanted is P.CRUISE_TURN_LEFT else -1.0
             heading = seen.mean_yaw(p.heading_window)
-            self.turn = _Turn(wanted, side, self._next_wall(side, seen.yaw, course, p), heading,
+            self.turn = _Turn(wanted, side, self._next_wall(side, seen.yaw, course, p, bearing),
+                              heading,
                               now, course, self._wall_lost_at(seen, side, course))
             self.hold = None
         return wanted
 
     @staticmethod
-    def _next_wall(side, heading, course, p):
+    def _next_wall(side, heading, course, p, bearing=None):
         """The direction of the wall to follow once turned, if known: at an inside corner
         ``corner_angle`` round from the one followed; the one followed itself if the fish
-        points more than ``same_wall_angle`` into it (what is ahead is that wall)."""
-        if course is None or heading is None:
+        points more than ``same_wall_angle`` into it (what is ahead is that wall). With no
+        wall followed but the tank's walls known (``bearing``), a turn left goes to the tank
+        wall a quarter turn round from the compass: the wall ahead is the one nearest square
+        to it, and the turn puts it on the right, the side the task follows. Not so when the
+        compass is more than ``square_within`` off square to that wall (the wall ahead may as
+        well be the other wall of a corner: met 53 deg off, the fish took the wrong one and
+        turned to follow the wall behind it), nor for a turn right (it would put the wall on
+        the left, no wall to follow): those end as from any wall of unknown direction."""
+        if heading is None:
             return None
+        if course is None:
+            if bearing is None or side < 0:
+                return None
+            ahead = nearest_wall(heading, bearing)   # the direction square to the wall ahead
+            if abs(wrap(heading - ahead)) > p.square_within:
+                return None
+            return wrap(ahead + side * QUARTER_TURN)
         if side * wrap(heading - course) < -p.same_wall_angle:
             return course
         return wrap(course + side * p.corner_angle)

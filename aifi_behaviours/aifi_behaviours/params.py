@@ -59,6 +59,15 @@ class FollowWallParams:
     oblique_search: float = setting(
         0.8, 0.0, 3.0, 'how far right a wall met at an angle and lost again is searched for, '
         'from the heading at the loss (rad; 0: not searched, the fish swims straight on)')
+    snap_to_walls: bool = option(
+        True, "take a wall's direction as the nearest of the rectangular tank's four "
+        '(wall_bearing plus multiples of 90 deg) from first sight, instead of as the compass '
+        'at first sight and then the course measured along it, which a fish met at an angle '
+        'or crabbing in a current gets wrong (aifi_behaviours.tank_walls)')
+    wall_bearing: float = setting(
+        0.0, -math.pi, math.pi, "compass bearing of one of the tank's walls (rad): the "
+        "task's set-up, like the appointed distance (0: the compass reads 0 along the tank's "
+        'x axis, as the simulator\'s does without a compass_bias)')
     search_after: float = setting(
         6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '
         'turning toward it and swims straight on to find one (a full cruise turn takes ~10 s)')
@@ -94,6 +103,11 @@ class AvoidObstacleParams:
     corner_angle: float = setting(
         math.pi / 2, 0.0, math.pi, 'angle between the walls at an inside corner (rad; the tank '
         'is a rectangle): the direction of the next wall, from the one followed')
+    square_within: float = setting(
+        math.pi / 6, 0.0, math.pi / 4, 'with the tank\'s walls known (follow_wall.wall_bearing), '
+        'a wall met ahead from open water is the tank wall square to the compass if the compass '
+        'is within this of square to it (rad); further off it may be either wall of a corner, '
+        'and its direction is taken as unknown')
     same_wall_angle: float = setting(
         0.3, 0.0, 1.5, 'pointing this far into the wall followed, a wall ahead is that wall, '
         'not an inside corner: the turn is back along it (rad)')

@@ -27,6 +27,8 @@
       sharp_distance: 0.14
       # side IR range that pre-empts, turning away from a side wall the fish is closing in on (m) [0.02, 0.4]
       side_distance: 0.22
+      # with the tank's walls known (follow_wall.wall_bearing), a wall met ahead from open water is the tank wall square to the compass if the compass is within this of square to it (rad); further off it may be either wall of a corner, and its direction is taken as unknown [0, 0.785398]
+      square_within: 0.5235987755982988
       # side IR range under which a behaviour may not turn away from that side: the turn pivots the fish and sweeps its tail into the wall (m) [0, 0.4]
       tail_clearance: 0.25
       # how far past the direction of the wall to follow next the turn away from a wall ahead goes (rad): an overturn swims the fish off a slide toward the wall it turned from (the rotating-frame added-mass terms leave little slide: 0 bumps least, aifi wall-bumps) [0, 1]
@@ -58,12 +60,16 @@
       search_after: 6.0
       # seconds of straight swimming after a veer before the heading is taken for the course: the crab dies out and the head weathervanes back meanwhile [0, 10]
       settle_time: 2.0
+      # take a wall's direction as the nearest of the rectangular tank's four (wall_bearing plus multiples of 90 deg) from first sight, instead of as the compass at first sight and then the course measured along it, which a fish met at an angle or crabbing in a current gets wrong (aifi_behaviours.tank_walls)
+      snap_to_walls: true
       # swimming speed assumed when the right IR rate is read as the angle of the course to the wall (m/s; the cruise speed: the fish cannot measure its own) [0.05, 1]
       speed: 0.245
       # dead band around the appointed distance (m) [0, 0.15]
       tolerance: 0.025
       # how fast the swing bound's centre is trimmed while the bound stops a correction the distance error asks for (rad/s): a steady current, or a wrong estimate of the wall's direction, needs a steady heading offset the bound would forbid [0, 2]
       trim_rate: 0.4
+      # compass bearing of one of the tank's walls (rad): the task's set-up, like the appointed distance (0: the compass reads 0 along the tank's x axis, as the simulator's does without a compass_bias) [-3.14159, 3.14159]
+      wall_bearing: 0.0
       # weight of the gyro yaw rate (s/rad): turning away from the wall counts as drifting away, so the swing is caught before the tail swings in [0, 2]
       yaw_damping: 0.02
     # behaviour run before the cognitive layer chooses one

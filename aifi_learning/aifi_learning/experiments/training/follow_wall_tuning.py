@@ -95,10 +95,11 @@ from aifi_learning.experiments.worker_pool import WorkerPool
 
 # Not tuned: the set-point; the safety bounds on how steeply the fish may close on or leave
 # the wall and the compass averaging they use, and the trim of those bounds (the wall task
-# has no current to trim for); the lost-wall searches (the wall task never loses the wall).
+# has no current to trim for); the lost-wall searches (the wall task never loses the wall);
+# the tank's wall bearing (the task's set-up, not a gain).
 FIXED = ('appointed_distance', 'error_limit', 'max_swing', 'trim_rate', 'max_trim',
          'beat_window', 'course_window', 'settle_time', 'speed', 'search_after',
-         'oblique_search')
+         'oblique_search', 'wall_bearing')
 NAMES = [name for name, *_ in ranged_fields(FollowWallParams) if name not in FIXED]
 BOUNDS = [bounds for name, _, bounds, _ in ranged_fields(FollowWallParams) if name not in FIXED]
 HELD_OUT_BASE = 10 ** 12          # held-out seeds start here; learning seeds stay below it
