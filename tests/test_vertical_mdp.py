@@ -105,8 +105,8 @@ def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
     from aifi_learning.experiments.training.vertical_learning import (VERTICAL_TABLE,
                                                                       VerticalLearningConfig,
                                                                       learn_vertical)
-    # The command's 60 trips (aifi learn-vertical's default, the documented run). 40 were
-    # too few on seed 0 (CHANGELOG, session 14).
+    # The command's 100 trips (aifi learn-vertical's default, the documented run). 40 were
+    # too few on seed 0 (CHANGELOG, session 14), and 60 on session 28's behaviours.
     summary, trips, deployed, control = learn_vertical(
         VerticalLearningConfig(eval_trips=3), tmp_path)
     # keep-level alone (HOLD) strikes the ledge on each pass; the learned table passes it
@@ -114,7 +114,7 @@ def test_q_learning_of_the_submerged_obstacle_task_in_process(tmp_path):
     assert summary['deployed']['mean_strikes'] < 0.5 * summary['hold_control']['mean_strikes']
     learner, meta = load_q_table(tmp_path / VERTICAL_TABLE, expect_shape=(N_VERTICAL_STATES, 3))
     _rises_where_it_met_most_below(learner)
-    assert meta['trips'] == 60 and learner.updates == sum(len(t.rewards) for t in trips)
+    assert meta['trips'] == 100 and learner.updates == sum(len(t.rewards) for t in trips)
 
 
 def _rises_where_it_met_most_below(learner):
@@ -139,7 +139,7 @@ def _shipped_vertical_table():
 
 def test_the_shipped_vertical_table_says_how_it_was_made_and_rises_over_what_is_below():
     learner, meta = load_q_table(_shipped_vertical_table(), expect_shape=(N_VERTICAL_STATES, 3))
-    assert meta['command'] == 'aifi learn-vertical --trips 60 --seed 0'
+    assert meta['command'] == 'aifi learn-vertical --trips 100 --seed 0'
     _rises_where_it_met_most_below(learner)
 
 

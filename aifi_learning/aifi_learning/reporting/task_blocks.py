@@ -12,10 +12,10 @@ SOURCES = {
         'aifi lap-seeds --swim-from docs/results/summary.json --seeds 0 20 --out runs/lap_seeds',
         'runs/lap_seeds/lap_seeds.json'),
     'vertical_learning.json': ran(
-        'aifi learn-vertical --trips 60 --seed 0 --out runs/vertical',
+        'aifi learn-vertical --trips 100 --seed 0 --out runs/vertical',
         'runs/vertical/vertical.json'),
     'vertical_seeds.json': ran(
-        'aifi learn-vertical --trips 60 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out runs/vertical-seeds',
+        'aifi learn-vertical --trips 100 --seeds 0 1 2 3 4 5 6 7 8 9 10 11 --out runs/vertical-seeds',
         'runs/vertical-seeds/vertical_seeds.json'),
     'evaluation.json': ran(
         'aifi evaluate --via-ros --out runs/evaluation',

@@ -52,7 +52,7 @@ VERTICAL_TABLE = 'vertical_q_table.json'
 class VerticalLearningConfig:
     """The trainer's settings; the learner's are those of ``aifi learn-border``."""
 
-    trips: int = 60             # learning trips
+    trips: int = 100            # learning trips
     eval_trips: int = 5         # greedy trips of the learned table and of the control
     steps: int = 40             # decisions per trip (one a simulated second)
     seed: int = 0               # epsilon-greedy's and the simulator's
