@@ -18,16 +18,7 @@ from aifi_behaviours.perception import Perception
 from aifi_learning.harness.in_process_fish import InProcessFish
 from aifi_sim.tank import tank_from_dict
 from aifi_sim.world import FishSetup
-
-SHOULDER = 0.06  # the right IR sits this far right of the head's centre line
-
-
-def seen(front=0.4, left=0.4, right=0.4, t=0.0, yaw=0.0):
-    p = Perception()
-    for which, value in (('front', front), ('left', left), ('right', right)):
-        p.add_ir(which, t, value)
-    p.add_imu(t, yaw)
-    return p
+from behaviour_readings import SHOULDER, seen
 
 
 def test_avoid_obstacle_turns_away_and_is_silent_in_open_water():

@@ -11,21 +11,11 @@ from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 from aifi_behaviours import behaviours, obstacle_reflex
 from aifi_behaviours.arbiter import default_params
-from aifi_behaviours.perception import Perception
 from aifi_behaviours.tank_walls import nearest_wall, wall_bearing
 from aifi_learning.harness.in_process_fish import InProcessFish
 from aifi_sim.tank import tank_from_dict
 from aifi_sim.world import FishSetup
-
-SHOULDER = 0.06  # the right IR sits this far right of the head's centre line
-
-
-def seen(front=0.4, left=0.4, right=0.4, t=0.0, yaw=0.0):
-    p = Perception()
-    for which, value in (('front', front), ('left', left), ('right', right)):
-        p.add_ir(which, t, value)
-    p.add_imu(t, yaw)
-    return p
+from behaviour_readings import SHOULDER, seen
 
 
 def same_direction(a, b):
