@@ -81,7 +81,7 @@ class FollowWall:
     current that crabs the fish, both are off by tens of degrees, and the
     swing bound then holds the fish to the wrong direction (over four starts
     and eight seeds of the tank matrix, in-process, the rounded direction
-    left about a sixth fewer runs with a bump: CHANGELOG, session 28).
+    left about a seventh fewer runs with a bump: CHANGELOG, session 28).
     """
 
     def __init__(self):

@@ -5,9 +5,10 @@ The task's tank is a rectangle (chapter 6.5.2's "tank walls"; the reflex's
 plus multiples of 90 deg. A wall's direction taken from the compass alone is
 off by whatever angle the fish met it at, or crabs at in a current; rounded to
 the nearest of the four it is exact, as long as the fish met it within 45 deg
-of its run. The bearing is set by whoever sets the task up, as the appointed
-distance is (``follow_wall.wall_bearing``), since the fish cannot measure it
-better than it knows it: the compass does not say which way the fish is going.
+of its run. The bearing is the task's set-up, as the appointed distance is
+(``follow_wall.wall_bearing``; not the chapter's, which does not say how its
+follow-wall knows the wall's direction): the fish cannot measure it, since
+its compass gives its heading, not the direction it goes.
 """
 
 import math
