@@ -79,9 +79,8 @@ class FollowWall:
     sight stands for it until ``settle_time`` s of straight swimming let the
     right IR's rate tell the course from the heading; met at an angle, or in a
     current that crabs the fish, both are off by tens of degrees, and the
-    swing bound then holds the fish to the wrong direction (over four starts
-    and eight seeds of the tank matrix, in-process, the rounded direction
-    left about a seventh fewer runs with a bump: CHANGELOG, session 28).
+    swing bound then holds the fish to the wrong direction (what the rounded
+    direction changed over the tank matrix: CHANGELOG, session 28).
     """
 
     def __init__(self):
