@@ -50,3 +50,16 @@ def test_the_error_counts_distance_and_heading_against_the_nearest_side():
     # Clockwise (wall on the left) is all heading error.
     assert desired_path_error(sample(0, 1.5, 0.31, math.pi), tank, 0.31)[1] == \
         pytest.approx(math.pi)
+
+
+def test_a_lap_time_is_at_the_clock_s_resolution_whichever_way_the_stamps_came():
+    """In-process camera stamps are float sums of ticks, the graph's whole nanoseconds: the
+    same lap must time the same (a float sum's 24.799999999999997 against 24.8)."""
+    tank = Tank()
+    summed = lap_track(tank, 0.31, step=0.02, speed=0.2)
+    summed += [sample(summed[-1].stamp + 0.1, 0.31, 0.31, 0.0),
+               sample(summed[-1].stamp + 0.2, 0.35, 0.31, 0.0)]
+    stamped = [sample(round(o.stamp, 9), o.x, o.y, o.yaw) for o in summed]
+    assert any(o.stamp != p.stamp for o, p in zip(summed, stamped))   # the sums are inexact
+    assert border_lap(summed, tank) == border_lap(stamped, tank) is not None
+    assert border_lap(summed, tank) == round(border_lap(summed, tank), 9)

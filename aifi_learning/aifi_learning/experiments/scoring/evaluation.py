@@ -8,6 +8,7 @@ the fact, and nothing in it feeds a controller.
 import math
 
 from aifi_msgs_py.angles import wrap
+from aifi_msgs_py.sim_time import at_clock_resolution
 
 
 def border_lap(track, tank, since=None, near=0.5):
@@ -15,7 +16,9 @@ def border_lap(track, tank, since=None, near=0.5):
 
     A lap is complete when, since ``since``, the heading has turned a full
     circle counter-clockwise (the wall on the right) and the fish has been
-    within ``near`` metres of each of the four walls in turn.
+    within ``near`` metres of each of the four walls in turn. The time is at the clock's
+    resolution: the graph's camera stamps are whole nanoseconds, the in-process ones float
+    sums of ticks, and the same lap must come out the same either way.
     """
     samples = [o for o in track if since is None or o.stamp >= since]
     if len(samples) < 2:
@@ -31,7 +34,7 @@ def border_lap(track, tank, since=None, near=0.5):
             if distance < near:
                 visited.add(wall)
         if turned >= 2 * math.pi and len(visited) == 4:
-            return o.stamp - t0
+            return at_clock_resolution(o.stamp - t0)
     return None
 
 
