@@ -25,6 +25,7 @@ import statistics
 
 from aifi_behaviours.obstacle_reflex import MANOEUVRES
 from aifi_msgs_py.enums import Behaviour, SwimPattern
+from aifi_msgs_py.sim_time import at_clock_resolution
 from aifi_sim.sensors import SIGHT_MEMORY
 from aifi_learning.markdown import _table
 
@@ -102,7 +103,7 @@ def bump_contexts(bump_log, decisions):
     for t, shape, struck, bump in episodes([(b.stamp, b.part, b.struck, b) for b in bump_log]):
         # At the clock's resolution (ns): through the graph a bump's time comes off its
         # marker's stamp, in-process off the simulator's float sum of ticks.
-        context = {'t': round(t, 9), 'part': 'head' if shape == 0 else 'tail',
+        context = {'t': at_clock_resolution(t), 'part': 'head' if shape == 0 else 'tail',
                    'struck': struck, 'phase': phase_at(t, decisions, times)}
         if struck == 'obstacle' and bump.what is not None:
             context['seen_s'] = bump.saw_s

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import List, Optional
 
 from aifi_msgs_py.angles import wrap
+from aifi_msgs_py.sim_time import at_clock_resolution
 
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.scoring.evaluation import border_lap
@@ -172,7 +173,7 @@ def _contact_key(name, contact):
     of the two fish's records ``contact`` (fish ``name``'s) comes from. The time at the
     clock's resolution (ns): through the graph it comes off the bump marker's stamp,
     in-process off the simulator's float sum of ticks."""
-    c, t = contact, round(contact.time, 9)
+    c, t = contact, at_clock_resolution(contact.time)
     return ((t, name, c.other, c.part, c.other_part) if name < c.other
             else (t, c.other, name, c.other_part, c.part))
 
