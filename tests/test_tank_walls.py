@@ -11,8 +11,9 @@ from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
 from aifi_behaviours import behaviours, obstacle_reflex
 from aifi_behaviours.arbiter import default_params
-from aifi_behaviours.tank_walls import nearest_wall, wall_bearing
+from aifi_behaviours.tank_walls import TankBearing, nearest_wall, wall_bearing
 from aifi_learning.harness.in_process_fish import InProcessFish
+from aifi_sim.config import SensorConfig
 from aifi_sim.tank import tank_from_dict
 from aifi_sim.world import FishSetup
 from behaviour_readings import SHOULDER, seen
@@ -111,3 +112,51 @@ def test_a_wall_met_far_off_square_or_turned_from_to_the_right_stays_of_unknown_
     reflex(seen(yaw=yaw, **ranges), 0.0, p, bearing=0.0)
     assert reflex.turn is not None and reflex.turn.wall is None
     assert reflex.manoeuvre == obstacle_reflex.OPEN_WATER_TURN
+
+
+def test_the_trim_moves_into_the_bearing_at_dt_over_the_window_and_not_when_switched_off():
+    p = dataclasses.replace(default_params()['follow_wall'], wall_bearing=0.1, bearing_window=10.0)
+    bearing = TankBearing()
+    assert bearing(p) == 0.1
+    moved = bearing.transfer(0.2, 0.5, p)
+    assert moved == pytest.approx(0.01) and bearing(p) == pytest.approx(0.11)
+    assert bearing.transfer(0.2, 30.0, p) == pytest.approx(0.2)   # at most all of it
+    for off in (dataclasses.replace(p, bearing_window=0.0),
+                dataclasses.replace(p, snap_to_walls=False)):
+        fresh = TankBearing()
+        assert fresh.transfer(0.2, 0.5, off) == 0.0 and fresh.correction == 0.0
+    assert TankBearing()(dataclasses.replace(p, snap_to_walls=False)) is None
+
+
+def test_follow_wall_keeps_the_bounds_centre_while_its_trim_moves_into_the_bearing():
+    p = default_params()['follow_wall']
+    follow = behaviours.FollowWall()
+    follow(seen(right=p.appointed_distance, yaw=0.0), 0.0, p)
+    follow.trim = 0.3
+    follow(seen(right=p.appointed_distance, t=0.1, yaw=0.0), 0.1, p)
+    moved = follow.bearing.correction
+    assert moved == pytest.approx(0.3 * 0.1 / p.bearing_window)
+    assert same_direction(follow.wall + follow.trim, 0.3)
+    assert same_direction(follow.wall, moved)
+
+
+def _bearing_after(seconds, bearing_window):
+    """A fish following a long wall with its compass 0.3 rad off (the wall reads 0.3): the
+    tank's bearing follow-wall holds after ``seconds``, and the bumps."""
+    tank = tank_from_dict({'tank': {'length': 12.0, 'width': 3.0, 'depth': 1.0}})
+    params = default_params()
+    params['follow_wall'] = dataclasses.replace(params['follow_wall'],
+                                                bearing_window=bearing_window)
+    fish = InProcessFish(tank=tank, start=FishSetup(x=0.5, y=0.45, yaw=0.0), seed=1,
+                         behaviour_params=params, sensor_config=SensorConfig(compass_bias=0.3))
+    fish.select('follow_wall')
+    fish.run(seconds)
+    return fish.arbiter.follow.bearing(params['follow_wall']), fish.sim.bumps()
+
+
+def test_a_compass_bias_is_learned_from_the_wall_followed():
+    """wall_bearing 0 with the compass 0.3 rad off: in 30 s along the wall the bearing comes
+    within 0.05 rad of 0.3 (measured: 0.289, seed 1); taken as exact it stays at 0."""
+    learned, bumps = _bearing_after(30.0, 10.0)
+    assert bumps == 0 and abs(learned - 0.3) < 0.05, learned
+    assert _bearing_after(30.0, 0.0)[0] == 0.0

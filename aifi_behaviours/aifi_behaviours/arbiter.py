@@ -40,7 +40,6 @@ from aifi_msgs_py.sim_time import at_clock_resolution
 from aifi_behaviours import behaviours, obstacle_reflex
 from aifi_behaviours.params import PARAMETER_GROUPS
 from aifi_behaviours.perception import Perception
-from aifi_behaviours.tank_walls import wall_bearing
 
 
 def default_params():
@@ -105,7 +104,7 @@ class Arbiter:
                             course=self.follow.following(seen, now, p['follow_wall'])
                             if following else None,
                             sides=('left',) if following else ('left', 'right'),
-                            bearing=wall_bearing(p['follow_wall']))
+                            bearing=self.follow.bearing(p['follow_wall']))
         if reflex is not None:
             return Decision(reflex, vertical, B.AVOID_OBSTACLE, manoeuvre=self.avoid.manoeuvre)
         selected = self.selected

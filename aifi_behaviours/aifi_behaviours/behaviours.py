@@ -20,7 +20,7 @@ import random
 
 from aifi_msgs_py.angles import wrap
 from aifi_msgs_py.enums import SwimPattern as P
-from aifi_behaviours.tank_walls import nearest_wall, wall_bearing
+from aifi_behaviours.tank_walls import TankBearing, nearest_wall
 
 
 class FollowWall:
@@ -75,7 +75,10 @@ class FollowWall:
     The wall's direction, when the tank's walls are known to run at
     ``wall_bearing`` plus multiples of 90 deg (``snap_to_walls``), is the
     nearest of those four to the compass at first sight, and known from then
-    on (:mod:`aifi_behaviours.tank_walls`). Otherwise the compass at first
+    on (:mod:`aifi_behaviours.tank_walls`); the trim a known wall needs moves,
+    a little each tick, into the bearing, so that a compass bias is learned
+    (``bearing_window``, :class:`~aifi_behaviours.tank_walls.TankBearing`).
+    Otherwise the compass at first
     sight stands for it until ``settle_time`` s of straight swimming let the
     right IR's rate tell the course from the heading; met at an angle, or in a
     current that crabs the fish, both are off by tens of degrees, and the
@@ -93,6 +96,7 @@ class FollowWall:
         self.oblique = False         # the wall was met at an angle: its direction unknown
         self.trim = 0.0              # the swing bound's centre, from the wall's direction (rad)
         self.lost_heading = None     # compass when a wall met at an angle was lost (rad)
+        self.bearing = TankBearing()   # the tank's walls by the compass, as the walls teach
 
     def following(self, seen, now, p):
         """The direction of the wall being followed, if the fish has been following it
@@ -128,7 +132,7 @@ class FollowWall:
         if self.wall is None and not self.oblique:
             # First sight: the nearest of the tank's walls, or taken as parallel until
             # straight swimming lets the IR rate tell.
-            bearing = wall_bearing(p)
+            bearing = self.bearing(p)
             self.wall, self.known = nearest_wall(heading, bearing), bearing is not None
             self.learnt, self.since = 0.0, now
         rate = seen.rate('right')
@@ -177,6 +181,11 @@ class FollowWall:
             swung = wrap(heading - seen.mean_yaw(p.course_window))
         else:
             swung = 0.0
+        if self.wall is not None and self.known:
+            # The trim on a known wall is how far the bearing is off (and a current's crab):
+            # the next walls start from it (TankBearing), the bound's centre stays put.
+            moved = self.bearing.transfer(self.trim, dt, p)
+            self.wall, self.trim = wrap(self.wall + moved), self.trim - moved
         swung -= self.trim
         if u > p.gain * p.tolerance:
             if swung > -p.max_swing:
@@ -198,7 +207,7 @@ class FollowWall:
         if self.wall is None:
             self.wall, self.oblique = seen_wall, False
         self.wall = wrap(self.wall + min(1.0, dt / p.course_window) * wrap(seen_wall - self.wall))
-        self.wall = nearest_wall(self.wall, wall_bearing(p))
+        self.wall = nearest_wall(self.wall, self.bearing(p))
         self.learnt += dt
         self.known = self.known or self.learnt >= p.course_window
 

@@ -32,6 +32,9 @@ SOURCES = {
     'evaluation_module_ir.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor ir_field_of_view=0.61 --out runs/evaluation-module-ir',
         'runs/evaluation-module-ir/evaluation.json'),
+    'evaluation_compass_bias.json': ran(
+        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor compass_bias=0.3 --out runs/evaluation-compass-bias',
+        'runs/evaluation-compass-bias/evaluation.json'),
     'evaluation_learned_turn.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --swim-from docs/results/summary.json --out runs/evaluation-learned-turn',
         'runs/evaluation-learned-turn/evaluation.json'),
@@ -154,6 +157,12 @@ def block_tank_matrix_module_ir(results):
     return _matrix_over_seeds(results, 'evaluation_module_ir.json')
 
 
+def block_tank_matrix_compass_bias(results):
+    """The same, every fish's compass 0.3 rad off, which follow_wall.wall_bearing (0) does not
+    know: what the bearing the walls teach (TankBearing) leaves of the bias."""
+    return _matrix_over_seeds(results, 'evaluation_compass_bias.json')
+
+
 def block_tank_matrix_learned_turn(results):
     """The same, every fish swimming the main job's learned sharp turn instead of the
     hand-tuned one (the reflex must work "whatever angle the learned turn reaches")."""
@@ -251,5 +260,6 @@ BLOCKS = {'lap-seeds': block_lap_seeds, 'vertical-learning': block_vertical_lear
           'tank-matrix-seeds': block_tank_matrix_seeds, 'school-seeds': block_school_seeds,
           'tank-matrix-wide-ir': block_tank_matrix_wide_ir, 'school-wide-ir': block_school_wide_ir,
           'tank-matrix-module-ir': block_tank_matrix_module_ir,
+          'tank-matrix-compass-bias': block_tank_matrix_compass_bias,
           'tank-matrix-learned-turn': block_tank_matrix_learned_turn,
           'school-levels': block_school_levels, 'school-levels-seeds': block_school_levels_seeds}
