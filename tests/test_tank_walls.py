@@ -115,6 +115,7 @@ def test_a_wall_met_far_off_square_or_turned_from_to_the_right_stays_of_unknown_
 
 
 def test_the_trim_moves_into_the_bearing_at_dt_over_the_window_and_not_when_switched_off():
+    assert default_params()['follow_wall'].bearing_window == 0.0   # off unless asked for
     p = dataclasses.replace(default_params()['follow_wall'], wall_bearing=0.1, bearing_window=10.0)
     bearing = TankBearing()
     assert bearing(p) == 0.1
@@ -129,7 +130,7 @@ def test_the_trim_moves_into_the_bearing_at_dt_over_the_window_and_not_when_swit
 
 
 def test_follow_wall_keeps_the_bounds_centre_while_its_trim_moves_into_the_bearing():
-    p = default_params()['follow_wall']
+    p = dataclasses.replace(default_params()['follow_wall'], bearing_window=10.0)
     follow = behaviours.FollowWall()
     follow(seen(right=p.appointed_distance, yaw=0.0), 0.0, p)
     follow.trim = 0.3

@@ -75,9 +75,10 @@ class FollowWall:
     The wall's direction, when the tank's walls are known to run at
     ``wall_bearing`` plus multiples of 90 deg (``snap_to_walls``), is the
     nearest of those four to the compass at first sight, and known from then
-    on (:mod:`aifi_behaviours.tank_walls`); the trim a known wall needs moves,
-    a little each tick, into the bearing, so that a compass bias is learned
-    (``bearing_window``, :class:`~aifi_behaviours.tank_walls.TankBearing`).
+    on (:mod:`aifi_behaviours.tank_walls`). With ``bearing_window`` set, the
+    trim a known wall needs moves, a little each tick, into the bearing, so
+    that a compass bias is learned
+    (:class:`~aifi_behaviours.tank_walls.TankBearing`).
     Otherwise the compass at first
     sight stands for it until ``settle_time`` s of straight swimming let the
     right IR's rate tell the course from the heading; met at an angle, or in a

@@ -67,14 +67,14 @@ class FollowWallParams:
     wall_bearing: float = setting(
         0.0, -math.pi, math.pi, "compass bearing of one of the tank's walls (rad): the "
         "task's set-up, like the appointed distance (0: the compass reads 0 along the tank's "
-        'x axis, as the simulator\'s does without a compass_bias); corrected as the walls are '
-        'followed (bearing_window)')
+        'x axis, as the simulator\'s does without a compass_bias); with bearing_window, '
+        'corrected as the walls are followed')
     bearing_window: float = setting(
-        10.0, 0.0, 600.0, "time constant of the correction to wall_bearing that the walls "
-        'followed teach (s of following): the swing bound\'s trim moves into it at this rate, '
-        'so a compass bias is learned, while a current\'s crab, whose sign changes from a wall '
-        'to the opposite one, averages out (0: wall_bearing taken as exact; '
-        'aifi_behaviours.tank_walls.TankBearing)')
+        0.0, 0.0, 600.0, "time constant of the correction to wall_bearing that the walls "
+        'followed teach (s of following; 0, the default: wall_bearing taken as exact): the '
+        'swing bound\'s trim moves into it at this rate, so a compass bias is learned, while a '
+        'current\'s crab, whose sign changes from a wall to the opposite one, averages out. '
+        'For a compass whose bias is not known: 10 (aifi_behaviours.tank_walls.TankBearing)')
     search_after: float = setting(
         6.0, 0.5, 60.0, 'seconds without the wall on the right after which follow-wall stops '
         'turning toward it and swims straight on to find one (a full cruise turn takes ~10 s)')

@@ -40,8 +40,8 @@
     follow_wall:
       # distance kept between the right IR and the wall (m) [0.08, 0.35]
       appointed_distance: 0.3
-      # time constant of the correction to wall_bearing that the walls followed teach (s of following): the swing bound's trim moves into it at this rate, so a compass bias is learned, while a current's crab, whose sign changes from a wall to the opposite one, averages out (0: wall_bearing taken as exact; aifi_behaviours.tank_walls.TankBearing) [0, 600]
-      bearing_window: 10.0
+      # time constant of the correction to wall_bearing that the walls followed teach (s of following; 0, the default: wall_bearing taken as exact): the swing bound's trim moves into it at this rate, so a compass bias is learned, while a current's crab, whose sign changes from a wall to the opposite one, averages out. For a compass whose bias is not known: 10 (aifi_behaviours.tank_walls.TankBearing) [0, 600]
+      bearing_window: 0.0
       # compass readings averaged for the heading (s): one tail beat, which swings the head a few degrees [0.1, 5]
       beat_window: 1.25
       # compass readings averaged for the recent course, and the time constant of the estimate of the wall's direction (s) [1, 20]
@@ -70,7 +70,7 @@
       tolerance: 0.025
       # how fast the swing bound's centre is trimmed while the bound stops a correction the distance error asks for (rad/s): a steady current, or a wrong estimate of the wall's direction, needs a steady heading offset the bound would forbid [0, 2]
       trim_rate: 0.4
-      # compass bearing of one of the tank's walls (rad): the task's set-up, like the appointed distance (0: the compass reads 0 along the tank's x axis, as the simulator's does without a compass_bias); corrected as the walls are followed (bearing_window) [-3.14159, 3.14159]
+      # compass bearing of one of the tank's walls (rad): the task's set-up, like the appointed distance (0: the compass reads 0 along the tank's x axis, as the simulator's does without a compass_bias); with bearing_window, corrected as the walls are followed [-3.14159, 3.14159]
       wall_bearing: 0.0
       # weight of the gyro yaw rate (s/rad): turning away from the wall counts as drifting away, so the swing is caught before the tail swings in [0, 2]
       yaw_damping: 0.02
