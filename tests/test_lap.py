@@ -123,6 +123,33 @@ def test_a_laps_sensor_settings_reach_the_simulator_on_both_paths(ros_domain_id)
                for a, b in zip(graph.track, in_process.track)) < 1e-9
 
 
+@pytest.mark.ros
+def test_a_laps_behaviour_settings_reach_the_behaviour_layer_on_both_paths(ros_domain_id):
+    """``behaviour`` (``aifi evaluate --behaviour``) sets behaviour_node's parameters
+    in-process and through the graph alike: with the compass 0.3 rad off, the bearing the
+    walls teach (``follow_wall.bearing_window``) changes the lap the same way on both."""
+    from aifi_learning.ros_clients.graph_runs import lap_via_ros
+    biased = {'compass_bias': 0.3}
+    taught = {'follow_wall.bearing_window': 10.0}
+    default = run_lap(duration=30.0, sensors=biased)
+    in_process = run_lap(duration=30.0, sensors=biased, behaviour=taught)
+    graph = run_lap(duration=30.0, sensors=biased, behaviour=taught, graph_lap=lap_via_ros,
+                    domain_id=ros_domain_id)
+    assert max(abs(a.x - b.x) + abs(a.y - b.y)
+               for a, b in zip(default.track, in_process.track)) > 0.01
+    assert graph.states == in_process.states
+    assert max(max(abs(a.x - b.x), abs(a.y - b.y))
+               for a, b in zip(graph.track, in_process.track)) < 1e-9
+
+
+def test_a_lap_refuses_a_behaviour_setting_naming_it():
+    for bad, named in (({'follow_wall.bearing_window': -1.0}, 'bearing_window'),
+                       ({'follow_wall.nope': 1.0}, 'nope'), ({'gain': 1.0}, 'gain'),
+                       ({'keep_level.desired_depth': 0.4}, 'desired_depth')):
+        with pytest.raises(ValueError, match=named):
+            run_lap(duration=1.0, behaviour=bad)
+
+
 def test_a_lap_refuses_a_sensor_setting_out_of_range_naming_it():
     for bad in ({'ir_field_of_view': 3.0}, {'ir_field_of_view': float('nan')}, {'no_such': 1}):
         with pytest.raises((ValueError, TypeError), match='ir_field_of_view|no_such'):

@@ -141,6 +141,33 @@ def test_evaluate_records_its_sensor_settings_and_refuses_bad_ones_naming_them(t
     assert summary['sensors'] == {'ir_field_of_view': 0.6}
 
 
+def test_evaluate_records_its_behaviour_settings_and_refuses_bad_ones_naming_them(tmp_path):
+    """``--behaviour group.name=value``: recorded and named in the table; a bad one (unknown,
+    out of range, not a number, the task's appointed distance, or with a school) refused by
+    name before anything runs."""
+    folder = _one_tank(tmp_path, 'small')
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '0.2',
+                     '--behaviour', 'follow_wall.bearing_window=10',
+                     '--behaviour', 'avoid_obstacle.settle_time=1')
+    assert done.returncode in (0, 1), done.stderr
+    summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
+    assert summary['behaviour'] == {'follow_wall.bearing_window': 10.0,
+                                    'avoid_obstacle.settle_time': 1.0}
+    assert "behaviour_node's `follow_wall.bearing_window` = 10" in done.stdout
+    (tmp_path / 'out' / 'evaluation.json').unlink()
+    for bad, named in (('follow_wall.bearing_window=-1', 'bearing_window'),
+                       ('follow_wall.nope=1', 'nope'), ('nope.gain=1', 'nope.gain'),
+                       ('follow_wall.gain=x', 'gain'),
+                       ('follow_wall.appointed_distance=0.3', 'appointed_distance')):
+        done = _evaluate(tmp_path, '--tanks', str(folder), '--behaviour', bad)
+        assert done.returncode != 0 and named in done.stderr, done.stderr
+        assert not (tmp_path / 'out' / 'evaluation.json').exists()
+    done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '5',
+                     '--behaviour', 'follow_wall.bearing_window=10')
+    assert done.returncode != 0 and '--behaviour' in done.stderr
+    assert not (tmp_path / 'out' / 'school.json').exists()
+
+
 LEARNED_TURN = {'sharp_turn.bend_duration': 1.2, 'sharp_turn.return_duration': 0.3}
 
 

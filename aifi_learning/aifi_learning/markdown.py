@@ -28,11 +28,17 @@ def _table(header, rows):
 
 def settings_changed(summary):
     """' with the simulator's `name` = value, ...' for a result's changed sensor settings
-    (its ``sensors``), ' with the learned sharp turn of `summary.json`' for a swim pattern
-    taken from a main job (its ``swim_from``), both joined by 'and'; nothing for neither."""
+    (its ``sensors``), ' with behaviour_node's `group.name` = value, ...' for its changed
+    behaviour settings (its ``behaviour``), ' with the learned sharp turn of
+    `summary.json`' for a swim pattern taken from a main job (its ``swim_from``), joined by
+    'and'; nothing for none."""
     sensors = summary.get('sensors') or {}
+    behaviour = summary.get('behaviour') or {}
     parts = ['the simulator\'s ' + ', '.join(f'`{k}` = {v:g}' for k, v in sensors.items())] \
         if sensors else []
+    if behaviour:
+        parts.append('behaviour_node\'s ' + ', '.join(f'`{k}` = {v:g}'
+                                                      for k, v in behaviour.items()))
     if summary.get('swim_from'):
         parts.append(f'the learned sharp turn of `{summary["swim_from"]}`')
     return ' with ' + ' and '.join(parts) if parts else ''

@@ -170,26 +170,51 @@ def evaluate(args):
     from aifi_sim.config import SensorConfig
     from aifi_learning.experiments.scoring.lap import learned_turn
     sensors = config_overrides(SensorConfig, args.sensor, '--sensor')
+    behaviour = _behaviour_overrides(args.behaviour)
     turn = learned_turn(args.swim_from) if args.swim_from else {}   # refused here if bad
     if args.via_ros:
         from aifi_learning.launch.domains import check_side_by_side
         check_side_by_side(args.workers)
     if args.fish > 1:
+        if behaviour:
+            raise ValueError('--behaviour is for one fish a run; a school (--fish N) runs '
+                             "behaviour_node's own settings")
         return _evaluate_school(args, sensors, turn)
     if args.levels:
         raise ValueError('--levels gives each of several fish a depth level of its own; it '
                          'needs --fish N > 1')
     runs = run(args.tanks or None, args.q_table or None, args.starts,
                graph_lap=_graph_lap(args), laps=args.laps, sensors=sensors,
-               swim_parameters=turn, seeds=args.seeds or [args.seed], workers=args.workers)
+               swim_parameters=turn, seeds=args.seeds or [args.seed], workers=args.workers,
+               behaviour=behaviour)
     command = 'aifi ' + ' '.join(shlex.quote(a) for a in sys.argv[1:]) \
         if sys.argv[1:2] == ['evaluate'] else 'aifi evaluate'
     summary, png = write_evaluation(runs, args.out, args.tanks or None,
                                     'ros' if args.via_ros else 'in-process', command, sensors,
-                                    args.swim_from or None, turn)
+                                    args.swim_from or None, turn, behaviour)
     print('\n'.join(table(summary)))
     print(f'wrote evaluation.json, evaluation.csv, evaluation.md and {png.name} in {args.out}')
     return 0 if summary['passed'] == summary['total'] else 1
+
+
+def _behaviour_overrides(texts):
+    """``--behaviour group.name=value`` texts as ``{'group.name': value}``, each checked as
+    ``--sensor`` is (:func:`~aifi_learning.commands.config_overrides`, by its group's
+    class) and as the lap takes them (:func:`~aifi_learning.experiments.scoring.lap.
+    behaviour_settings`), before anything runs; a ``ValueError`` naming what was wrong."""
+    from aifi_behaviours.params import PARAMETER_GROUPS
+    from aifi_learning.experiments.scoring.lap import behaviour_settings
+    out = {}
+    for text in texts:
+        key, sep, value = text.partition('=')
+        group, _, name = key.partition('.')
+        if not sep or group not in PARAMETER_GROUPS:
+            raise ValueError(f'a --behaviour override is group.name=value with a group of '
+                             f'{", ".join(PARAMETER_GROUPS)}, not {text!r}')
+        for field, number in config_overrides(PARAMETER_GROUPS[group], [f'{name}={value}'],
+                                              '--behaviour').items():
+            out[f'{group}.{field}'] = number
+    return behaviour_settings(out)[1]
 
 
 def learning_criterion(args):
@@ -303,6 +328,11 @@ def _add_evaluate(subparsers):
                     help="a simulator sensor setting for every run (sim_node's sensors.NAME), "
                          'e.g. ir_field_of_view=0.9 to ask how much the IR cone decides; '
                          'repeatable (default: none, the simulator\'s own)')
+    ev.add_argument('--behaviour', action='append', default=[], metavar='GROUP.NAME=VALUE',
+                    help="a behaviour_node coordination parameter for every run of one fish, "
+                         'e.g. follow_wall.bearing_window=10 with --sensor compass_bias=0.3; '
+                         "repeatable (default: none, behaviour_node's own; not the task's "
+                         'appointed distance or depth, which planner_node sets)')
     add_swim_from_option(ev, who='every fish swims')
     ev.add_argument('--workers', type=positive_whole_number, default=1,
                     help='runs (or schools) on this many processes, the same runs run for '

@@ -35,6 +35,12 @@ SOURCES = {
     'evaluation_compass_bias.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor compass_bias=0.3 --out runs/evaluation-compass-bias',
         'runs/evaluation-compass-bias/evaluation.json'),
+    'evaluation_compass_bias_taught.json': ran(
+        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --sensor compass_bias=0.3 --behaviour follow_wall.bearing_window=10 --out runs/evaluation-compass-bias-taught',
+        'runs/evaluation-compass-bias-taught/evaluation.json'),
+    'evaluation_bearing_taught.json': ran(
+        'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --behaviour follow_wall.bearing_window=10 --out runs/evaluation-bearing-taught',
+        'runs/evaluation-bearing-taught/evaluation.json'),
     'evaluation_learned_turn.json': ran(
         'aifi evaluate --seeds 1 2 3 4 5 6 7 8 --starts 4 --swim-from docs/results/summary.json --out runs/evaluation-learned-turn',
         'runs/evaluation-learned-turn/evaluation.json'),
@@ -159,8 +165,20 @@ def block_tank_matrix_module_ir(results):
 
 def block_tank_matrix_compass_bias(results):
     """The same, every fish's compass 0.3 rad off, which follow_wall.wall_bearing (0) does not
-    know: what the bearing the walls teach (TankBearing) leaves of the bias."""
+    know: what the bias costs with the bearing taken as exact (the default)."""
     return _matrix_over_seeds(results, 'evaluation_compass_bias.json')
+
+
+def block_tank_matrix_compass_bias_taught(results):
+    """The same bias, the bearing taught by the walls (follow_wall.bearing_window 10,
+    TankBearing): what it leaves of the bias."""
+    return _matrix_over_seeds(results, 'evaluation_compass_bias_taught.json')
+
+
+def block_tank_matrix_bearing_taught(results):
+    """A true compass, the bearing taught by the walls all the same: what teaching costs
+    where there is nothing to learn (a current's crab still moves the bearing)."""
+    return _matrix_over_seeds(results, 'evaluation_bearing_taught.json')
 
 
 def block_tank_matrix_learned_turn(results):
@@ -261,5 +279,7 @@ BLOCKS = {'lap-seeds': block_lap_seeds, 'vertical-learning': block_vertical_lear
           'tank-matrix-wide-ir': block_tank_matrix_wide_ir, 'school-wide-ir': block_school_wide_ir,
           'tank-matrix-module-ir': block_tank_matrix_module_ir,
           'tank-matrix-compass-bias': block_tank_matrix_compass_bias,
+          'tank-matrix-compass-bias-taught': block_tank_matrix_compass_bias_taught,
+          'tank-matrix-bearing-taught': block_tank_matrix_bearing_taught,
           'tank-matrix-learned-turn': block_tank_matrix_learned_turn,
           'school-levels': block_school_levels, 'school-levels-seeds': block_school_levels_seeds}

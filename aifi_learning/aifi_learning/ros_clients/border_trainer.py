@@ -267,10 +267,12 @@ class BorderTripClient:
 def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_file='',
                      decision_period=1.0, alpha=0.5, gamma=0.3, epsilon=0.01, initial_q=0.0,
                      ties='first', alpha_schedule='visits', namespace='aifi',
-                     swim_parameters=None, sim_parameters=None, continue_exploration=False):
+                     swim_parameters=None, sim_parameters=None, continue_exploration=False,
+                     behaviour_parameters=None):
     """Add sim_node (lockstep, paused; with ``sim_parameters`` too, e.g.
     ``{'sensors.ir_field_of_view': 0.9}``), swim_pattern_node (with ``swim_parameters``,
-    ``{ROS parameter name: value}``), behaviour_node and planner_node under ``namespace``
+    ``{ROS parameter name: value}``), behaviour_node (with ``behaviour_parameters``, the
+    same) and planner_node under ``namespace``
     to ``graph`` (a ComposedGraph); returns the nodes. ``continue_exploration``: the
     planner's epsilon-greedy draws go on from the state ``q_table`` saved."""
     from aifi_behaviours.behaviour_node import BehaviourNode
@@ -285,7 +287,8 @@ def add_border_graph(graph, mode='learn', q_table='', seed=0, start=None, tank_f
     swim = graph.add(SwimPatternNode, namespace=namespace,
                      parameters=dict(swim_parameters or {}))
     behaviour = graph.add(BehaviourNode, namespace=namespace,
-                          parameters={'seed': int(seed) % 2**31})
+                          parameters={**dict(behaviour_parameters or {}),
+                                      'seed': int(seed) % 2**31})
     planner = graph.add(PlannerNode, namespace=namespace, parameters={
         'mode': mode, 'q_table': str(q_table), 'seed': int(seed) % 2**31,
         'decision_period': float(decision_period), 'alpha': float(alpha),

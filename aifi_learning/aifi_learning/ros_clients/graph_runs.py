@@ -90,7 +90,7 @@ def bump_kinds(bump_record):
 
 
 def lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_parameters=None,
-                record=None, sim_parameters=None):
+                record=None, sim_parameters=None, behaviour_parameters=None):
     """The lap through the node graph, started as a border trip is
     (:meth:`~aifi_learning.ros_clients.border_trainer.BorderTripClient.run_trip`): the
     world paused and reset, the controllers reset, the planner's first decision taken at
@@ -110,7 +110,7 @@ def lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_param
         add_border_graph(
             graph, mode='deploy', q_table=q_table, seed=seed, start=setup, tank_file=tank_file,
             decision_period=period, swim_parameters=swim_parameters,
-            sim_parameters=sim_parameters)
+            sim_parameters=sim_parameters, behaviour_parameters=behaviour_parameters)
         if record is not None:
             # Last, so that its first discovery (in its constructor) sees every publisher;
             # stamped on simulated time, as rosbag2 stamps receive times on the node's clock.

@@ -81,8 +81,32 @@ def sensor_settings(sensors):
     return config, {f'sensors.{name}': value for name, value in sensors.items()}
 
 
+def behaviour_settings(behaviour):
+    """``{'group.name': value}`` of behaviour_node's coordination parameters (``aifi evaluate
+    --behaviour``) as the two paths take them: the arbiter's checked parameter groups
+    in-process, and behaviour_node's start-up parameters through the graph; ``ValueError``
+    naming a bad one. Not the parameters other nodes follow (the appointed distance, the
+    depth: the task's, planner_node's ``task.*``), which a start-up value on behaviour_node
+    alone would leave the in-process planner without."""
+    from aifi_msgs_py import coordination
+    from aifi_behaviours.arbiter import default_params
+    behaviour = dict(behaviour or {})
+    groups = default_params()
+    for key, value in behaviour.items():
+        group, _, name = key.partition('.')
+        if group not in groups or name not in {f.name for f in dataclasses.fields(groups[group])}:
+            raise ValueError(f'{key!r} is not a behaviour_node coordination parameter '
+                             f'(group.name, a group of {", ".join(sorted(groups))})')
+        if key in (coordination.APPOINTED_DISTANCE, coordination.DESIRED_DEPTH):
+            raise ValueError(f'{key} is the task\'s, followed by other nodes: set it as '
+                             "planner_node's task.* parameter, not behaviour_node's alone")
+        groups[group] = validate(dataclasses.replace(groups[group], **{name: value}))
+    return (groups if behaviour else None), behaviour
+
+
 def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, seed=3,
-            graph_lap=None, domain_id=None, swim_parameters=None, record=None, sensors=None):
+            graph_lap=None, domain_id=None, swim_parameters=None, record=None, sensors=None,
+            behaviour=None):
     """Deploy ``q_table`` (default: the shipped table) for ``duration`` simulated s.
 
     ``graph_lap``: None, in-process; else the lap through the node graph, run by
@@ -94,7 +118,9 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
     ``swim_parameters``: ``{ROS parameter name: value}`` of swim_pattern_node (e.g. a
     learned ``sharp_turn.*`` set), applied on both paths. ``sensors``: ``{name: value}`` of
     the simulator's sensor settings (:class:`aifi_sim.config.SensorConfig`, sim_node's
-    ``sensors.*``), on both paths; default: the simulator's own. ``record`` (through the
+    ``sensors.*``), on both paths; default: the simulator's own. ``behaviour``:
+    ``{'group.name': value}`` of behaviour_node's coordination parameters
+    (:func:`behaviour_settings`), on both paths; default: its own. ``record`` (through the
     graph only): a bag directory; a ``bag_recorder`` node composed beside the graph writes
     every topic there as a rosbag2 (MCAP).
     """
@@ -111,13 +137,18 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
         raise ValueError('a recording needs the node graph: record= needs a graph_lap runner')
     swim_parameters = dict(swim_parameters or {})
     sensor_config, sim_parameters = sensor_settings(sensors)   # refused here, by name, if bad
+    behaviour_params, behaviour = behaviour_settings(behaviour)   # ... and here
     if graph_lap is not None:
+        # (behaviour_parameters only when set: a runner written for the other arguments
+        # alone still runs the lap)
+        extra = {'behaviour_parameters': behaviour} if behaviour else {}
         track, states, kinds, context = graph_lap(q_table, tank_file, start, duration, seed,
                                                   domain_id, swim_parameters, record,
-                                                  sim_parameters)
+                                                  sim_parameters, **extra)
     else:
         track, states, kinds, context = _lap_in_process(learner, tank, start, duration, seed,
-                                                        swim_parameters, sensor_config)
+                                                        swim_parameters, sensor_config,
+                                                        behaviour_params)
     return _score(track, states, tank, sum(kinds.values()), time.perf_counter() - started,
                   'in-process' if graph_lap is None else 'ros', bump_kinds=kinds,
                   bump_context=context)
@@ -153,7 +184,7 @@ def lap_decisions(duration):
 
 
 def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None,
-                    sensor_config=None):
+                    sensor_config=None, behaviour_params=None):
     from aifi_cognitive.planner import LevelPlanner
     from aifi_learning.harness.border_trips import run_trip
     planner = LevelPlanner(learner, learn=False)
@@ -162,7 +193,7 @@ def _lap_in_process(learner, tank, start, duration, seed, swim_parameters=None,
     x, y, yaw, depth = start
     result = run_trip(planner, FishSetup(x=x, y=y, yaw=yaw, depth=depth), tank=tank,
                       seed=seed, steps=steps, decision_period=period, swim_params=swim_params,
-                      sensor_config=sensor_config)
+                      sensor_config=sensor_config, behaviour_params=behaviour_params)
     from aifi_learning.experiments.scoring.bump_context import bump_contexts
     return (result.truth, [(i * period, s) for i, s in enumerate(result.states)],
             result.bump_kinds, bump_contexts(result.bump_log, result.decisions))

@@ -92,11 +92,13 @@ def tank_files(folder=None):
 
 
 def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2.0,
-             progress=print, sensors=None, swim_parameters=None, seeds=None, workers=1):
+             progress=print, sensors=None, swim_parameters=None, seeds=None, workers=1,
+             behaviour=None):
     """Every tank of ``folder`` from ``starts`` starts, once per seed of ``seeds`` (default:
     ``seed`` alone); returns the runs, seed by seed, tank by tank. ``graph_lap`` (None:
     in-process), ``sensors`` (the simulator's sensor settings for every run, ``{name:
-    value}``) and ``swim_parameters`` (swim_pattern_node's, e.g. a learned sharp turn): as
+    value}``), ``swim_parameters`` (swim_pattern_node's, e.g. a learned sharp turn) and
+    ``behaviour`` (behaviour_node's coordination parameters, ``{'group.name': value}``): as
     :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them. ``workers``: the
     runs on that many processes, in-process or through the graph (each graph on a ROS
     domain of its own, as every graph runner takes a free one); each run is a seeded
@@ -107,7 +109,8 @@ def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2
         for path in tank_files(folder):
             tank = load_tank(path)       # refused here, naming the file, if bad
             duration = run_duration(tank, laps)
-            jobs += [(q_table, str(path), start, duration, each, sensors, swim_parameters)
+            jobs += [(q_table, str(path), start, duration, each, sensors, swim_parameters,
+                      behaviour)
                      for start in starts_for(tank, starts)]
     one = functools.partial(_matrix_run, graph_lap=graph_lap)   # (a graph runner pickles)
     if workers <= 1:
@@ -122,10 +125,10 @@ def evaluate(folder=None, q_table=None, starts=2, seed=3, graph_lap=None, laps=2
 
 def _matrix_run(job, graph_lap=None):
     """One run of the matrix: ``job`` = (q_table, tank file, start, duration, seed, sensors,
-    swim_parameters); a worker's function, so module-level."""
-    q_table, tank_file, start, duration, seed, sensors, swim_parameters = job
+    swim_parameters, behaviour); a worker's function, so module-level."""
+    q_table, tank_file, start, duration, seed, sensors, swim_parameters, behaviour = job
     result = run_lap(q_table, tank_file, start, duration, seed, graph_lap=graph_lap,
-                     sensors=sensors, swim_parameters=swim_parameters)
+                     sensors=sensors, swim_parameters=swim_parameters, behaviour=behaviour)
     return EvaluationRun(
         tank=Path(tank_file).stem, start=start, wall_found_s=result.wall_found_s,
         lap_s=result.lap_s, bumps=result.bumps, bump_kinds=result.bump_kinds,
@@ -279,9 +282,10 @@ def _with_context(lines, summary):
 
 
 def write_evaluation(runs, out, folder=None, via='in-process', command=None, sensors=None,
-                     swim_from=None, swim_parameters=None):
+                     swim_from=None, swim_parameters=None, behaviour=None):
     """evaluation.json / .csv / .md and the tracks figure under ``out``; ``sensors``: the
     sensor settings the runs changed (``{name: value}``), recorded as ``sensors``;
+    ``behaviour``: the behaviour_node parameters they changed, recorded as ``behaviour``;
     ``swim_parameters``: the swim_pattern_node parameters they swam, read from the main
     job's summary ``swim_from`` (None: the hand-tuned defaults), recorded as both."""
     from aifi_learning.plots.figures import write_csv
@@ -289,7 +293,7 @@ def write_evaluation(runs, out, folder=None, via='in-process', command=None, sen
     out.mkdir(parents=True, exist_ok=True)
     rows = [r.row() for r in runs]
     summary = {'command': command, 'via': via, 'folder': recorded_path(folder or MATRIX_DIR),
-               'sensors': dict(sensors or {}),
+               'sensors': dict(sensors or {}), 'behaviour': dict(behaviour or {}),
                'swim_from': recorded_path(swim_from),
                'swim_parameters': dict(swim_parameters or {}),
                'runs': rows, 'passed': sum(r.passed for r in runs), 'total': len(runs),
