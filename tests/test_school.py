@@ -120,6 +120,28 @@ def test_the_in_process_school_scores_every_contact_and_repeats_itself():
 
 
 @pytest.mark.ros
+def test_a_schools_behaviour_settings_reach_every_fish_on_both_paths(ros_domain_id):
+    """``behaviour`` (``aifi evaluate --fish N --behaviour``) sets every fish's behaviour_node
+    in-process and through the graph alike: a shorter reflex distance changes the school
+    the same way on both."""
+    from aifi_learning.ros_clients.graph_runs import school_via_ros
+    tank_file = str(MATRIX_DIR / 'small.yaml')
+    nearer = {'avoid_obstacle.reflex_distance': 0.2}
+    default = run_school(tank_file, count=2, duration=20.0, seed=3)
+    in_process = run_school(tank_file, count=2, duration=20.0, seed=3, behaviour=nearer)
+    graph = run_school(tank_file, count=2, duration=20.0, seed=3, behaviour=nearer,
+                       graph_school=school_via_ros, domain_id=ros_domain_id)
+    assert any(max(abs(a.x - b.x) + abs(a.y - b.y) for a, b in zip(d.track, t.track)) > 0.01
+               for d, t in zip(default.fish, in_process.fish))
+    for ours, theirs in zip(graph.fish, in_process.fish):
+        assert max(max(abs(a.x - b.x), abs(a.y - b.y))
+                   for a, b in zip(ours.track, theirs.track)) < 1e-9
+    with pytest.raises(ValueError, match='reflex_distance'):
+        run_school(tank_file, count=2, duration=1.0, behaviour={
+            'avoid_obstacle.reflex_distance': 2.0})
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize('tank, levels', [('small', False), ('current_diagonal', False),
                                           ('small', True)])
 def test_the_school_through_the_graph_is_the_in_process_school(ros_domain_id, tank, levels):

@@ -142,9 +142,9 @@ def test_evaluate_records_its_sensor_settings_and_refuses_bad_ones_naming_them(t
 
 
 def test_evaluate_records_its_behaviour_settings_and_refuses_bad_ones_naming_them(tmp_path):
-    """``--behaviour group.name=value``: recorded and named in the table; a bad one (unknown,
-    out of range, not a number, the task's appointed distance, or with a school) refused by
-    name before anything runs."""
+    """``--behaviour group.name=value``: recorded and named in the table, for one fish a run
+    and for a school; a bad one (unknown, out of range, not a number, the task's appointed
+    distance) refused by name before anything runs."""
     folder = _one_tank(tmp_path, 'small')
     done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '0.2',
                      '--behaviour', 'follow_wall.bearing_window=10',
@@ -164,8 +164,10 @@ def test_evaluate_records_its_behaviour_settings_and_refuses_bad_ones_naming_the
         assert not (tmp_path / 'out' / 'evaluation.json').exists()
     done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '5',
                      '--behaviour', 'follow_wall.bearing_window=10')
-    assert done.returncode != 0 and '--behaviour' in done.stderr
-    assert not (tmp_path / 'out' / 'school.json').exists()
+    assert done.returncode in (0, 1), done.stderr
+    summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
+    assert summary['behaviour'] == {'follow_wall.bearing_window': 10.0}
+    assert "behaviour_node's `follow_wall.bearing_window` = 10" in done.stdout
 
 
 LEARNED_TURN = {'sharp_turn.bend_duration': 1.2, 'sharp_turn.return_duration': 0.3}

@@ -176,10 +176,7 @@ def evaluate(args):
         from aifi_learning.launch.domains import check_side_by_side
         check_side_by_side(args.workers)
     if args.fish > 1:
-        if behaviour:
-            raise ValueError('--behaviour is for one fish a run; a school (--fish N) runs '
-                             "behaviour_node's own settings")
-        return _evaluate_school(args, sensors, turn)
+        return _evaluate_school(args, sensors, turn, behaviour)
     if args.levels:
         raise ValueError('--levels gives each of several fish a depth level of its own; it '
                          'needs --fish N > 1')
@@ -230,16 +227,17 @@ def learning_criterion(args):
     return 0 if summary['met'] else 1
 
 
-def _evaluate_school(args, sensors, turn):
+def _evaluate_school(args, sensors, turn, behaviour=None):
     from aifi_learning.experiments.scoring.school import run_schools
     from aifi_learning.experiments.scoring.school_tables import table, write_school
     from aifi_learning.experiments.scoring.tank_matrix import tank_files
     runs = run_schools(tank_files(args.tanks or None), args.fish, args.duration,
                        args.seeds or [args.seed], workers=args.workers,
                        q_table=args.q_table or None, graph_school=_graph_school(args),
-                       sensors=sensors, levels=args.levels, swim_parameters=turn)
+                       sensors=sensors, levels=args.levels, swim_parameters=turn,
+                       behaviour=behaviour)
     summary = write_school(runs, args.out, 'ros' if args.via_ros else 'in-process', sensors,
-                           args.swim_from or None, turn)
+                           args.swim_from or None, turn, behaviour)
     print('\n'.join(table(summary)))
     print(f'wrote school.json and school.md in {args.out}')
     return 0 if summary['fish_bumps'] == 0 else 1
@@ -329,7 +327,7 @@ def _add_evaluate(subparsers):
                          'e.g. ir_field_of_view=0.9 to ask how much the IR cone decides; '
                          'repeatable (default: none, the simulator\'s own)')
     ev.add_argument('--behaviour', action='append', default=[], metavar='GROUP.NAME=VALUE',
-                    help="a behaviour_node coordination parameter for every run of one fish, "
+                    help="a behaviour_node coordination parameter for every fish of every run, "
                          'e.g. follow_wall.bearing_window=10 with --sensor compass_bias=0.3; '
                          "repeatable (default: none, behaviour_node's own; not the task's "
                          'appointed distance or depth, which planner_node sets)')

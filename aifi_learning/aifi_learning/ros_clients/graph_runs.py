@@ -133,14 +133,16 @@ def lap_via_ros(q_table, tank_file, start, duration, seed, domain_id, swim_param
 
 
 def school_via_ros(tank_file, starts, duration, seed, q_table, domain_id, decision_period,
-                   sim_parameters=None, levels=None, swim_parameters=None):
+                   sim_parameters=None, levels=None, swim_parameters=None,
+                   behaviour_parameters=None):
     """The school through the node graph: its bumps and contacts (a :class:`SchoolScore`),
     each fish's camera track and each fish's decisions (``behaviour/decision``) before
     ``duration``, as in-process.
     ``levels``: each fish's depth level, its planner_node's ``task.desired_depth`` (the task
     set-up sets it on behaviour_node, and the school starts once it has), or None.
     ``swim_parameters``: every swim_pattern_node's start-up parameters (a learned sharp
-    turn), or None for their own.
+    turn), or None for their own; ``behaviour_parameters``: every behaviour_node's, the
+    same.
 
     Started as a border trip is
     (:class:`~aifi_learning.ros_clients.school_start.SchoolStartClient`: the world paused
@@ -167,7 +169,8 @@ def school_via_ros(tank_file, starts, duration, seed, q_table, domain_id, decisi
             'start_poses': [float(v) for pose in starts for v in pose]})
         for i, name in enumerate(names):
             graph.add(SwimPatternNode, namespace=name, parameters=dict(swim_parameters or {}))
-            graph.add(BehaviourNode, namespace=name, parameters={'seed': int(seed)})
+            graph.add(BehaviourNode, namespace=name,
+                      parameters={**dict(behaviour_parameters or {}), 'seed': int(seed)})
             graph.add(PlannerNode, namespace=name, parameters={
                 'mode': 'deploy', 'q_table': str(q_table or SHIPPED_TABLE),
                 'decision_period': float(decision_period),

@@ -39,8 +39,8 @@ from aifi_msgs_py.sim_time import at_clock_resolution
 from aifi_sim.tank import load_tank
 from aifi_learning.experiments.scoring.evaluation import border_lap
 from aifi_learning.launch.levels import school_levels
-from aifi_learning.experiments.scoring.lap import (SHIPPED_TABLE, check_graph_runner,
-                                                   sensor_settings,
+from aifi_learning.experiments.scoring.lap import (SHIPPED_TABLE, behaviour_settings,
+                                                   check_graph_runner, sensor_settings,
                                                    swim_params_from_parameters)
 
 
@@ -243,7 +243,8 @@ def school_starts(tank, count, levels=None):
 
 
 def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_id=None,
-               graph_school=None, sensors=None, levels=False, swim_parameters=None):
+               graph_school=None, sensors=None, levels=False, swim_parameters=None,
+               behaviour=None):
     """``count`` fish for ``duration`` simulated s; returns a :class:`SchoolRun`.
 
     ``graph_school``: None, in-process; else the school through the node graph, run by
@@ -253,7 +254,9 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
     ``{fish name: decisions}``) on ROS domain ``domain_id`` (default: a free one).
     ``sensors`` (``{name: value}`` of the simulator's sensor settings) and ``swim_parameters``
     (``{name: value}`` of every fish's swim_pattern_node, e.g. a learned sharp turn): on
-    both paths, as :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them.
+    both paths, as :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them; so is
+    ``behaviour`` (``{'group.name': value}`` of every fish's behaviour_node), passed to
+    ``graph_school`` as ``behaviour_parameters`` when set.
     ``levels``: each fish on a depth level of its own
     (:func:`~aifi_learning.launch.levels.school_levels`; each starts there), or all at
     behaviour_node's own."""
@@ -261,6 +264,7 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
         raise ValueError(f'fish = {count}: a school needs at least 2')
     check_graph_runner(graph_school, 'graph_school')
     sensor_config, sim_parameters = sensor_settings(sensors)   # refused here, by name, if bad
+    behaviour_params, behaviour = behaviour_settings(behaviour)   # ... and here
     swim_parameters = dict(swim_parameters or {})
     swim_params = swim_params_from_parameters(swim_parameters) if swim_parameters else None
     from aifi_cognitive.params import PlannerNodeParams
@@ -270,14 +274,17 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
     period = PlannerNodeParams().decision_period   # planner_node's, on both paths
     started = time.perf_counter()
     if graph_school is not None:
+        extra = {'behaviour_parameters': behaviour} if behaviour else {}
         simulator, tracks, decisions = graph_school(tank_file, starts, duration, seed,
                                                     q_table, domain_id, period,
-                                                    sim_parameters, depths, swim_parameters)
+                                                    sim_parameters, depths, swim_parameters,
+                                                    **extra)
     else:
         from aifi_learning.harness.in_process_school import InProcessSchool
         school = InProcessSchool(tank, starts, q_table or SHIPPED_TABLE, seed=int(seed),
                                  decision_period=period, sensor_config=sensor_config,
-                                 levels=depths, swim_params=swim_params)
+                                 levels=depths, swim_params=swim_params,
+                                 behaviour_params=behaviour_params)
         school.run(duration)
         simulator, tracks, decisions = school.sim, school.tracks(), school.decisions()
     fish = [SchoolFish(name=name, start=start, bump_kinds=simulator.bump_kinds(name),
@@ -291,7 +298,7 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
 def run_schools(tank_files, count, duration, seeds, workers=1, progress=print, **options):
     """:func:`run_school` in every tank of ``tank_files`` once per seed of ``seeds``; returns
     the runs, seed by seed, tank by tank. ``options``: :func:`run_school`'s (``q_table``,
-    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``). ``workers``: the
+    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``, ``behaviour``). ``workers``: the
     schools on that many processes, in-process or through the graph (``graph_school``, each
     graph on a ROS domain of its own), the same runs, as
     :func:`~aifi_learning.experiments.scoring.tank_matrix.evaluate` runs them."""

@@ -20,9 +20,10 @@ from aifi_learning.markdown import _f, _table, settings_changed
 
 
 def write_school(runs, out, via='in-process', sensors=None, swim_from=None,
-                 swim_parameters=None):
+                 swim_parameters=None, behaviour=None):
     """school.json and school.md in ``out``; ``via``: 'ros' or 'in-process'; ``sensors``:
-    the sensor settings the runs changed, recorded as ``sensors``; ``swim_parameters``:
+    the sensor settings the runs changed, recorded as ``sensors``; ``behaviour``: the
+    behaviour_node parameters they changed, recorded as ``behaviour``; ``swim_parameters``:
     the swim_pattern_node parameters every fish swam, from the main job's summary
     ``swim_from`` (None: the hand-tuned defaults), recorded as both. Returns the summary."""
     out = Path(out)
@@ -38,7 +39,8 @@ def write_school(runs, out, via='in-process', sensors=None, swim_from=None,
                          'fish': [{'name': f.name, 'start': f.start, 'bump_kinds': f.bump_kinds,
                                    'lap_s': f.lap_s} for f in r.fish]} for r in runs],
                'fish_bumps': sum(r.fish_bumps for r in runs), 'via': via,
-               'sensors': dict(sensors or {}), 'sight_warning_s': SIGHT_WARNING,
+               'sensors': dict(sensors or {}), 'behaviour': dict(behaviour or {}),
+               'sight_warning_s': SIGHT_WARNING,
                'swim_from': recorded_path(swim_from),
                'swim_parameters': dict(swim_parameters or {}),
                'seeds': sorted({r.seed for r in runs if r.seed is not None}),
