@@ -121,53 +121,41 @@ def test_evaluate_refuses_a_count_a_length_or_a_seed_out_of_range_naming_it(tmp_
     assert not (tmp_path / 'out').exists()
 
 
-def test_evaluate_records_its_sensor_settings_and_refuses_bad_ones_naming_them(tmp_path):
+@pytest.mark.parametrize('flag, given, recorded, named, bads', [
+    ('--sensor', ['ir_field_of_view=0.6'], ('sensors', {'ir_field_of_view': 0.6}),
+     "the simulator's `ir_field_of_view` = 0.6",
+     (('ir_field_of_view=3', 'ir_field_of_view'), ('cone=0.5', 'cone'),
+      ('ir_noise=x', 'ir_noise'))),
+    ('--behaviour', ['follow_wall.bearing_window=10', 'avoid_obstacle.settle_time=1'],
+     ('behaviour', {'follow_wall.bearing_window': 10.0, 'avoid_obstacle.settle_time': 1.0}),
+     "behaviour_node's `follow_wall.bearing_window` = 10",
+     (('follow_wall.bearing_window=-1', 'bearing_window'), ('follow_wall.nope=1', 'nope'),
+      ('nope.gain=1', 'nope.gain'), ('follow_wall.gain=x', 'gain'),
+      # the task's, set by planner_node: a behaviour_node value alone would part the paths
+      ('follow_wall.appointed_distance=0.3', 'appointed_distance')))])
+def test_evaluate_records_its_settings_and_refuses_bad_ones_naming_them(
+        tmp_path, flag, given, recorded, named, bads):
+    """``--sensor name=value`` (the simulator's) and ``--behaviour group.name=value``
+    (behaviour_node's): recorded and named in the table, for one fish a run and for a
+    school; a bad one refused by name before anything runs."""
     folder = _one_tank(tmp_path, 'small')
+    settings = [a for text in given for a in (flag, text)]
+    key, value = recorded
     done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '0.2',
-                     '--sensor', 'ir_field_of_view=0.6')
+                     *settings)
     assert done.returncode in (0, 1), done.stderr
     summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
-    assert summary['sensors'] == {'ir_field_of_view': 0.6}
+    assert summary[key] == value and named in done.stdout
     (tmp_path / 'out' / 'evaluation.json').unlink()
-    for bad, named in (('ir_field_of_view=3', 'ir_field_of_view'), ('cone=0.5', 'cone'),
-                       ('ir_noise=x', 'ir_noise')):
-        done = _evaluate(tmp_path, '--tanks', str(folder), '--sensor', bad)
-        assert done.returncode != 0 and named in done.stderr and '--sensor' in done.stderr
+    for bad, what in bads:
+        done = _evaluate(tmp_path, '--tanks', str(folder), flag, bad)
+        assert done.returncode != 0 and what in done.stderr, done.stderr
         assert not (tmp_path / 'out' / 'evaluation.json').exists()
     done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '5',
-                     '--sensor', 'ir_field_of_view=0.6')
+                     *settings)
     assert done.returncode in (0, 1), done.stderr
     summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
-    assert summary['sensors'] == {'ir_field_of_view': 0.6}
-
-
-def test_evaluate_records_its_behaviour_settings_and_refuses_bad_ones_naming_them(tmp_path):
-    """``--behaviour group.name=value``: recorded and named in the table, for one fish a run
-    and for a school; a bad one (unknown, out of range, not a number, the task's appointed
-    distance) refused by name before anything runs."""
-    folder = _one_tank(tmp_path, 'small')
-    done = _evaluate(tmp_path, '--tanks', str(folder), '--starts', '1', '--laps', '0.2',
-                     '--behaviour', 'follow_wall.bearing_window=10',
-                     '--behaviour', 'avoid_obstacle.settle_time=1')
-    assert done.returncode in (0, 1), done.stderr
-    summary = json.loads((tmp_path / 'out' / 'evaluation.json').read_text())
-    assert summary['behaviour'] == {'follow_wall.bearing_window': 10.0,
-                                    'avoid_obstacle.settle_time': 1.0}
-    assert "behaviour_node's `follow_wall.bearing_window` = 10" in done.stdout
-    (tmp_path / 'out' / 'evaluation.json').unlink()
-    for bad, named in (('follow_wall.bearing_window=-1', 'bearing_window'),
-                       ('follow_wall.nope=1', 'nope'), ('nope.gain=1', 'nope.gain'),
-                       ('follow_wall.gain=x', 'gain'),
-                       ('follow_wall.appointed_distance=0.3', 'appointed_distance')):
-        done = _evaluate(tmp_path, '--tanks', str(folder), '--behaviour', bad)
-        assert done.returncode != 0 and named in done.stderr, done.stderr
-        assert not (tmp_path / 'out' / 'evaluation.json').exists()
-    done = _evaluate(tmp_path, '--tanks', str(folder), '--fish', '2', '--duration', '5',
-                     '--behaviour', 'follow_wall.bearing_window=10')
-    assert done.returncode in (0, 1), done.stderr
-    summary = json.loads((tmp_path / 'out' / 'school.json').read_text())
-    assert summary['behaviour'] == {'follow_wall.bearing_window': 10.0}
-    assert "behaviour_node's `follow_wall.bearing_window` = 10" in done.stdout
+    assert summary[key] == value and named in done.stdout
 
 
 LEARNED_TURN = {'sharp_turn.bend_duration': 1.2, 'sharp_turn.return_duration': 0.3}
