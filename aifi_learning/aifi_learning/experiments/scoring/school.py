@@ -298,9 +298,9 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
 def run_schools(tank_files, count, duration, seeds, workers=1, progress=print, **options):
     """:func:`run_school` in every tank of ``tank_files`` once per seed of ``seeds``; returns
     the runs, seed by seed, tank by tank. ``options``: :func:`run_school`'s (``q_table``,
-    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``, ``behaviour``). ``workers``: the
-    schools on that many processes, in-process or through the graph (``graph_school``, each
-    graph on a ROS domain of its own), the same runs, as
+    ``graph_school``, ``sensors``, ``levels``, ``swim_parameters``, ``behaviour``).
+    ``workers``: the schools on that many processes, in-process or through the graph
+    (``graph_school``, each graph on a ROS domain of its own), the same runs, as
     :func:`~aifi_learning.experiments.scoring.tank_matrix.evaluate` runs them."""
     jobs = [(str(path), count, duration, seed, options) for seed in seeds for path in tank_files]
     if workers <= 1:
