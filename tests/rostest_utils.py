@@ -107,3 +107,20 @@ def string_parameter(name, value):
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
                                                      string_value=value))
+
+
+class LosesFirstAnswers:
+    """``client`` whose first ``lost`` sends are acted on by the server but never answered
+    to the caller (the future it gets never completes)."""
+
+    def __init__(self, client, lost=1):
+        self.client, self.lost, self.sent = client, lost, 0
+
+    def call_async(self, request):
+        from rclpy.task import Future
+        self.sent += 1
+        future = self.client.call_async(request)
+        return Future() if self.sent <= self.lost else future
+
+    def __getattr__(self, name):
+        return getattr(self.client, name)

@@ -543,6 +543,8 @@ def test_levels_start_each_fish_on_its_own_level_and_tell_its_planner_the_task_d
 def test_a_params_file_reaches_every_node_and_the_launchers_settings_win(tmp_path, launch,
                                                                           probe):
     from rcl_interfaces.srv import GetParameters
+
+    from aifi_msgs_py.ros_calls import call_until_answered
     params = tmp_path / 'params.yaml'
     params.write_text('/**:\n  ros__parameters:\n    seed: 9\n    lockstep: false\n'
                       '    follow_wall.appointed_distance: 0.21\n')
@@ -551,12 +553,15 @@ def test_a_params_file_reaches_every_node_and_the_launchers_settings_win(tmp_pat
 
     def get(node, names):
         # A bound on the wait, not on the speed: the composed lockstep graph runs flat out on
-        # one executor, and under the whole suite's load an answer once took over 10 s.
+        # one executor, and under the whole suite's load an answer once took over 10 s, and
+        # once never came (Fast DDS drops an answer to a client it has not matched yet:
+        # aifi_msgs_py.ros_calls, which sends the request again).
         client = probe.node.create_client(GetParameters, f'/aifi/{node}/get_parameters')
         assert client.wait_for_service(timeout_sec=30.0)
-        future = client.call_async(GetParameters.Request(names=names))
-        assert probe.spin_until(future.done, 30.0)
-        return future.result().values
+        answer = call_until_answered(probe.executor, client, GetParameters.Request(names=names),
+                                     30.0)
+        assert answer is not None, f'/aifi/{node}/get_parameters: no answer in 30 s'
+        return answer.values
     seed, lockstep = get('sim_node', ['seed', 'lockstep'])
     assert (seed.integer_value, lockstep.bool_value) == (4, True)      # the launcher's
     (distance,) = get('behaviour_node', ['follow_wall.appointed_distance'])

@@ -43,6 +43,22 @@ def test_a_trial_through_ros_measures_the_turn_the_core_measures(tuner):
     assert swim.get_parameter('sharp_turn.bend_duration').value == 1.2
 
 
+def test_a_trial_whose_parameter_answers_are_lost_runs_on_their_resends(tuner):
+    """Fast DDS can drop a service's answer (aifi_msgs_py.ros_calls): the trial's parameter
+    sets are sent again, and the trial measures what it measures with every answer heard."""
+    from rostest_utils import LosesFirstAnswers
+    client, _ = tuner
+    theta = theta_of(default_params()['sharp_turn'])
+    seed = client.next_seed
+    heard = client.run_trial(theta)
+    client.next_seed = seed           # the same run again, its seed included
+    pair = client.pairs[0]
+    pair.swim_params = swim_lossy = LosesFirstAnswers(pair.swim_params)
+    pair.sim_params = sim_lossy = LosesFirstAnswers(pair.sim_params)
+    assert client.run_trial(theta) == heard
+    assert swim_lossy.sent >= 2 and sim_lossy.sent >= 2 and client.interruptions == 0
+
+
 def test_a_refused_parameter_set_is_an_error_and_changes_nothing(tuner):
     client, swim = tuner
     theta = theta_of(default_params()['sharp_turn'])

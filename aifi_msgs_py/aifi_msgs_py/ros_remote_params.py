@@ -10,8 +10,10 @@ with :class:`RemoteParameters`, the way ``ros2 param`` sees it:
 * at start-up it asks the owner once with its ``get_parameters`` service,
   asynchronously: a wall timer checks whether the service is there and sends the
   requests when it is (one per parameter: rclpy answers a request naming one
-  undeclared parameter with no values at all); the answers come back in futures'
-  done-callbacks, so no callback ever blocks waiting for them. An event heard
+  undeclared parameter with no values at all), and sends again one whose answer is
+  late (:mod:`aifi_msgs_py.ros_calls`: Fast DDS can lose the answer to a new
+  client); the answers come back in done-callbacks, so no callback ever blocks
+  waiting for them. An event heard
   after a request was sent is at least as new as its answer, so the answer does
   not overwrite it.
 
@@ -32,6 +34,8 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
+
+from aifi_msgs_py.ros_calls import ResentCall
 
 PARAMETER_EVENTS = '/parameter_events'
 _NAME = re.compile(r'/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')
@@ -75,6 +79,7 @@ class RemoteParameters:
         self._unanswered = set(self.names)
         self._on_change = on_change
         self._heard_since_ask = set()
+        self._calls = []         # the start-up requests' ResentCalls
         self._events = node.create_subscription(
             ParameterEvent, PARAMETER_EVENTS, self._on_event, qos_profile_parameter_events)
         self._client = node.create_client(GetParameters, source.rstrip('/') + '/get_parameters')
@@ -82,14 +87,21 @@ class RemoteParameters:
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _ask(self):
-        if self.asked or not self._client.service_is_ready():
+        if self.asked:
+            for call in self._calls:
+                call.poll()     # an answer lost on the way is asked for again
+            if not self._unanswered:
+                self._timer.cancel()   # (destroyed with the follower: not from its own callback)
+            return
+        if not self._client.service_is_ready():
             return
         self.asked = True
         self._heard_since_ask.clear()
-        self._timer.cancel()   # (destroyed with the follower: not from its own callback)
+        self._calls = []
         for name in self.names:
-            future = self._client.call_async(GetParameters.Request(names=[name]))
-            future.add_done_callback(lambda done, name=name: self._on_answer(name, done))
+            call = ResentCall(self._client, GetParameters.Request(names=[name]))
+            call.add_done_callback(lambda done, name=name: self._on_answer(name, done))
+            self._calls.append(call)
 
     @property
     def answered(self):
@@ -143,7 +155,10 @@ class RemoteParameterSetter:
     with its reason when sent, and the owner's answer when it comes: a refusal (a value
     out of the owner's range, say) is a warning with the owner's reason, and the owner
     keeps what it had. ``changes`` lists ``(name, value, why, outcome)`` of every answer
-    (``outcome`` True, or the reason of a refusal), for tests and reports.
+    (``outcome`` True, or the reason of a refusal), for tests and reports. A set
+    whose answer is late is sent again (:class:`aifi_msgs_py.ros_calls.ResentCall`)
+    until it is answered or a later set of the same name overtakes it, so a lost
+    answer neither leaves it unconfirmed nor resends an old value over a newer one.
     """
 
     def __init__(self, node, target, retry_period=0.2):
@@ -152,6 +167,7 @@ class RemoteParameterSetter:
         self.changes = []
         self._last = {}        # name -> the value last sent
         self._waiting = {}     # name -> (value, why) not sent yet: no service
+        self._in_flight = {}   # name -> the ResentCall of its latest set, until answered
         self._client = node.create_client(SetParameters, target.rstrip('/') + '/set_parameters')
         self._timer = node.create_timer(retry_period, self._send_waiting,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -166,6 +182,8 @@ class RemoteParameterSetter:
         return True
 
     def _send_waiting(self):
+        for call in list(self._in_flight.values()):
+            call.poll()
         if not self._waiting or not self._client.service_is_ready():
             return
         waiting, self._waiting = self._waiting, {}
@@ -176,12 +194,15 @@ class RemoteParameterSetter:
             self.node.get_logger().info(
                 f'coordination: {self.target} {name} {shown} -> {value!r} ({why})')
             request = SetParameters.Request(parameters=[parameter_msg(name, value)])
-            future = self._client.call_async(request)
-            future.add_done_callback(
-                lambda done, name=name, value=value, why=why, previous=previous:
-                self._on_answer(name, value, why, previous, done))
+            call = ResentCall(self._client, request)
+            self._in_flight[name] = call
+            call.add_done_callback(
+                lambda done, name=name, value=value, why=why, previous=previous, call=call:
+                self._on_answer(name, value, why, previous, done, call))
 
-    def _on_answer(self, name, value, why, previous, future):
+    def _on_answer(self, name, value, why, previous, future, call):
+        if self._in_flight.get(name) is call:
+            del self._in_flight[name]
         try:
             result = future.result().results[0]
         except Exception as exc:   # the service went away, the context shut down, ...

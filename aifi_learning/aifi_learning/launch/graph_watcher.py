@@ -183,17 +183,16 @@ class GraphWatcher:
         """Set sim_node's ``paused`` through its parameter service, as ``ros2 param set`` would."""
         from rcl_interfaces.srv import SetParameters
 
+        from aifi_msgs_py.ros_calls import call_until_answered
         from aifi_msgs_py.ros_remote_params import parameter_msg
         name = _join(sim_spec.namespace, 'sim_node/set_parameters')
-        future = self._client(SetParameters, name).call_async(SetParameters.Request(
-            parameters=[parameter_msg('paused', bool(paused))]))
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            check()
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'{name}: no answer within {timeout:g} s')
-            self.executor.spin_once(timeout_sec=0.05)
-        result = future.result().results[0]
+        answer = call_until_answered(self.executor, self._client(SetParameters, name),
+                                     SetParameters.Request(
+                                         parameters=[parameter_msg('paused', bool(paused))]),
+                                     timeout, check=check)
+        if answer is None:
+            raise TimeoutError(f'{name}: no answer within {timeout:g} s')
+        result = answer.results[0]
         if not result.successful:
             raise Refused(f'{name} refused paused := {paused}: {result.reason}')
 

@@ -82,6 +82,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import convert, ros_qos, topics
 from aifi_msgs_py.ros_remote_params import parameter_msg
+from aifi_msgs_py.ros_calls import RESEND_AFTER_S, call_until_answered
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.world import FishSetup
@@ -115,14 +116,17 @@ def wait_for_services(executor, clients, timeout):
         executor.spin_once(timeout_sec=0.05)
 
 
-def call_service(executor, client, request, what, timeout):
+def call_service(executor, client, request, what, timeout, resend=False):
     """``client``'s answer to ``request`` (``what`` it is for, in the error), spinning
-    ``executor``; :class:`BorderRosError` if none within ``timeout`` wall s."""
-    future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    if not future.done() or future.result() is None:
+    ``executor``; :class:`BorderRosError` if none within ``timeout`` wall s. ``resend``:
+    the request may be sent again while its answer is late, as a lost answer is
+    (:mod:`aifi_msgs_py.ros_calls`); only for one whose effect does not depend on how
+    often it arrives, such as getting or setting parameters."""
+    answer = call_until_answered(executor, client, request, timeout,
+                                 resend_after=RESEND_AFTER_S if resend else None)
+    if answer is None:
         raise BorderRosError(f'{client.srv_name}: no answer to {what} within {timeout:g} s')
-    return future.result()
+    return answer
 
 
 def trigger(executor, client, what, timeout):
@@ -139,7 +143,8 @@ def set_parameters(executor, client, values, what, timeout):
     ``set_parameters_atomically`` (``what`` they are for, in the error);
     :class:`BorderRosError` if the node refuses or does not answer."""
     response = call_service(executor, client, SetParametersAtomically.Request(
-        parameters=[parameter_msg(k, v) for k, v in values.items()]), what, timeout)
+        parameters=[parameter_msg(k, v) for k, v in values.items()]), what, timeout,
+        resend=True)
     if not response.result.successful:
         raise BorderRosError(f'{client.srv_name} refused {what}: {response.result.reason}')
 

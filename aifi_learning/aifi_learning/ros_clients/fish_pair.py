@@ -96,7 +96,7 @@ class FishPair:
                                          functools.partial(self._on_sample, samples, read), qos)
         self.run = None           # the _Run in progress
         self.handler = None       # the step the run is at: a SwimTrialClient step handler
-        self.client = self.future = None   # the service a step waits on, and its answer
+        self.client = self.call = None   # the service a step waits on, and its ResentCall
         self.step_started = 0.0
         self.fresh = True         # not yet (or no longer) known to be idle and unpaused
         self.settle_time = self.dt = None   # the swim node's generator.turn_settle_time, tick

@@ -106,7 +106,7 @@ class SchoolStartClient:
     def _desired_depth(self, client):
         answer = call_service(self.executor, client,
                               GetParameters.Request(names=[coordination.DESIRED_DEPTH]),
-                              f'get {coordination.DESIRED_DEPTH}', self.timeout)
+                              f'get {coordination.DESIRED_DEPTH}', self.timeout, resend=True)
         return parameter_value_to_python(answer.values[0]) if answer.values else None
 
     def _trigger(self, client, what):

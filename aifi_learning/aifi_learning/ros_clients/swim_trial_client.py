@@ -66,6 +66,7 @@ from std_srvs.srv import Trigger
 
 from aifi_msgs_py import topics
 from aifi_msgs_py.ros_remote_params import parameter_msg
+from aifi_msgs_py.ros_calls import RESEND_AFTER_S, ResentCall
 from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.ros_clients.fish_pair import _STREAM_WHAT, FishPair, normalise_namespace
 
@@ -235,7 +236,7 @@ class SwimTrialClient:
 
     def _interrupt(self, pair, fault, now):
         run, what = pair.run, str(fault)
-        pair.run, pair.handler, pair.future = None, None, None
+        pair.run, pair.handler, pair.call = None, None, None
         pair.fresh = True
         self.interruptions += 1
         if not fault.down:
@@ -253,7 +254,7 @@ class SwimTrialClient:
 
     def _finish(self, pair, run, now):
         self.runs_by_pair[pair.namespace] += 1
-        pair.run, pair.handler, pair.future = None, None, None
+        pair.run, pair.handler, pair.call = None, None, None
         if pair.down_since is not None:
             self.log.info(f'{pair.namespace} is back after {now - pair.down_since:.1f} s: '
                           f'{self._label(run)} repeated from scratch, resumed')
@@ -295,8 +296,11 @@ class SwimTrialClient:
         pair.handler, pair.step_started = handler, now
 
     def _call(self, pair, client, request, on_answer, now):
-        """Call ``client``; once it answers, ``on_answer(pair, response, now)``."""
-        pair.client, pair.future = client, client.call_async(request)
+        """Call ``client``; once it answers, ``on_answer(pair, response, now)``. A parameter
+        request is sent again while its answer is late, as a lost one is; a Trigger (the
+        reset) is sent once (:mod:`aifi_msgs_py.ros_calls`)."""
+        resend_after = None if isinstance(request, Trigger.Request) else RESEND_AFTER_S
+        pair.client, pair.call = client, ResentCall(client, request, resend_after)
         self._wait(pair, functools.partial(self._answer, on_answer=on_answer), now)
 
     def _sim_set(self, pair, now, on_answer, **values):
@@ -306,9 +310,9 @@ class SwimTrialClient:
 
     def _answer(self, pair, now, on_answer):
         """The step of a service call: faults while it is pending, then ``on_answer``."""
-        future, client = pair.future, pair.client
+        call, client = pair.call, pair.client
         who = pair.node_of(client)
-        if not future.done():
+        if not call.poll():
             if not client.service_is_ready():
                 raise _Fault(f'{who} under {pair.namespace} is gone ({client.srv_name} '
                              'no longer offered)')
@@ -316,7 +320,7 @@ class SwimTrialClient:
                 raise _Fault(f'{who} under {pair.namespace} stopped answering '
                              f'({client.srv_name}: no answer within {self.timeout:g} s)')
             return None
-        response = future.result()
+        response = call.future.result()
         if response is None:
             raise _Fault(f'{who} under {pair.namespace}: the call failed')
         return on_answer(pair, response, now)
