@@ -286,13 +286,16 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     data = {'fish_bumps': 3, 'via': 'in-process', 'seeds': [1, 2], 'sensors': {},
             'sight_warning_s': 0.5, 'per_tank': {'small': tank}, 'provenance': {}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': data, 'provenance': {}})
-    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
+    assert '| small | 2 | 1 | 50% (9%–91%) | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
     met = {**data, 'levels': [[0.15, 0.5, 0.85]],
            'per_tank': {'small': {**tank, 'meetings': 7, 'closest_in_depth_m': 0.2912},
                         'large': {**tank, 'meetings': 0, 'closest_in_depth_m': None}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': met, 'provenance': {}})
-    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 7 (0.29 m) |' in lines
-    assert '| large | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 0 |' in lines
+    assert '| small | 2 | 1 | 50% (9%–91%) | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 7 (0.29 m) |' in lines
+    assert '| large | 2 | 1 | 50% (9%–91%) | 81 s / 81 s | 3 | 1 / 0 / 2 | 2 / 1 / 0 | 0 |' in lines
+    clean = {**met, 'per_tank': {'large': {**tank, 'runs': 8, 'with_bumps': 0}}}
+    lines = task_blocks.block_school_seeds({'school_seeds.json': clean, 'provenance': {}})
+    assert any(line.startswith('| large | 8 | 0 | 100% (68%–100%) |') for line in lines)
     assert any(line.endswith('Each fish on a depth level of its own (`--levels`): 0.15, 0.50 '
                              'and 0.85 m.') for line in lines)
     none = {**met, 'fish_bumps': 0, 'per_tank': {'small': {
@@ -304,7 +307,7 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     before = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                              if k != 'first_bumps_s'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': before, 'provenance': {}})
-    assert '| small | 2 | 1 | — | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
+    assert '| small | 2 | 1 | 50% (9%–91%) | — | 3 | 1 / 0 / 2 | 2 / 1 / 0 | — |' in lines
     assert not any('depth level' in line for line in lines)
     assert any('Of them, 2 came after both fish had seen the other coming (on an IR at least '
                '0.5 s before), 1 after one had, and 0 after neither had.' in line
@@ -312,7 +315,7 @@ def test_the_docs_school_tables_show_who_had_seen_whom_and_say_so_for_older_resu
     older = {**data, 'per_tank': {'small': {k: v for k, v in tank.items()
                                             if k != 'contact_sight'}}}
     lines = task_blocks.block_school_seeds({'school_seeds.json': older, 'provenance': {}})
-    assert '| small | 2 | 1 | 81 s / 81 s | 3 | 1 / 0 / 2 | — | — |' in lines
+    assert '| small | 2 | 1 | 50% (9%–91%) | 81 s / 81 s | 3 | 1 / 0 / 2 | — | — |' in lines
     assert not any('Of them' in line for line in lines)
     unsaid = {k: v for k, v in data.items() if k != 'sight_warning_s'}   # how early: unknown
     lines = task_blocks.block_school_seeds({'school_seeds.json': unsaid, 'provenance': {}})

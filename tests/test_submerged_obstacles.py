@@ -54,6 +54,9 @@ def test_a_fish_below_the_ledges_top_strikes_it_and_one_above_passes_over():
     high, down = _follow_wall_over_the_step(0.3)
     assert low.sim.bumps(low.name) >= 1
     assert max(t.x for t in low.trace.truth) < 1.85     # stopped at the ledge (x = 1.8)
+    # named; not seen coming: the IRs, at 0.5 m, are above the ledge's top
+    first = low.sim.bump_log(low.name)[0]
+    assert (first.struck, first.what, first.saw_s) == ('obstacle', 'obstacle 1', None)
     assert high.sim.bumps(high.name) == 0
     assert max(t.x for t in high.trace.truth) > 2.5     # past it
     # the down IR sees the bottom (out of range), the step, then the ledge
@@ -67,13 +70,16 @@ def test_a_fish_below_the_ledges_top_strikes_it_and_one_above_passes_over():
 def test_the_horizontal_irs_see_a_submerged_side_only_from_below_its_top():
     tank = tank_from_dict({'static_obstacles': [
         {'shape': 'box', 'x': 1.5, 'y': 1.0, 'length': 0.2, 'width': 1.0, 'top': 0.6}]})
-    ranges = {}
+    ranges, saw = {}, {}
     for depth in (0.45, 0.75):   # the IRs are at the fish's depth
         sim = Simulator(tank=tank, fish=[FishSetup(x=1.15, y=1.0, yaw=0.0, depth=depth)])
         sim.advance(0.1)
         ranges[depth] = sim.latest('aifi', 'ir_front').range
+        saw[depth] = sim.entry('aifi').sensors.first_saw('obstacle 0', sim.time)
     assert ranges[0.45] == pytest.approx(0.4)          # nothing in range
     assert 0.1 < ranges[0.75] < 0.4                    # the block's side, 0.2-0.3 m ahead
+    # and kept as a sighting of it, by name, for the scoring of a bump (ground truth)
+    assert saw[0.45] is None and saw[0.75] is not None
 
 
 def test_a_fish_sinking_onto_a_submerged_top_bumps_it_once_and_rests_on_it():
@@ -85,4 +91,5 @@ def test_a_fish_sinking_onto_a_submerged_top_bumps_it_once_and_rests_on_it():
     fish = sim.fish('aifi')
     assert fish.depth == pytest.approx(0.5)    # the top less half the head's height
     assert sim.bumps('aifi') == 1
+    assert [(b.struck, b.what) for b in sim.bump_log('aifi')] == [('obstacle', 'obstacle 0')]
     assert sim.latest('aifi', 'ir_down').range == pytest.approx(0.02)   # the IR's least range

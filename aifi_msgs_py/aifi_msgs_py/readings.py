@@ -208,8 +208,8 @@ class Bump:
     x: float        # where it touched: the contact point on the fish (m, tank)
     y: float
     depth: float
-    # which obstacle (``obstacle N``, its place in the tank file's lists) or other fish (its
-    # name); None for a wall, or for a landing on a submerged obstacle
+    # which obstacle (``obstacle N``, its place in the tank file's lists; a submerged one
+    # struck from the side or landed on too) or other fish (its name); None for a wall
     what: Optional[str] = None
     other_part: Optional[int] = None   # the other fish's shape struck: of BUMP_PARTS_STRUCK
     # how long before the bump (s) a horizontal IR of this fish first read what it struck

@@ -149,7 +149,7 @@ class FishSensors:
                         hit = shape.segment_query(start, end)
                         hit_at = math.inf if hit is None else hit.alpha * max_range
                         if hit_at < distance:
-                            distance, nearest = hit_at, None
+                            distance, nearest = hit_at, shape._shape
             if nearest is not None and distance < max_range and (
                     self.fish_shapes or self.obstacle_shapes):   # a bare tank: nothing to keep
                 part = self.fish_shapes.get(nearest) if self.fish_shapes else None

@@ -149,11 +149,17 @@ class Tank:
     def floor_depth(self, x, y):
         """Depth (m) of what is below the point (x, y): the tank bottom, or the top of a
         submerged obstacle the point is over."""
-        floor = self.depth
-        for obstacle in self.static_obstacles:
+        return self.floor_under(x, y)[0]
+
+    def floor_under(self, x, y):
+        """(depth, which) of what is below the point (x, y): the tank bottom, (depth, None),
+        or the highest top of the submerged obstacles the point is over, with that
+        obstacle's place in ``static_obstacles``."""
+        floor, which = self.depth, None
+        for number, obstacle in enumerate(self.static_obstacles):
             if obstacle.top is not None and obstacle.top < floor and obstacle.distance(x, y) <= 0:
-                floor = obstacle.top
-        return floor
+                floor, which = obstacle.top, number
+        return floor, which
 
 
 def load_tank(path=None):

@@ -217,8 +217,7 @@ class Simulator:
                 shape.collision_type = SUBMERGED_COLLISION_TYPE
                 shape.filter = pymunk.ShapeFilter(categories=SUBMERGED_CATEGORY)
                 self._submerged_tops[shape] = obstacle.top
-            else:
-                self._obstacle_names[shape] = f'obstacle {number}'
+            self._obstacle_names[shape] = f'obstacle {number}'
             self.space.add(shape)
         self.movers = []
         for number, mover in enumerate(t.moving_obstacles, len(t.static_obstacles)):
@@ -307,11 +306,11 @@ class Simulator:
     def _step_vertical_over_floor(self):
         """The vertical step with the floor under each head, which a submerged obstacle
         raises; a fish that comes down onto one has bumped it (with its head)."""
-        floor_depth = self.tank.floor_depth
+        floor_under = self.tank.floor_under
         for entry in self.entries.values():
             fish = entry.fish
             position = _get_position(fish.head_handle)
-            fish.floor = floor_depth(position.x, position.y)
+            fish.floor, under = floor_under(position.x, position.y)
             landings = fish.landings
             fish.step_vertical(self.dt)
             if fish.landings != landings:
@@ -320,7 +319,7 @@ class Simulator:
                 entry.last_bump_time = self.time
                 entry.bump_log.append(readings.Bump(   # under the head
                     stamp=self.time, part=0, struck='obstacle', x=position.x, y=position.y,
-                    depth=fish.depth))
+                    depth=fish.depth, what=None if under is None else f'obstacle {under}'))
 
     def advance(self, seconds):
         """Advance by ``seconds`` of simulated time (rounded to whole steps)."""

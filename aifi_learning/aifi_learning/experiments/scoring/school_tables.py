@@ -16,6 +16,7 @@ from aifi_learning.experiments.recorded_paths import recorded_path
 from aifi_learning.experiments.scoring.school import (CONTACT_KINDS, FIRST_BUMP_SPREAD,
                                                       MEETINGS, SIGHT_KINDS, SIGHT_WARNING,
                                                       first_bump_spread, school_per_tank)
+from aifi_learning.experiments.scoring.tank_matrix import wilson_interval
 from aifi_learning.markdown import _f, _table, settings_changed
 
 
@@ -121,23 +122,35 @@ def runs_table(summary):
 
 
 def seeds_table(summary):
-    """Markdown lines: a row a tank over several seeds, the runs with a fish-to-fish bump and
-    the bumps by how the fish met; under it the total, the sensor settings the runs changed,
+    """Markdown lines: a row a tank over several seeds, the runs with a fish-to-fish bump (and
+    the share without one, with its 95 % interval) and the bumps by how the fish met; under it the total, the sensor settings the runs changed,
     who had seen the bumps coming and the fish's depth levels."""
-    rows = [(tank, t.get('runs'), t.get('with_bumps'),
+    rows = [(tank, t.get('runs'), t.get('with_bumps'), _rate_without(t),
              '—' if t.get('first_bumps_s') is None
              else ' / '.join(map(first_bump_text, first_bump_spread(t['first_bumps_s']))),
              t.get('fish_bumps'),
              ' / '.join(str((t.get('contact_kinds') or {}).get(k, 0)) for k in CONTACT_KINDS),
              _sight(t.get('contact_sight')), _meetings(t))
             for tank, t in (summary.get('per_tank') or {}).items()]
-    lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump', FIRST_BUMP_SPREAD,
+    lines = _table(('tank', 'runs', 'runs with a fish-to-fish bump',
+                    'runs without one (95 % interval)', FIRST_BUMP_SPREAD,
                     'fish-to-fish bumps', ' / '.join(CONTACT_KINDS),
                     'seen before by ' + ' / '.join(SIGHT_KINDS), MEETINGS), rows)
     return lines + ['', f'{summary.get("fish_bumps")} fish-to-fish bumps ({summary.get("via")}, '
                         'seeds ' + ', '.join(str(s) for s in summary.get('seeds', []))
                         + settings_changed(summary) + ').' + _sight_summary(summary)
                         + levels_text(summary.get('levels') or [])] + phases_table(summary)
+
+
+def _rate_without(entry):
+    """The share of a tank's runs with no fish-to-fish bump and its 95 % Wilson interval,
+    as the tank matrix gives its bump-free laps; a dash for a tank with no runs."""
+    runs = entry.get('runs') or 0
+    if runs <= 0 or entry.get('with_bumps') is None:
+        return '—'
+    without = runs - entry['with_bumps']
+    low, high = wilson_interval(without, runs)
+    return f'{without / runs:.0%} ({low:.0%}–{high:.0%})'
 
 
 def first_bump_text(t):
