@@ -42,7 +42,7 @@ class FishContact:
 
 @dataclasses.dataclass(frozen=True)
 class ObstacleContact:
-    """A bump of a fish with an obstacle in the level plane (a post, a box, a moving one)."""
+    """A bump of a fish with an obstacle (a post, a box, a moving or a submerged one)."""
 
     time: float        # simulated s
     part: int          # the fish's shape that struck: 0 the head, 1 and 2 the rigid tail links
@@ -58,7 +58,7 @@ class ContactRules:
     ``shape_owner``: pymunk shape of a fish -> its simulator entry (``fish``, ``sensors``
     and the bump record); ``submerged_tops``: submerged obstacle's shape -> its top (m
     below the surface); ``clock()``: the simulated time to stamp a bump with;
-    ``obstacle_names``: pymunk shape of an obstacle in the level plane -> its name."""
+    ``obstacle_names``: pymunk shape of an obstacle (submerged ones too) -> its name."""
 
     def __init__(self, shape_owner, submerged_tops, clock, obstacle_names=None):
         self.shape_owner = shape_owner
@@ -167,8 +167,9 @@ class ContactRules:
 
 def obstacle_contacts(bump_log):
     """The bumps of ``bump_log`` (:class:`~aifi_msgs_py.readings.Bump` s, as the simulator
-    keeps them or ``ground_truth/bumps`` carries them) with a named obstacle in the level
-    plane, as :class:`ObstacleContact`."""
+    keeps them or ``ground_truth/bumps`` carries them) with a named obstacle (every
+    obstacle of the tank file is named: in the level plane or submerged), as
+    :class:`ObstacleContact`."""
     return [ObstacleContact(b.stamp, b.part, b.what, b.saw_s) for b in bump_log
             if b.struck == 'obstacle' and b.what is not None]
 

@@ -202,7 +202,7 @@ class Simulator:
             wall.collision_type = WALL_COLLISION_TYPE
             wall.friction = 0.3
             self.space.add(wall)
-        # the obstacles in the level plane by name, for scoring: ``obstacle N``, N counted
+        # every obstacle by name (submerged ones too), for scoring: ``obstacle N``, N counted
         # over the tank file's static, then moving, obstacles
         self._obstacle_names = {}
         for number, obstacle in enumerate(t.static_obstacles):
@@ -430,7 +430,7 @@ class Simulator:
         return [(b.stamp, b.part, b.struck) for b in self.entry(name).bump_log[since:]]
 
     def obstacle_contacts(self, name='aifi'):
-        """Every bump of ``name`` with an obstacle in the level plane, as
+        """Every bump of ``name`` with an obstacle (submerged ones too), as
         :class:`ObstacleContact` (with how long before it the fish's IR first saw it)."""
         return obstacle_contacts(self.entry(name).bump_log)
 

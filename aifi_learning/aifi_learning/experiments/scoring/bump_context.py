@@ -95,8 +95,8 @@ def bump_contexts(bump_log, decisions):
     """One ``{'t', 'part', 'struck', 'phase'}`` per bump episode of ``bump_log`` (its
     :class:`~aifi_msgs_py.readings.Bump` s, the simulator's or those of
     ``ground_truth/bumps``): ``part`` 'head' or 'tail' (a rigid tail link), ``struck``
-    'wall', 'obstacle' or 'fish'. An episode that began on a named obstacle in the level
-    plane also has ``seen_s``: how long before it the fish's IR first saw that obstacle
+    'wall', 'obstacle' or 'fish'. An episode that began on a named obstacle (any of the
+    tank file's) also has ``seen_s``: how long before it the fish's IR first saw that obstacle
     (None: not within the sensors' sight memory)."""
     times = [d[0] for d in decisions]
     contexts = []
