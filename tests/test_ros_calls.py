@@ -113,54 +113,53 @@ def owner_and_caller(ros_context):
     executor.shutdown()
 
 
+@pytest.fixture
+def lossy_setter(owner_and_caller, spin_until):
+    """A RemoteParameterSetter of the owner's parameters whose first answer is lost."""
+    from aifi_msgs_py.ros_remote_params import RemoteParameterSetter
+    owner, caller, executor = owner_and_caller
+    setter = RemoteParameterSetter(caller, '/calls/behaviour_node')
+    setter._client = lossy = LosesFirstAnswers(setter._client)
+    assert spin_until(executor, lossy.service_is_ready, 10.0)
+    yield owner, setter, lossy, executor
+    setter.destroy()
+
+
 @pytest.mark.ros
-def test_a_parameter_set_whose_answer_is_lost_is_sent_again_and_confirmed(owner_and_caller,
+def test_a_parameter_set_whose_answer_is_lost_is_sent_again_and_confirmed(lossy_setter,
                                                                           spin_until):
-    from aifi_msgs_py.ros_remote_params import RemoteParameterSetter
-    owner, caller, executor = owner_and_caller
-    setter = RemoteParameterSetter(caller, '/calls/behaviour_node')
-    setter._client = lossy = LosesFirstAnswers(setter._client)
-    try:
-        assert spin_until(executor, lossy.service_is_ready, 10.0)
-        setter.set(NAME, 0.2, 'a test')
-        assert spin_until(executor, lambda: setter.changes, RESEND_AFTER_S + 10.0)
-        assert setter.changes == [(NAME, 0.2, 'a test', True)] and lossy.sent == 2
-        assert owner.get_parameter(NAME).value == 0.2
-    finally:
-        setter.destroy()
+    owner, setter, lossy, executor = lossy_setter
+    setter.set(NAME, 0.2, 'a test')
+    assert spin_until(executor, lambda: setter.changes, RESEND_AFTER_S + 10.0)
+    assert setter.changes == [(NAME, 0.2, 'a test', True)] and lossy.sent == 2
+    assert owner.get_parameter(NAME).value == 0.2
 
 
 @pytest.mark.ros
-def test_a_set_overtaken_by_a_later_one_is_not_sent_again_over_it(owner_and_caller,
-                                                                  spin_until):
-    from aifi_msgs_py.ros_remote_params import RemoteParameterSetter
-    owner, caller, executor = owner_and_caller
-    setter = RemoteParameterSetter(caller, '/calls/behaviour_node')
-    setter._client = lossy = LosesFirstAnswers(setter._client)
-    try:
-        assert spin_until(executor, lossy.service_is_ready, 10.0)
-        setter.set(NAME, 0.2, 'first')       # acted on, its answer lost
-        setter.set(NAME, 0.25, 'second')     # answered
-        assert spin_until(executor, lambda: setter.changes, 10.0)
-        spin_until(executor, lambda: False, RESEND_AFTER_S + 1.0)   # when 0.2 would go again
-        assert setter.changes == [(NAME, 0.25, 'second', True)] and lossy.sent == 2
-        assert owner.get_parameter(NAME).value == 0.25
-    finally:
-        setter.destroy()
+def test_a_set_overtaken_by_a_later_one_is_not_sent_again_over_it(lossy_setter, spin_until):
+    owner, setter, lossy, executor = lossy_setter
+    setter.set(NAME, 0.2, 'first')       # acted on, its answer lost
+    setter.set(NAME, 0.25, 'second')     # answered
+    assert spin_until(executor, lambda: setter.changes, 10.0)
+    spin_until(executor, lambda: False, RESEND_AFTER_S + 1.0)   # when 0.2 would go again
+    assert setter.changes == [(NAME, 0.25, 'second', True)] and lossy.sent == 2
+    assert owner.get_parameter(NAME).value == 0.25
 
 
 @pytest.mark.ros
 def test_a_follower_whose_first_answer_is_lost_asks_again(owner_and_caller, spin_until):
+    from rclpy.parameter import Parameter
+
     from aifi_msgs_py.ros_remote_params import RemoteParameters
     owner, caller, executor = owner_and_caller
-    owner.set_parameters([owner.get_parameter(NAME).__class__(NAME, value=0.22)])
+    owner.set_parameters([Parameter(NAME, value=0.22)])
     heard = []
     follower = RemoteParameters(caller, '/calls/behaviour_node', [NAME],
                                 lambda name, value: heard.append(value))
     follower._client = lossy = LosesFirstAnswers(follower._client)
     try:
         assert spin_until(executor, lambda: follower.answered, RESEND_AFTER_S + 10.0)
-        assert follower.values == {NAME: 0.22} and lossy.sent == 2
+        assert follower.values == {NAME: 0.22} and heard == [0.22] and lossy.sent == 2
     finally:
         follower.destroy()
 

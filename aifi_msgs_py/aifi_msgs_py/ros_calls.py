@@ -1,4 +1,5 @@
-"""Service calls that survive a lost answer (nodes and ROS clients only; imports rclpy).
+"""Service calls that survive a lost answer (for nodes and ROS clients: it takes an rclpy
+client, or anything with its ``call_async`` and ``service_is_ready``, and imports no rclpy).
 
 With Fast DDS (rmw_fastrtps on Jazzy) a service answers through a reply writer that must
 first have discovered the client's reply reader. If it has not, it waits 100 ms and then
@@ -29,9 +30,9 @@ class ResentCall:
     the service is still there. ``future`` is the future of the send that was answered
     first (of the latest send until then); ``done`` says whether one has been. Callbacks
     given to :meth:`add_done_callback` run once, with that future, as rclpy's would. The
-    sends left unanswered stay in the client's pending requests. Removing them would make
-    a late answer an unknown one to the executor, and a request is resent only when its
-    answer is seconds late, which is rare.
+    sends left unanswered stay in the client's pending requests, so that a late answer to
+    one still finds its future and is ignored here; a request is sent again only when its
+    answer is seconds late, which is rare, so they are few.
     """
 
     def __init__(self, client, request, resend_after=RESEND_AFTER_S, clock=time.monotonic):

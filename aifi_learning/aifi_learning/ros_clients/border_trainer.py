@@ -81,8 +81,8 @@ from std_msgs.msg import Float64, String, UInt8
 from std_srvs.srv import Trigger
 
 from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_remote_params import parameter_msg
 from aifi_msgs_py.ros_calls import RESEND_AFTER_S, call_until_answered
+from aifi_msgs_py.ros_remote_params import parameter_msg
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.world import FishSetup

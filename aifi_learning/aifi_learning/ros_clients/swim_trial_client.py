@@ -65,8 +65,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from aifi_msgs_py import topics
-from aifi_msgs_py.ros_remote_params import parameter_msg
 from aifi_msgs_py.ros_calls import RESEND_AFTER_S, ResentCall
+from aifi_msgs_py.ros_remote_params import parameter_msg
 from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.ros_clients.fish_pair import _STREAM_WHAT, FishPair, normalise_namespace
 
