@@ -4,7 +4,8 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_sim.sim_node import SimNode
 from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
 

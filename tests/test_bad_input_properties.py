@@ -57,9 +57,10 @@ from sensor_msgs.msg import FluidPressure, Imu, Range  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray, String, UInt8  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from aifi_msgs_py import convert, ros_qos, topics  # noqa: E402
+from aifi_msgs_py import convert, topics  # noqa: E402
+from aifi_msgs_py.ros import qos as ros_qos  # noqa: E402
 from aifi_msgs_py.enums import Behaviour, SwimPattern  # noqa: E402
-from aifi_msgs_py.ros_runtime import make_executor  # noqa: E402
+from aifi_msgs_py.ros.runtime import make_executor  # noqa: E402
 from rostest_utils import spin_until  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -578,7 +579,7 @@ def test_sim_node_commands(make_rig):
 from aifi_behaviours.behaviour_node import BehaviourNode  # noqa: E402
 from aifi_cognitive.events import EventConfig  # noqa: E402
 from aifi_cognitive.planner_node import PlannerNode  # noqa: E402
-from aifi_msgs_py.ros_params import settings_from_parameters  # noqa: E402
+from aifi_msgs_py.ros.params import settings_from_parameters  # noqa: E402
 from aifi_sim.tail_beat_node import TailBeatNode  # noqa: E402
 from aifi_swim_patterns.params import PARAMETER_GROUPS as SWIM_GROUPS  # noqa: E402
 from aifi_swim_patterns.swim_pattern_node import SwimPatternNode  # noqa: E402

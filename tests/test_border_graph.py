@@ -15,7 +15,8 @@ from aifi_cognitive.planner_node import PlannerNode
 from aifi_cognitive.q_learning import load_q_table
 from aifi_learning.experiments.scoring.evaluation import border_lap
 from aifi_learning.launch.composed_graph import ComposedGraph
-from aifi_msgs_py import ros_qos, topics
+from aifi_msgs_py import topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_sim.tank import DEFAULT_TANK_FILE, load_tank
 from swim_graph import SwimGraph, long_tank, set_double
 

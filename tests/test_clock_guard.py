@@ -8,7 +8,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 
 from aifi_learning.launch.composed_graph import ComposedGraph
-from aifi_msgs_py import ros_qos, topics
+from aifi_msgs_py import topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
 
 

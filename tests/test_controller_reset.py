@@ -11,7 +11,7 @@ from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_msgs_py import topics
 from aifi_msgs_py.enums import Behaviour as B
 from aifi_msgs_py.enums import SwimPattern as P
-from aifi_msgs_py.ros_runtime import make_executor
+from aifi_msgs_py.ros.runtime import make_executor
 from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
 from rostest_utils import spin_until
 

@@ -19,10 +19,11 @@ from visualization_msgs.msg import MarkerArray
 
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_cognitive.planner_node import PlannerNode
-from aifi_msgs_py import ros_qos, topics
+from aifi_msgs_py import topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_msgs_py.coordination import APPOINTED_DISTANCE, APPOINTED_DISTANCE_DEFAULT
-from aifi_msgs_py.ros_params import ParameterValueError
-from aifi_msgs_py.ros_runtime import make_executor
+from aifi_msgs_py.ros.params import ParameterValueError
+from aifi_msgs_py.ros.runtime import make_executor
 from aifi_sim.config import FishConfig
 from aifi_sim.sim_node import SimNode
 from rostest_utils import double_parameter, spin_until
@@ -226,7 +227,7 @@ def test_an_event_heard_after_asking_is_not_overwritten_by_the_older_answer(ros_
     from rcl_interfaces.srv import GetParameters
     from rclpy.task import Future
 
-    from aifi_msgs_py.ros_remote_params import RemoteParameters
+    from aifi_msgs_py.ros.remote_params import RemoteParameters
     node = rclpy.create_node('follower', namespace='/coord_g', context=ros_context)
     try:
         seen = []

@@ -23,7 +23,8 @@ from std_msgs.msg import String
 from aifi_behaviours.arbiter import default_params
 from aifi_behaviours.behaviour_node import BehaviourNode
 from aifi_learning.launch.composed_graph import ComposedGraph
-from aifi_msgs_py import ros_qos, topics
+from aifi_msgs_py import topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_msgs_py.enums import SwimPattern as P
 from swim_graph import SwimGraph
 

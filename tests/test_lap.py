@@ -226,7 +226,7 @@ def test_a_summarys_whole_numbers_start_swim_pattern_node(tmp_path, ros_context)
     from rclpy.parameter import Parameter
 
     from aifi_learning.experiments.scoring.lap import learned_turn
-    from aifi_msgs_py.ros_params import ParameterValueError
+    from aifi_msgs_py.ros.params import ParameterValueError
     from aifi_swim_patterns.swim_pattern_node import SwimPatternNode
     summary = tmp_path / 'summary.json'
     summary.write_text(json.dumps({'stages': {'sharp_turn': {'learned': {

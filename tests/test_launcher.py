@@ -100,7 +100,7 @@ class Probe:
 
     def __init__(self, context):
         import rclpy
-        from aifi_msgs_py.ros_runtime import make_executor
+        from aifi_msgs_py.ros.runtime import make_executor
         self.node = rclpy.create_node('launcher_test_probe', context=context)
         self.executor = make_executor('events', context=context)
         self.executor.add_node(self.node)
@@ -112,7 +112,7 @@ class Probe:
         of simulated time on a fast machine: with the topic's own history (10 for a sensor,
         half a second of IR) the first readings were gone by then. So the history is deep
         (a subscriber's history is its own: the QoS stays compatible)."""
-        from aifi_msgs_py import ros_qos
+        from aifi_msgs_py.ros import qos as ros_qos
         relative = topic.split('/', 2)[2]    # '/aifi0/ir/front' -> 'ir/front' (its QoS)
         qos = ros_qos.for_topic(relative)
         qos.depth = max(qos.depth, PROBE_HISTORY)
@@ -242,7 +242,7 @@ def test_two_fish_in_one_tank_do_not_hear_each_other_and_see_each_other(launch, 
     from sensor_msgs.msg import Range
     from std_msgs.msg import String
 
-    from aifi_msgs_py import ros_qos
+    from aifi_msgs_py.ros import qos as ros_qos
     # Fish 1 0.7 m ahead of fish 0, both heading +x: fish 0's nose is 0.2 m behind fish 1's
     # tail tip; nothing else is within the IR's 0.40 m of either nose.
     tracks = {ns: odometry(probe, ns) for ns in ('/aifi0', '/aifi1')}
@@ -304,7 +304,8 @@ def test_another_node_named_sim_node_on_the_domain_does_not_hide_the_launched_on
     import rclpy
     from rosgraph_msgs.msg import Clock
 
-    from aifi_msgs_py import ros_qos, topics
+    from aifi_msgs_py import topics
+    from aifi_msgs_py.ros import qos as ros_qos
     stranger = rclpy.create_node('sim_node', context=ros_context)
     try:
         stranger.create_publisher(Clock, topics.CLOCK, ros_qos.for_topic(topics.CLOCK))
@@ -544,7 +545,7 @@ def test_a_params_file_reaches_every_node_and_the_launchers_settings_win(tmp_pat
                                                                           probe):
     from rcl_interfaces.srv import GetParameters
 
-    from aifi_msgs_py.ros_calls import call_until_answered
+    from aifi_msgs_py.ros.calls import call_until_answered
     params = tmp_path / 'params.yaml'
     params.write_text('/**:\n  ros__parameters:\n    seed: 9\n    lockstep: false\n'
                       '    follow_wall.appointed_distance: 0.21\n')
@@ -555,7 +556,7 @@ def test_a_params_file_reaches_every_node_and_the_launchers_settings_win(tmp_pat
         # A bound on the wait, not on the speed: the composed lockstep graph runs flat out on
         # one executor, and under the whole suite's load an answer once took over 10 s, and
         # once never came (Fast DDS drops an answer to a client it has not matched yet:
-        # aifi_msgs_py.ros_calls, which sends the request again).
+        # aifi_msgs_py.ros.calls, which sends the request again).
         client = probe.node.create_client(GetParameters, f'/aifi/{node}/get_parameters')
         assert client.wait_for_service(timeout_sec=30.0)
         answer = call_until_answered(probe.executor, client, GetParameters.Request(names=names),

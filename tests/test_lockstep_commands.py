@@ -13,7 +13,8 @@ import pytest
 from nav_msgs.msg import Odometry
 
 from aifi_learning.launch.composed_graph import ComposedGraph
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from swim_graph import NS, SwimGraph
 
 pytestmark = pytest.mark.ros

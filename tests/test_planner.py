@@ -10,7 +10,8 @@ from aifi_cognitive.planner import LevelPlanner
 from aifi_cognitive.planner_node import PlannerNode
 from aifi_cognitive.q_learning import QLearner, QTableError, load_q_table, save_q_table
 from aifi_learning.launch.composed_graph import ComposedGraph
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_msgs_py.enums import LevelAction
 
 

@@ -44,7 +44,7 @@ def test_a_trial_through_ros_measures_the_turn_the_core_measures(tuner):
 
 
 def test_a_trial_whose_parameter_answers_are_lost_runs_on_their_resends(tuner):
-    """Fast DDS can drop a service's answer (aifi_msgs_py.ros_calls): the trial's parameter
+    """Fast DDS can drop a service's answer (aifi_msgs_py.ros.calls): the trial's parameter
     sets are sent again, and the trial measures what it measures with every answer heard."""
     from rostest_utils import LosesFirstAnswers
     client, _ = tuner

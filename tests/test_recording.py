@@ -550,7 +550,7 @@ def test_a_recorder_that_joins_before_hearing_the_clock_stamps_nothing_with_time
 def test_the_recorder_reports_a_lost_bag_in_its_exit_status(tmp_path, ros_domain_id,
                                                           monkeypatch):
     """A write that fails (the disk full) loses the bag: exit_status 1, which
-    ros_runtime.run_nodes returns as the process's status; a finished bag: 0."""
+    aifi_msgs_py.ros.runtime.run_nodes returns as the process's status; a finished bag: 0."""
     import errno
     with ComposedGraph(domain_id=ros_domain_id) as graph:
         talker = graph.node('talker')

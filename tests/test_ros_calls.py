@@ -1,4 +1,4 @@
-"""Service calls that survive a lost answer (aifi_msgs_py.ros_calls).
+"""Service calls that survive a lost answer (aifi_msgs_py.ros.calls).
 
 Fast DDS drops a service's answer when the server has not yet matched a new client's
 reply reader (ros2/rmw_fastrtps#842). The ROS tests here lose answers on purpose: the
@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from aifi_msgs_py.ros_calls import RESEND_AFTER_S, ResentCall, call_until_answered
+from aifi_msgs_py.ros.calls import RESEND_AFTER_S, ResentCall, call_until_answered
 from rostest_utils import LosesFirstAnswers
 
 NAME = 'follow_wall.appointed_distance'
@@ -99,7 +99,7 @@ def test_a_resend_period_that_is_not_a_positive_number_is_refused(bad):
 def owner_and_caller(ros_context):
     import rclpy
 
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     executor = make_executor('events', context=ros_context)
     owner = rclpy.create_node('behaviour_node', namespace='/calls', context=ros_context)
     owner.declare_parameter(NAME, 0.3)
@@ -116,7 +116,7 @@ def owner_and_caller(ros_context):
 @pytest.fixture
 def lossy_setter(owner_and_caller, spin_until):
     """A RemoteParameterSetter of the owner's parameters whose first answer is lost."""
-    from aifi_msgs_py.ros_remote_params import RemoteParameterSetter
+    from aifi_msgs_py.ros.remote_params import RemoteParameterSetter
     owner, caller, executor = owner_and_caller
     setter = RemoteParameterSetter(caller, '/calls/behaviour_node')
     setter._client = lossy = LosesFirstAnswers(setter._client)
@@ -150,7 +150,7 @@ def test_a_set_overtaken_by_a_later_one_is_not_sent_again_over_it(lossy_setter, 
 def test_a_follower_whose_first_answer_is_lost_asks_again(owner_and_caller, spin_until):
     from rclpy.parameter import Parameter
 
-    from aifi_msgs_py.ros_remote_params import RemoteParameters
+    from aifi_msgs_py.ros.remote_params import RemoteParameters
     owner, caller, executor = owner_and_caller
     owner.set_parameters([Parameter(NAME, value=0.22)])
     heard = []

@@ -1,7 +1,7 @@
 """One parameter idiom: every node declares its parameters from setting groups.
 
 The cores' dataclasses carry each parameter's default, range (``setting``) or type
-and choices (``option``), description and read-only flag; ``aifi_msgs_py.ros_params``
+and choices (``option``), description and read-only flag; ``aifi_msgs_py.ros.params``
 turns them into ROS parameters. These tests check the mechanism on its own and that
 each node declares exactly its groups' fields with their descriptors.
 """
@@ -65,7 +65,7 @@ def test_groups_with_an_empty_prefix_declare_top_level_parameters(ros_context):
     from rclpy.parameter import Parameter
     from rcl_interfaces.msg import ParameterType
 
-    from aifi_msgs_py.ros_params import serve_setting_groups
+    from aifi_msgs_py.ros.params import serve_setting_groups
     changes = []
     node = Node('setting_groups_probe', context=ros_context)
     try:
@@ -102,7 +102,7 @@ def test_a_node_given_a_bad_value_cannot_start_and_the_error_names_it(
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from aifi_msgs_py.ros_params import ParameterValueError, serve_setting_groups
+    from aifi_msgs_py.ros.params import ParameterValueError, serve_setting_groups
     name, value = override
     node = Node('setting_groups_probe', context=ros_context,
                 parameter_overrides=[Parameter(name, value=value)])
@@ -132,7 +132,7 @@ def _node_groups():
 @pytest.mark.parametrize('index', range(5), ids=['sim_node', 'tail_beat', 'swim_pattern_node',
                                                  'behaviour_node', 'planner_node'])
 def test_each_node_declares_exactly_its_groups_with_their_descriptors(ros_context, index):
-    from aifi_msgs_py.ros_params import field_descriptor, full_name
+    from aifi_msgs_py.ros.params import field_descriptor, full_name
     node_class, groups = _node_groups()[index]
     node = node_class(context=ros_context)
     try:

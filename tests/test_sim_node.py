@@ -17,7 +17,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from aifi_learning.launch.composed_graph import ComposedGraph
 from rostest_utils import double_parameter, string_parameter
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_sim.sim_node import SimNode
 from aifi_sim.tail_beat_node import TailBeatNode
 

@@ -46,7 +46,7 @@ def tuner_graph(ros_domain_id):
     """``make(namespaces, **client_options) -> TurnTrialClient`` on a node of its own context."""
     import rclpy
     from rclpy.context import Context
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     from aifi_learning.ros_clients.swim_trial_client import SwimTrialClient as TurnTrialClient
 
     context = Context()

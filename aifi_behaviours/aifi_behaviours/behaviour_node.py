@@ -5,7 +5,7 @@ the fish's own sensors — ``ir/front|left|right|down``, ``pressure``,
 ``imu`` (never the overhead camera: the fish cannot localise itself) —
 and to the cognitive layer's choice on ``behaviour/command``. Every
 ``1/decision_rate`` simulated seconds (counted off ``/clock`` by
-:class:`~aifi_msgs_py.ros_ticks.ControlTicks`, not a sim-time timer: from the
+:class:`~aifi_msgs_py.ros.ticks.ControlTicks`, not a sim-time timer: from the
 node's start, the first decision one period after it) it asks the arbiter for a
 decision and publishes the tail and vertical patterns on ``swim_pattern/command``
 at every decision, as the in-process stack commands its generator (a finite
@@ -38,11 +38,12 @@ from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import cdr, convert, ros_qos, topics
-from aifi_msgs_py.ros_params import default_to_sim_time, serve_setting_groups
-from aifi_msgs_py.ros_runtime import destroyed_if_it_fails, warn_undecodable
+from aifi_msgs_py import cdr, convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
+from aifi_msgs_py.ros.params import default_to_sim_time, serve_setting_groups
+from aifi_msgs_py.ros.runtime import destroyed_if_it_fails, warn_undecodable
 from aifi_msgs_py.readings import DecisionRecord
-from aifi_msgs_py.ros_ticks import ControlTicks
+from aifi_msgs_py.ros.ticks import ControlTicks
 from aifi_behaviours.arbiter import Arbiter
 from aifi_behaviours.params import NODE_GROUPS, PARAMETER_GROUPS
 
@@ -88,7 +89,7 @@ class BehaviourNode(Node):
         self._silent = False
         # From /clock itself, not a sim-time timer: the time source's /clock subscription is
         # BEST_EFFORT depth 1 and may skip a tick, and rclpy 7.1.6's EventsExecutor can
-        # dispatch such a timer twice (aifi_msgs_py.ros_ticks); it also answers the lockstep.
+        # dispatch such a timer twice (aifi_msgs_py.ros.ticks); it also answers the lockstep.
         self.ticks = ControlTicks(self, 1.0 / own.decision_rate,
                                   self._decide, answer=True, upstream=('planner_node',))
         self.get_logger().info(f'behaviour_node ready: {self.arbiter.selected.value} selected')
@@ -195,7 +196,7 @@ class BehaviourNode(Node):
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([BehaviourNode], argv, description=__doc__.split('\n')[0],
                      setting_groups=NODE_GROUPS)
 

@@ -4,7 +4,7 @@ A thin adapter over :class:`~aifi_cognitive.planner.LevelPlanner`. It feeds
 the event extractor from ``ir/front``, ``ir/left``, ``ir/right`` (a sample
 when all three of one stamp have arrived) and the accelerometer on
 ``imu``; every ``decision_period`` simulated seconds (counted off ``/clock`` by
-:class:`~aifi_msgs_py.ros_ticks.ControlTicks`, not a sim-time timer) it takes one step of
+:class:`~aifi_msgs_py.ros.ticks.ControlTicks`, not a sim-time timer) it takes one step of
 Algorithm 6.2 and publishes the chosen behaviour on ``behaviour/command``,
 the state on ``cognitive/state`` and the reward of the previous action on
 ``cognitive/reward``, then answers the tick on ``lockstep/answer`` (the lockstep
@@ -31,12 +31,12 @@ planner parameter: it is the behaviour layer's ``follow_wall.appointed_distance`
 declared once by ``behaviour_node``. The node follows it from
 ``coordination_source`` (``behaviour_node`` in its own namespace by default)
 through ``/parameter_events``, after asking it once with ``get_parameters`` at
-start-up (:class:`~aifi_msgs_py.ros_remote_params.RemoteParameters`), and uses the
+start-up (:class:`~aifi_msgs_py.ros.remote_params.RemoteParameters`), and uses the
 shared default (:data:`aifi_msgs_py.coordination.APPOINTED_DISTANCE_DEFAULT`) until it has heard.
 
 Coordination from the cognitive layer. The node also *sets* coordination parameters on
 the coordination source, through its ``set_parameters`` service
-(:class:`~aifi_msgs_py.ros_remote_params.RemoteParameterSetter`), so that the behaviour
+(:class:`~aifi_msgs_py.ros.remote_params.RemoteParameterSetter`), so that the behaviour
 layer stays their one owner and checks every value: the task's (``task.*``: the
 appointed distance and the depth; 0 leaves one as it is) at start-up and whenever they
 change, and keep-level's set-point at every decision of the vertical MDP. Each change
@@ -78,12 +78,13 @@ from sensor_msgs.msg import FluidPressure, Imu, Range
 from std_msgs.msg import Float64, String, UInt8
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import cdr, ros_qos, topics
+from aifi_msgs_py import cdr, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_msgs_py.enums import LevelAction
-from aifi_msgs_py.ros_runtime import destroyed_if_it_fails, warn_undecodable
-from aifi_msgs_py.ros_ticks import ControlTicks
-from aifi_msgs_py.ros_params import ParameterValueError, default_to_sim_time, serve_setting_groups
-from aifi_msgs_py.ros_remote_params import (RemoteParameterSetter, RemoteParameters,
+from aifi_msgs_py.ros.runtime import destroyed_if_it_fails, warn_undecodable
+from aifi_msgs_py.ros.ticks import ControlTicks
+from aifi_msgs_py.ros.params import ParameterValueError, default_to_sim_time, serve_setting_groups
+from aifi_msgs_py.ros.remote_params import (RemoteParameterSetter, RemoteParameters,
                                              resolve_node_name)
 from aifi_msgs_py import coordination as coordination_names
 from aifi_cognitive.events import LEVEL_STATE_NAMES, N_LEVEL_STATES
@@ -145,7 +146,7 @@ class PlannerNode(Node):
         self.decisions = 0
         self.last_decision_time = None
         # From /clock itself, not a sim-time timer: rclpy 7.1.6's EventsExecutor can dispatch
-        # such a timer twice for one tick and then miss a decision (aifi_msgs_py.ros_ticks).
+        # such a timer twice for one tick and then miss a decision (aifi_msgs_py.ros.ticks).
         self.ticks = ControlTicks(self, own.decision_period, self._decide, answer=True)
         self.create_service(Trigger, topics.COGNITIVE_END_TRIP_SERVICE, self._on_end_trip)
         self.create_service(Trigger, topics.COGNITIVE_SAVE_SERVICE, self._on_save)
@@ -406,7 +407,7 @@ def _table(path, shape, mode, deploy, seed, alpha_schedule, initial_q, rates, ti
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([PlannerNode], argv, description=__doc__.split('\n')[0],
                      setting_groups=PLANNER_NODE_GROUPS, skip=NOT_DECLARED)
 

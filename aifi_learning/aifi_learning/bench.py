@@ -267,7 +267,7 @@ def run_echo():
     """``python -m aifi_learning.bench --echo``: answer every ping until stdin closes."""
     import rclpy
     from rclpy.context import Context
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     context = Context()
     rclpy.init(context=context)
     executor = make_executor('events', context=context)
@@ -287,7 +287,7 @@ def measure_hop_us(processes, round_trips=2000):
     import rclpy
     from rclpy.context import Context
     from std_msgs.msg import Float64
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     with own_domain() as domain_id:
         context = Context()
         rclpy.init(context=context, domain_id=domain_id)

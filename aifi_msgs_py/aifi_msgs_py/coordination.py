@@ -6,7 +6,7 @@ chapter 6.1): ``behaviour_node`` declares each once, from
 :mod:`aifi_behaviours.params`. Whatever else needs one (the planner's events, the
 desired path ``sim_node`` draws) follows it from there at run time, through
 ``/parameter_events`` and ``get_parameters``
-(:class:`aifi_msgs_py.ros_remote_params.RemoteParameters`), and until it has heard
+(:class:`aifi_msgs_py.ros.remote_params.RemoteParameters`), and until it has heard
 uses the default below, the same one the behaviour layer declares. The layers
 never import each other, so the defaults they share live here (core: no rclpy).
 """

@@ -4,7 +4,7 @@ Names are relative, so they resolve under the fish's namespace (default
 ``/aifi``); ``CLOCK`` is absolute because simulated time is shared by every
 fish in a tank. QoS is given as plain :class:`QosSpec` records so that cores
 and documentation can read it without ``rclpy``; nodes turn a spec into an
-``rclpy`` profile with :func:`aifi_msgs_py.ros_qos.profile`.
+``rclpy`` profile with :func:`aifi_msgs_py.ros.qos.profile`.
 
 Why these QoS choices: sensor and command topics are RELIABLE with a short
 KEEP_LAST history, because lockstep runs must be reproducible and one dropped
@@ -104,7 +104,7 @@ class QosSpec:
 
 
 # Wall seconds a stopping process waits for its RELIABLE readers to acknowledge what it
-# published (aifi_msgs_py.ros_runtime.wait_until_delivered): a gap a reader missed is
+# published (aifi_msgs_py.ros.runtime.wait_until_delivered): a gap a reader missed is
 # repaired only at the writer's next heartbeat, and dies with the writer.
 DELIVERY_WAIT_S = 3.0
 

@@ -16,7 +16,7 @@ desired path it draws in the markers (Figure 6.5's dashed line) follows the fish
 parameters: the border inset by ``follow_wall.appointed_distance`` plus half the
 fish's head width, at ``keep_level.desired_depth``, heard through
 ``/parameter_events`` and one ``get_parameters`` at start-up
-(:class:`~aifi_msgs_py.ros_remote_params.RemoteParameters`).
+(:class:`~aifi_msgs_py.ros.remote_params.RemoteParameters`).
 
 Time. The simulator owns time: ``/clock`` advances one control tick
 (``1/control_rate``) at a time. *Free-running*: ticks follow the wall clock
@@ -53,11 +53,12 @@ from std_msgs.msg import Float64, Float64MultiArray, Header
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from aifi_msgs_py import convert, coordination, ros_qos, topics
-from aifi_msgs_py.ros_params import (ParameterValueError, check_setting_groups,
+from aifi_msgs_py import convert, coordination, topics
+from aifi_msgs_py.ros import qos as ros_qos
+from aifi_msgs_py.ros.params import (ParameterValueError, check_setting_groups,
                                      declare_settings, read_setting_groups)
-from aifi_msgs_py.ros_remote_params import RemoteParameters, resolve_node_name
-from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
+from aifi_msgs_py.ros.remote_params import RemoteParameters, resolve_node_name
+from aifi_msgs_py.ros.runtime import destroyed_if_it_fails
 from aifi_msgs_py.settings import check_value
 from aifi_sim.lockstep_gate import LockstepGate
 from aifi_sim.markers import TankMarkers
@@ -455,7 +456,7 @@ class SimNode(Node):
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([SimNode], argv, description=__doc__.split('\n')[0],
                      setting_groups=SIM_NODE_GROUPS)
 

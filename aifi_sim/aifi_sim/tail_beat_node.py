@@ -2,7 +2,7 @@
 
 A test signal for the driver, for the demo and for the benchmark: for every
 control tick (``1/control_rate``) on ``/clock``, read off its own
-subscription (:mod:`aifi_msgs_py.ros_ticks`; a wall timer without
+subscription (:mod:`aifi_msgs_py.ros.ticks`; a wall timer without
 ``use_sim_time``), it publishes the wave's three joint targets on
 ``tail_controller/commands``. Run it with ``use_sim_time:=true`` next to
 ``sim_node``; in lockstep each answer lets the simulator take its next tick.
@@ -11,9 +11,10 @@ subscription (:mod:`aifi_msgs_py.ros_ticks`; a wall timer without
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import serve_setting_groups
-from aifi_msgs_py.ros_ticks import ControlTicks
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
+from aifi_msgs_py.ros.params import serve_setting_groups
+from aifi_msgs_py.ros.ticks import ControlTicks
 from aifi_sim.params import TAIL_BEAT_GROUPS
 from aifi_sim.tail_beat import TailBeat
 
@@ -48,7 +49,7 @@ class TailBeatNode(Node):
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([TailBeatNode], argv, description=__doc__.split('\n')[0],
                      setting_groups=TAIL_BEAT_GROUPS)
 

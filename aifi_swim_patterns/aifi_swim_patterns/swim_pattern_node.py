@@ -2,7 +2,7 @@
 
 A thin adapter over :class:`~aifi_swim_patterns.generator.SwimPatternGenerator`.
 For every control tick on ``/clock`` (its own subscription, see
-:mod:`aifi_msgs_py.ros_ticks`; a wall timer of ``1/control_rate`` without
+:mod:`aifi_msgs_py.ros.ticks`; a wall timer of ``1/control_rate`` without
 ``use_sim_time``) it publishes the three joint targets on
 ``tail_controller/commands`` (so in lockstep every tick is answered, exactly
 once), and ``buoyancy/command`` / ``cog/command`` when they change and
@@ -50,10 +50,11 @@ from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_params import default_to_sim_time, load_params_file, serve_setting_groups
-from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
-from aifi_msgs_py.ros_ticks import LISTENING, ControlTicks
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
+from aifi_msgs_py.ros.params import default_to_sim_time, load_params_file, serve_setting_groups
+from aifi_msgs_py.ros.runtime import destroyed_if_it_fails
+from aifi_msgs_py.ros.ticks import LISTENING, ControlTicks
 from aifi_swim_patterns.generator import SwimOutput, SwimPatternGenerator
 from aifi_swim_patterns.params import NODE_GROUPS, PARAMETER_GROUPS
 
@@ -166,7 +167,7 @@ class SwimPatternNode(Node):
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([SwimPatternNode], argv, description=__doc__.split('\n')[0],
                      setting_groups=NODE_GROUPS, defaults=hand_tuned_parameters)
 

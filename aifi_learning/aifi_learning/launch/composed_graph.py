@@ -35,7 +35,7 @@ from rosgraph_msgs.msg import Clock
 
 from aifi_msgs_py import convert, topics
 from aifi_msgs_py.env import confine_dds
-from aifi_msgs_py.ros_runtime import make_executor
+from aifi_msgs_py.ros.runtime import make_executor
 
 
 class _DeferredInterrupt:
@@ -186,7 +186,7 @@ def run_tail_beat(duration, seed=0, start_pose=(0.5, 1.0, 0.0, 0.5), beat=None,
     """
     from nav_msgs.msg import Odometry
 
-    from aifi_msgs_py import ros_qos
+    from aifi_msgs_py.ros import qos as ros_qos
     from aifi_sim.sim_node import SimNode
     from aifi_sim.tail_beat_node import TailBeatNode
 

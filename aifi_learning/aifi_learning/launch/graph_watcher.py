@@ -33,7 +33,8 @@ class GraphWatcher:
     def __init__(self, node, executor, say=None):
         from rosgraph_msgs.msg import Clock
 
-        from aifi_msgs_py import ros_qos, topics
+        from aifi_msgs_py import topics
+        from aifi_msgs_py.ros import qos as ros_qos
         self.node, self.executor = node, executor
         self.say = say             # say(text): where a disagreement of the views is reported
         self.clock = None          # latest /clock (s)
@@ -183,8 +184,8 @@ class GraphWatcher:
         """Set sim_node's ``paused`` through its parameter service, as ``ros2 param set`` would."""
         from rcl_interfaces.srv import SetParameters
 
-        from aifi_msgs_py.ros_calls import call_until_answered
-        from aifi_msgs_py.ros_remote_params import parameter_msg
+        from aifi_msgs_py.ros.calls import call_until_answered
+        from aifi_msgs_py.ros.remote_params import parameter_msg
         name = _join(sim_spec.namespace, 'sim_node/set_parameters')
         answer = call_until_answered(self.executor, self._client(SetParameters, name),
                                      SetParameters.Request(

@@ -163,7 +163,7 @@ def _run_loop(watcher, config, stop, check, say):
 def run_processes(config, stop, say=_say, echo=_echo):
     """The graph as one process per node. Returns the exit status."""
     import rclpy
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     from rclpy.context import Context
 
     confine_dds()

@@ -113,9 +113,9 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-from aifi_msgs_py.ros_params import declare_settings, read_setting_groups, refuse_undeclared
-from aifi_msgs_py.ros_runtime import destroyed_if_it_fails
-from aifi_msgs_py.ros_ticks import take_over_time_source
+from aifi_msgs_py.ros.params import declare_settings, read_setting_groups, refuse_undeclared
+from aifi_msgs_py.ros.runtime import destroyed_if_it_fails
+from aifi_msgs_py.ros.ticks import take_over_time_source
 from aifi_msgs_py.settings import option, setting
 
 from aifi_learning.recording.bag_writer import BagWriter, RecordingError
@@ -391,7 +391,7 @@ class BagRecorderNode(Node):
     @property
     def exit_status(self):
         """1 once the bag is lost (a write or the finish failed), else 0: the process's exit
-        status (:func:`aifi_msgs_py.ros_runtime.run_nodes`)."""
+        status (:func:`aifi_msgs_py.ros.runtime.run_nodes`)."""
         lost = self.failure is not None or (self.writer.closed and self.bag_path is None)
         return 1 if lost else 0
 
@@ -417,7 +417,7 @@ class BagRecorderNode(Node):
 
 
 def main(argv=None):
-    from aifi_msgs_py.ros_runtime import run_nodes
+    from aifi_msgs_py.ros.runtime import run_nodes
     return run_nodes([BagRecorderNode], argv, description=USAGE, setting_groups=PARAMETER_GROUPS)
 
 

@@ -80,9 +80,10 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64, String, UInt8
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import convert, ros_qos, topics
-from aifi_msgs_py.ros_calls import RESEND_AFTER_S, call_until_answered
-from aifi_msgs_py.ros_remote_params import parameter_msg
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
+from aifi_msgs_py.ros.calls import RESEND_AFTER_S, call_until_answered
+from aifi_msgs_py.ros.remote_params import parameter_msg
 from aifi_msgs_py.enums import LevelAction
 from aifi_msgs_py.files import atomic_write
 from aifi_sim.world import FishSetup
@@ -120,7 +121,7 @@ def call_service(executor, client, request, what, timeout, resend=False):
     """``client``'s answer to ``request`` (``what`` it is for, in the error), spinning
     ``executor``; :class:`BorderRosError` if none within ``timeout`` wall s. ``resend``:
     the request may be sent again while its answer is late, as a lost answer is
-    (:mod:`aifi_msgs_py.ros_calls`); only for one whose effect does not depend on how
+    (:mod:`aifi_msgs_py.ros.calls`); only for one whose effect does not depend on how
     often it arrives, such as getting or setting parameters."""
     answer = call_until_answered(executor, client, request, timeout,
                                  resend_after=RESEND_AFTER_S if resend else None)

@@ -17,7 +17,8 @@ from sensor_msgs.msg import BatteryState, Imu, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.harness.swim_trials import RunSamples
 

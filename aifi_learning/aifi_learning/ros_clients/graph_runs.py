@@ -21,7 +21,8 @@ import dataclasses
 from diagnostic_msgs.msg import DiagnosticArray
 from visualization_msgs.msg import Marker
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_msgs_py.readings import BUMP_KINDS
 from aifi_sim.contacts import fish_contacts
 from aifi_sim.world import FishSetup

@@ -51,7 +51,7 @@ def main(argv=None):
     import rclpy
     from aifi_msgs_py.env import confine_dds
     from aifi_msgs_py.files import atomic_write
-    from aifi_msgs_py.ros_runtime import make_executor
+    from aifi_msgs_py.ros.runtime import make_executor
     from aifi_learning.experiments.training.checkpoints import CheckpointError
     from aifi_learning.experiments.training.swim_learning import load_checkpoint
     from aifi_learning.experiments.training.swim_objectives import OBJECTIVES

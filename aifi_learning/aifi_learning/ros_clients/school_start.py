@@ -33,7 +33,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt8
 from std_srvs.srv import Trigger
 
-from aifi_msgs_py import convert, coordination, ros_qos, topics
+from aifi_msgs_py import convert, coordination, topics
+from aifi_msgs_py.ros import qos as ros_qos
 from aifi_learning.ros_clients.border_trainer import (DEFAULT_TIMEOUT, BorderRosError,
                                                       call_service, set_parameters, trigger,
                                                       wait_for_services)

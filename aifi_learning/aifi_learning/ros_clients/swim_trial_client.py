@@ -65,8 +65,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from aifi_msgs_py import topics
-from aifi_msgs_py.ros_calls import RESEND_AFTER_S, ResentCall
-from aifi_msgs_py.ros_remote_params import parameter_msg
+from aifi_msgs_py.ros.calls import RESEND_AFTER_S, ResentCall
+from aifi_msgs_py.ros.remote_params import parameter_msg
 from aifi_learning.experiments.training.swim_objectives import DEFAULT_OBJECTIVE, get_objective
 from aifi_learning.ros_clients.fish_pair import _STREAM_WHAT, FishPair, normalise_namespace
 
@@ -298,7 +298,7 @@ class SwimTrialClient:
     def _call(self, pair, client, request, on_answer, now):
         """Call ``client``; once it answers, ``on_answer(pair, response, now)``. A parameter
         request is sent again while its answer is late, as a lost one is; a Trigger (the
-        reset) is sent once (:mod:`aifi_msgs_py.ros_calls`)."""
+        reset) is sent once (:mod:`aifi_msgs_py.ros.calls`)."""
         resend_after = None if isinstance(request, Trigger.Request) else RESEND_AFTER_S
         pair.client, pair.call = client, ResentCall(client, request, resend_after)
         self._wait(pair, functools.partial(self._answer, on_answer=on_answer), now)

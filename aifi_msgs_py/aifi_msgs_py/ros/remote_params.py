@@ -11,7 +11,7 @@ with :class:`RemoteParameters`, the way ``ros2 param`` sees it:
   asynchronously: a wall timer checks whether the service is there and sends the
   requests when it is (one per parameter: rclpy answers a request naming one
   undeclared parameter with no values at all), and sends again one whose answer is
-  late (:mod:`aifi_msgs_py.ros_calls`: Fast DDS can lose the answer to a new
+  late (:mod:`aifi_msgs_py.ros.calls`: Fast DDS can lose the answer to a new
   client); the answers come back in done-callbacks, so no callback ever blocks
   waiting for them. An event heard
   after a request was sent is at least as new as its answer, so the answer does
@@ -35,7 +35,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import qos_profile_parameter_events
 
-from aifi_msgs_py.ros_calls import ResentCall
+from aifi_msgs_py.ros.calls import ResentCall
 
 PARAMETER_EVENTS = '/parameter_events'
 _NAME = re.compile(r'/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')
@@ -156,7 +156,7 @@ class RemoteParameterSetter:
     out of the owner's range, say) is a warning with the owner's reason, and the owner
     keeps what it had. ``changes`` lists ``(name, value, why, outcome)`` of every answer
     (``outcome`` True, or the reason of a refusal), for tests and reports. A set
-    whose answer is late is sent again (:class:`aifi_msgs_py.ros_calls.ResentCall`)
+    whose answer is late is sent again (:class:`aifi_msgs_py.ros.calls.ResentCall`)
     until it is answered or a later set of the same name overtakes it, so a lost
     answer neither leaves it unconfirmed nor resends an old value over a newer one.
     """

@@ -23,7 +23,8 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
-from aifi_msgs_py import convert, ros_qos, topics
+from aifi_msgs_py import convert, topics
+from aifi_msgs_py.ros import qos as ros_qos
 
 LISTENING = 'listening'   # answer=LISTENING: announce once, answer ticks by other means
 _TOLERANCE = 1e-3  # of a period: /clock stamps are whole nanoseconds of a float time

@@ -301,14 +301,14 @@ def run_nodes(factories, argv=None, description='', setting_groups=None, default
     """Build each node with its zero-argument factory, spin them on one executor, clean up.
 
     ``setting_groups`` {prefix: dataclass} (with ``defaults`` {name: value}, or a callable
-    giving them, and ``skip``, as :func:`aifi_msgs_py.ros_params.serve_setting_groups`
+    giving them, and ``skip``, as :func:`aifi_msgs_py.ros.params.serve_setting_groups`
     takes them): the node's parameters, listed by ``--help``. Returns the exit status: 1 when
     a node cannot start, else the largest ``exit_status`` a node has once destroyed (0 when
     none has one)."""
     from rclpy.exceptions import ParameterException
 
     def parameters():
-        from aifi_msgs_py.ros_params import describe_groups
+        from aifi_msgs_py.ros.params import describe_groups
         return describe_groups(setting_groups, defaults() if callable(defaults) else defaults,
                                skip)
     options, argv = split_ros_args(argv, description,
