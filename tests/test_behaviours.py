@@ -406,6 +406,21 @@ def test_perception_drops_malformed_readings():
     assert p.rejected == 4 and p.ranges['front'] == 0.4 and p.depth is None
 
 
+
+def test_perception_drops_readings_beyond_their_sensors_full_scale():
+    """Finite but no measurement: a pressure of 1e308 Pa once made the depth rate over the
+    next reading overflow to -inf (tests/test_bad_input_properties.py found it)."""
+    p = Perception()
+    assert p.add_pressure(0.0, 106230.0) and p.add_imu(0.0, 0.1, 0.5, -9.0)
+    assert not p.add_pressure(0.1, 1.7976931348623157e308)
+    assert not p.add_pressure(0.1, -5.0)
+    assert not p.add_imu(0.1, 0.2, 0.5, 1e308)
+    assert not p.add_imu(0.1, 0.2, -1e4, 0.0)
+    assert p.add_pressure(0.2, 106230.0 + 981.0)          # 10 cm deeper
+    assert p.rejected == 4 and p.forward_accel == -9.0 and p.yaw == 0.1
+    assert p.depth_rate() == pytest.approx(0.5)            # 0.1 m in 0.2 s
+
+
 # -- in simulation ------------------------------------------------------------------
 
 def _right_distance_along_wall(fish, since):

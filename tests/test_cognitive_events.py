@@ -289,7 +289,8 @@ def test_deceleration_spike_is_a_bump():
     assert extractor.add_accel(-13.0)  # a head-on bump at swimming speed (aifi physics)
     assert extractor.bumped()
     assert not extractor.add_accel(math.nan)
-    assert extractor.rejected == 1 and not extractor.bumped()
+    assert not extractor.add_accel(-1e308)    # beyond any accelerometer: a fault, no bump
+    assert extractor.rejected == 2 and not extractor.bumped()
 
 
 def test_bump_thresholds_are_settings():

@@ -65,10 +65,11 @@ def test_vertical_events_from_pressure_and_down_ir_and_the_strikes():
     assert events.add_down(0.02) and events.struck()          # touching: a strike
     assert not events.struck()                                # read once
     assert events.add_accel(-20.0) and events.struck()        # an impact
-    for bad in (math.nan, math.inf, None, 'x'):
+    for bad in (math.nan, math.inf, None, 'x', 1e308, -1.0):   # (1e308: beyond full scale)
         assert not events.add_pressure(bad)
     assert not events.add_down(-0.1)
-    assert events.rejected == 5 and events.depth == pytest.approx(0.5)
+    assert not events.add_accel(-1e308) and not events.struck()   # a fault, not an impact
+    assert events.rejected == 8 and events.depth == pytest.approx(0.5)
 
 
 def test_the_planners_step_is_equation_6_15_and_its_set_point_the_action():

@@ -113,7 +113,8 @@ class BehaviourNode(Node):
         self.get_logger().info(response.message)
         return response
 
-    def _check(self, accepted, topic, what='a malformed reading'):
+    def _check(self, accepted, topic, what="a malformed reading, or one beyond its sensor's "
+               'full scale'):
         if not accepted:
             self.get_logger().warn(f'{topic}: dropped {what} '
                                    f'({self.arbiter.perception.rejected} so far)',

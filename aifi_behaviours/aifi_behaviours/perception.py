@@ -3,12 +3,14 @@
 No position, no speed: Aifi cannot localise itself (chapter 6.2). The
 behaviours see the four IR ranges (the latest, and how the right and left
 ones are changing), the depth from the pressure sensor, and the compass.
-Bad samples (NaN, infinite, negative) are dropped and counted.
+Bad samples (NaN, infinite, negative, beyond the sensor's full scale:
+:data:`aifi_msgs_py.readings.FULL_SCALE`) are dropped and counted.
 """
 
 import collections
 import math
 
+from aifi_msgs_py.readings import in_full_scale
 from aifi_msgs_py.sim_time import at_clock_resolution
 
 ATMOSPHERE_PA = 101325.0
@@ -61,7 +63,7 @@ class Perception:
         return True
 
     def add_pressure(self, stamp, pascal):
-        if not math.isfinite(pascal):
+        if not in_full_scale('pressure', pascal):
             self.rejected += 1
             return False
         self.depth = max(0.0, (pascal - ATMOSPHERE_PA) / RHO_G)
@@ -79,7 +81,8 @@ class Perception:
         return (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
 
     def add_imu(self, stamp, yaw, yaw_rate=0.0, forward_accel=0.0):
-        if not all(math.isfinite(v) for v in (yaw, yaw_rate, forward_accel)):
+        if not (math.isfinite(yaw) and in_full_scale('gyro', yaw_rate)
+                and in_full_scale('accel', forward_accel)):
             self.rejected += 1
             return False
         self.yaw = yaw

@@ -83,6 +83,7 @@ from collections import deque
 import numpy as np
 
 from aifi_msgs_py import coordination
+from aifi_msgs_py.readings import in_full_scale
 from aifi_msgs_py.settings import setting, validate
 
 # --- level states (Table 6.1) ------------------------------------------------
@@ -259,11 +260,12 @@ class EventExtractor:
     def add_accel(self, forward):
         """Add one forward specific force (m/s^2, body frame); an impact is a bump.
 
-        A non-finite value is dropped and counted in :attr:`rejected`.
-        Returns whether it was kept.
+        A non-finite value, or one beyond the accelerometer's full scale
+        (:data:`aifi_msgs_py.readings.FULL_SCALE`: no impact, a fault), is dropped and
+        counted in :attr:`rejected`. Returns whether it was kept.
         """
         forward = _reading(forward)
-        if forward is None:
+        if forward is None or not in_full_scale('accel', forward):
             self.rejected += 1
             return False
         if forward < -self._config.bump_deceleration:

@@ -32,6 +32,7 @@ import math
 from collections import deque
 from typing import Optional
 
+from aifi_msgs_py.readings import in_full_scale
 from aifi_msgs_py.settings import setting, validate
 from aifi_cognitive.events import (
     EventConfig, VerticalEventConfig, depth_from_pressure, vertical_events, vertical_situation)
@@ -81,9 +82,10 @@ class VerticalEvents:
         self.rejected = 0
 
     def add_pressure(self, pascal):
-        """One absolute pressure reading (Pa); a non-finite one is dropped and counted."""
+        """One absolute pressure reading (Pa); one that is not a number within the sensor's
+        full scale (:data:`aifi_msgs_py.readings.FULL_SCALE`) is dropped and counted."""
         value = _finite(pascal)
-        if value is None:
+        if value is None or not in_full_scale('pressure', value):
             self.rejected += 1
             return False
         self._depths.append(depth_from_pressure(value))
@@ -102,9 +104,10 @@ class VerticalEvents:
         return True
 
     def add_accel(self, forward):
-        """One forward specific force (m/s^2): an impact (a side struck) is a strike."""
+        """One forward specific force (m/s^2): an impact (a side struck) is a strike; one
+        beyond the accelerometer's full scale is dropped and counted, as a NaN is."""
         value = _finite(forward)
-        if value is None:
+        if value is None or not in_full_scale('accel', value):
             self.rejected += 1
             return False
         if value < -self.task.bump_deceleration:
