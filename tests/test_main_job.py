@@ -94,7 +94,7 @@ def test_progress_names_each_stage(report):
     assert any(line.startswith('trip 4/4') for line in lines)
 
 
-def _no_lap(*args):
+def _no_lap(*args, **kwargs):
     raise AssertionError('a refused job runs no lap')
 
 

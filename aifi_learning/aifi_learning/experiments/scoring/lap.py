@@ -111,7 +111,7 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
 
     ``graph_lap``: None, in-process; else the lap through the node graph, run by
     ``graph_lap(q_table, tank_file, start, duration, seed, domain_id, swim_parameters,
-    record, sim_parameters)`` -> (camera track, [(t, state)], bump kinds, bump context or
+    record, sim_parameters, behaviour_parameters=...)`` -> (camera track, [(t, state)], bump kinds, bump context or
     None) on ROS domain ``domain_id`` (default: a free one); the bump context as the
     in-process lap's (``LapResult.bump_context``).
 
@@ -139,12 +139,9 @@ def run_lap(q_table=None, tank_file=None, start=DEFAULT_START, duration=110.0, s
     sensor_config, sim_parameters = sensor_settings(sensors)   # refused here, by name, if bad
     behaviour_params, behaviour = behaviour_settings(behaviour)   # ... and here
     if graph_lap is not None:
-        # (behaviour_parameters only when set: a runner written for the other arguments
-        # alone still runs the lap)
-        extra = {'behaviour_parameters': behaviour} if behaviour else {}
         track, states, kinds, context = graph_lap(q_table, tank_file, start, duration, seed,
                                                   domain_id, swim_parameters, record,
-                                                  sim_parameters, **extra)
+                                                  sim_parameters, behaviour_parameters=behaviour)
     else:
         track, states, kinds, context = _lap_in_process(learner, tank, start, duration, seed,
                                                         swim_parameters, sensor_config,

@@ -249,14 +249,15 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
 
     ``graph_school``: None, in-process; else the school through the node graph, run by
     ``graph_school(tank_file, starts, duration, seed, q_table, domain_id, decision_period,
-    sim_parameters, levels, swim_parameters)`` -> (what it read of the simulator: its
-    ``bump_kinds(name)`` and ``fish_contacts(name)``, ``{fish name: camera track}``,
+    sim_parameters, levels, swim_parameters, behaviour_parameters=...)`` -> (what it read
+    of the simulator: its ``bump_kinds(name)`` and ``fish_contacts(name)``, ``{fish name:
+    camera track}``,
     ``{fish name: decisions}``) on ROS domain ``domain_id`` (default: a free one).
     ``sensors`` (``{name: value}`` of the simulator's sensor settings) and ``swim_parameters``
     (``{name: value}`` of every fish's swim_pattern_node, e.g. a learned sharp turn): on
     both paths, as :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them; so is
     ``behaviour`` (``{'group.name': value}`` of every fish's behaviour_node), passed to
-    ``graph_school`` as ``behaviour_parameters`` when set.
+    ``graph_school`` as ``behaviour_parameters``.
     ``levels``: each fish on a depth level of its own
     (:func:`~aifi_learning.launch.levels.school_levels`; each starts there), or all at
     behaviour_node's own."""
@@ -274,11 +275,10 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
     period = PlannerNodeParams().decision_period   # planner_node's, on both paths
     started = time.perf_counter()
     if graph_school is not None:
-        extra = {'behaviour_parameters': behaviour} if behaviour else {}
         simulator, tracks, decisions = graph_school(tank_file, starts, duration, seed,
                                                     q_table, domain_id, period,
                                                     sim_parameters, depths, swim_parameters,
-                                                    **extra)
+                                                    behaviour_parameters=behaviour)
     else:
         from aifi_learning.harness.in_process_school import InProcessSchool
         school = InProcessSchool(tank, starts, q_table or SHIPPED_TABLE, seed=int(seed),
