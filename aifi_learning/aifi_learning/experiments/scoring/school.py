@@ -251,8 +251,8 @@ def run_school(tank_file, count=3, duration=300.0, seed=3, q_table=None, domain_
     ``graph_school(tank_file, starts, duration, seed, q_table, domain_id, decision_period,
     sim_parameters, levels, swim_parameters, behaviour_parameters=...)`` -> (what it read
     of the simulator: its ``bump_kinds(name)`` and ``fish_contacts(name)``, ``{fish name:
-    camera track}``,
-    ``{fish name: decisions}``) on ROS domain ``domain_id`` (default: a free one).
+    camera track}``, ``{fish name: decisions}``) on ROS domain ``domain_id`` (default: a
+    free one).
     ``sensors`` (``{name: value}`` of the simulator's sensor settings) and ``swim_parameters``
     (``{name: value}`` of every fish's swim_pattern_node, e.g. a learned sharp turn): on
     both paths, as :func:`~aifi_learning.experiments.scoring.lap.run_lap` takes them; so is
