@@ -44,7 +44,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip('hypothesis')
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import rclpy  # noqa: E402
@@ -798,6 +798,11 @@ def test_behaviour_node_readings_and_commands(make_rig):
 
     @PROPERTY
     @given(events=st.lists(event, min_size=1, max_size=5))
+    # Finite but beyond full scale, then a sound reading: the depth rate between them once
+    # overflowed to -inf (the examples drawn afresh found it; CI's fixed ones had not).
+    @example(events=[('pressure', 1.7976931348623157e308, (5, 0)),
+                     ('imu', [0.0, 0.0, 0.0, 1.0, 0.0, 1.7976931348623157e308], (5, 0)),
+                     ('pressure', 101325.0, (5, 1))])
     def prop(events):
         prop.examples += 1
         for kind, value, stamp in events:
