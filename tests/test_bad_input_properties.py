@@ -798,8 +798,8 @@ def test_behaviour_node_readings_and_commands(make_rig):
 
     @PROPERTY
     @given(events=st.lists(event, min_size=1, max_size=5))
-    # Finite but beyond full scale, then a sound reading: the depth rate between them once
-    # overflowed to -inf (the examples drawn afresh found it; CI's fixed ones had not).
+    # Finite but beyond full scale, then a sound reading: taken, the depth rate between them
+    # would overflow to -inf. Drawn examples find it only now and then, so CI runs it always.
     @example(events=[('pressure', 1.7976931348623157e308, (5, 0)),
                      ('imu', [0.0, 0.0, 0.0, 1.0, 0.0, 1.7976931348623157e308], (5, 0)),
                      ('pressure', 101325.0, (5, 1))])

@@ -408,8 +408,8 @@ def test_perception_drops_malformed_readings():
 
 
 def test_perception_drops_readings_beyond_their_sensors_full_scale():
-    """Finite but no measurement: a pressure of 1e308 Pa once made the depth rate over the
-    next reading overflow to -inf (tests/test_bad_input_properties.py found it)."""
+    """Finite but no measurement: taken, a pressure of 1e308 Pa would make the depth rate
+    over the next reading overflow to -inf."""
     p = Perception()
     assert p.add_pressure(0.0, 106230.0) and p.add_imu(0.0, 0.1, 0.5, -9.0)
     assert not p.add_pressure(0.1, 1.7976931348623157e308)

@@ -41,7 +41,6 @@ class ResentCall:
                              f'not {resend_after!r}')
         self.client, self.request = client, request
         self.resend_after = resend_after
-        self.sends = 0
         self.future = None
         self.done = False
         self._clock = clock
@@ -50,7 +49,6 @@ class ResentCall:
 
     def _send(self):
         future = self.client.call_async(self.request)
-        self.sends += 1
         self.sent_at = self._clock()
         if not self.done:
             self.future = future
